@@ -1,0 +1,108 @@
+//! Bindings of `lamina::frames`.
+
+use crate::convert::{mat3, mat3_from, mat4_from, matrix_to_py};
+use crate::errors::{invalid, run, to_py};
+use lamina::frames as f;
+use numpy::{PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+fn m3<'py>(py: Python<'py>, m: nalgebra::Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    matrix_to_py(py, mat3(&m).concat(), 3, 3)
+}
+
+/// R = Rz(alpha)·Ry(beta)·Rz(gamma), radians (Comau ZYZ).
+#[pyfunction]
+fn zyz_to_matrix(py: Python<'_>, alpha: f64, beta: f64, gamma: f64) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    m3(py, f::zyz_to_matrix(alpha, beta, gamma))
+}
+
+/// (alpha, beta, gamma) in radians, beta in [0, pi].
+#[pyfunction]
+fn matrix_to_zyz(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64)> {
+    let a = f::matrix_to_zyz(&mat3_from(&r, "rotation")?);
+    Ok((a[0], a[1], a[2]))
+}
+
+/// R = Rz(yaw)·Ry(pitch)·Rx(roll), radians (ROS convention).
+#[pyfunction]
+fn rpy_to_matrix(py: Python<'_>, roll: f64, pitch: f64, yaw: f64) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    m3(py, f::rpy_to_matrix(roll, pitch, yaw))
+}
+
+#[pyfunction]
+fn matrix_to_rpy(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64)> {
+    let a = f::matrix_to_rpy(&mat3_from(&r, "rotation")?);
+    Ok((a[0], a[1], a[2]))
+}
+
+/// Quaternion (x, y, z, w) → rotation matrix.
+#[pyfunction]
+fn quaternion_to_matrix(py: Python<'_>, q: [f64; 4]) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let m = f::quaternion_to_matrix(q).ok_or_else(|| invalid("quaternion must be finite and non-zero"))?;
+    m3(py, m)
+}
+
+/// Rotation matrix → unit quaternion (x, y, z, w), w ≥ 0.
+#[pyfunction]
+fn matrix_to_quaternion(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64, f64)> {
+    let q = f::matrix_to_quaternion(&mat3_from(&r, "rotation")?);
+    Ok((q[0], q[1], q[2], q[3]))
+}
+
+/// The fixed laser → tool transform. `HandEye()` is the thesis calibration.
+#[pyclass(module = "lamina._lamina", name = "HandEye")]
+#[derive(Clone)]
+pub struct PyHandEye {
+    pub inner: f::HandEye,
+}
+
+#[pymethods]
+impl PyHandEye {
+    #[new]
+    #[pyo3(signature = (matrix=None))]
+    fn new(matrix: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<Self> {
+        match matrix {
+            None => Ok(PyHandEye { inner: f::HandEye::default() }),
+            Some(m) => Ok(PyHandEye { inner: f::HandEye::from_matrix(&mat4_from(&m, "matrix")?).map_err(to_py)? }),
+        }
+    }
+
+    /// Reads a hand-eye TOML file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(PyHandEye { inner: run(py, || f::HandEye::load(&path))? })
+    }
+
+    /// Writes the TOML file (atomically).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        run(py, || self.inner.save(&path))
+    }
+
+    fn to_toml(&self) -> String {
+        self.inner.to_toml_string()
+    }
+
+    /// 4 × 4 laser → tool matrix (metres).
+    #[getter]
+    fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let m = self.inner.matrix();
+        matrix_to_py(py, (0..16).map(|k| m[(k / 4, k % 4)]).collect(), 4, 4)
+    }
+
+    fn __repr__(&self) -> String {
+        let t = self.inner.tool_from_laser.translation.vector * 1e3;
+        format!("HandEye(translation_mm=[{:.4}, {:.4}, {:.4}])", t.x, t.y, t.z)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(zyz_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_to_zyz, m)?)?;
+    m.add_function(wrap_pyfunction!(rpy_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_to_rpy, m)?)?;
+    m.add_function(wrap_pyfunction!(quaternion_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_to_quaternion, m)?)?;
+    m.add_class::<PyHandEye>()?;
+    Ok(())
+}

@@ -1,0 +1,25 @@
+//! Python bindings of lamina: the only crate that knows Python.
+//!
+//! Thin by design: converts numpy arrays to core slices (no copy when the array is
+//! C-contiguous float64), calls the core with the GIL released and panics caught, and
+//! maps core errors to the `lamina` exception hierarchy. No algorithm lives here.
+
+mod convert;
+mod errors;
+mod frames;
+mod io;
+mod scan;
+mod sim;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    frames::register(m)?;
+    scan::register(m)?;
+    io::register(m)?;
+    sim::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,50 @@
+//! Errors of the lamina core.
+//!
+//! One enum for the whole core: each variant says what went wrong and, where it
+//! comes from a file, which file and which line (or byte offset). The binding
+//! crate maps these to Python exceptions; nothing here knows about Python.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the core.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A text or binary file does not follow its format.
+    #[error("{file}:{line}: {msg}")]
+    Parse { file: String, line: usize, msg: String },
+    /// A binary file is malformed at a byte offset.
+    #[error("{file}: byte {offset}: {msg}")]
+    ParseBinary { file: String, offset: u64, msg: String },
+    /// The file does not exist.
+    #[error("{0}: no such file")]
+    NotFound(PathBuf),
+    /// Reading or writing failed at the operating-system level.
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    /// A parameter or an input value is out of its domain.
+    #[error("{0}")]
+    Invalid(String),
+    /// A configuration (TOML) file is wrong.
+    #[error("{file}: {msg}")]
+    Config { file: String, msg: String },
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    pub fn parse(file: impl Into<String>, line: usize, msg: impl Into<String>) -> Self {
+        Error::Parse { file: file.into(), line, msg: msg.into() }
+    }
+    pub fn invalid(msg: impl Into<String>) -> Self {
+        Error::Invalid(msg.into())
+    }
+    /// Wraps an OS error with its path; a missing file becomes `NotFound`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        let path = path.into();
+        if source.kind() == std::io::ErrorKind::NotFound {
+            Error::NotFound(path)
+        } else {
+            Error::Io { path, source }
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! The hand-eye transform `tool_from_laser` and its TOML file.
+//!
+//! The file's `matrix` key (4×4, row-major, metres, laser → tool) is authoritative;
+//! `translation_mm`, `rotation_zyz_deg` and `rotation_rpy_deg` are written beside it
+//! for people to read. A file without `matrix` may give `translation_mm` and
+//! `rotation_zyz_deg` instead. Other keys (later: calibration statistics) are kept
+//! by callers that want them and ignored here.
+
+use super::rotation::{matrix_to_rpy, matrix_to_zyz, rot_x, rot_y};
+use super::transform::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, Pose};
+use crate::error::{Error, Result};
+use nalgebra::Matrix4;
+use std::path::Path;
+
+/// The thesis's empirical tilt of the scan plane about the laser's y axis (degrees).
+pub const THESIS_PHI_DEG: f64 = 1.03914;
+/// The thesis's laser origin in the tool frame (millimetres).
+pub const THESIS_TRANSLATION_MM: [f64; 3] = [12.0, -105.3, 107.6];
+
+/// Fixed transform from the laser frame to the tool (flange) frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandEye {
+    pub tool_from_laser: Pose,
+}
+
+impl Default for HandEye {
+    /// The thesis calibration: d = (12.0, −105.3, 107.6) mm, R = Ry(φ)·Rx(+90°),
+    /// φ = 1.03914°, i.e. T = [R_l·R_l^t, d].
+    fn default() -> Self {
+        let r = rot_y(THESIS_PHI_DEG.to_radians()) * rot_x(90f64.to_radians());
+        let d = THESIS_TRANSLATION_MM.map(|v| v * 1e-3);
+        let tool_from_laser = super::transform::pose_from_parts(&r, d);
+        HandEye { tool_from_laser }
+    }
+}
+
+impl HandEye {
+    pub fn from_matrix(m: &Matrix4<f64>) -> Result<Self> {
+        Ok(HandEye { tool_from_laser: pose_from_matrix4(m, 1e-6)? })
+    }
+
+    pub fn matrix(&self) -> Matrix4<f64> {
+        pose_to_matrix4(&self.tool_from_laser)
+    }
+
+    /// Parses the TOML text of a hand-eye file; `name` is used in messages.
+    pub fn from_toml_str(text: &str, name: &str) -> Result<Self> {
+        let cfg = |msg: String| Error::Config { file: name.to_string(), msg };
+        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        if let Some(m) = v.get("matrix") {
+            let rows = m.as_array().ok_or_else(|| cfg("`matrix` must be an array of 4 rows".into()))?;
+            let mut flat = Vec::with_capacity(16);
+            for r in rows {
+                match r {
+                    toml::Value::Array(cols) => {
+                        for c in cols {
+                            flat.push(num(c).ok_or_else(|| cfg(format!("`matrix` entry {c} is not a number")))?);
+                        }
+                    }
+                    other => flat.push(num(other).ok_or_else(|| cfg(format!("`matrix` entry {other} is not a number")))?),
+                }
+            }
+            if flat.len() != 16 {
+                return Err(cfg(format!("`matrix` must have 16 numbers (4×4 row-major), found {}", flat.len())));
+            }
+            let m = Matrix4::from_row_slice(&flat);
+            return HandEye::from_matrix(&m).map_err(|e| cfg(format!("`matrix`: {e}")));
+        }
+        let t = vec3(&v, "translation_mm").map_err(cfg)?;
+        let a = vec3(&v, "rotation_zyz_deg").map_err(cfg)?;
+        match (t, a) {
+            (Some(t), Some(a)) => Ok(HandEye {
+                tool_from_laser: pose_from_zyz(t.map(|x| x * 1e-3), a.map(f64::to_radians)),
+            }),
+            _ => Err(cfg("no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into())),
+        }
+    }
+
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// TOML text: the authoritative matrix plus readable fields.
+    pub fn to_toml_string(&self) -> String {
+        let m = self.matrix();
+        let r = self.tool_from_laser.rotation.to_rotation_matrix().into_inner();
+        let zyz = matrix_to_zyz(&r).map(f64::to_degrees);
+        let rpy = matrix_to_rpy(&r).map(f64::to_degrees);
+        let t = self.tool_from_laser.translation.vector * 1e3;
+        let mut s = String::from(
+            "# lamina hand-eye transform: laser frame -> tool (flange) frame.\n\
+             # `matrix` (4x4, row-major, metres) is authoritative; the other keys are for reading.\n",
+        );
+        s.push_str("matrix = [\n");
+        for i in 0..4 {
+            s.push_str(&format!(
+                "  [{:?}, {:?}, {:?}, {:?}],\n",
+                m[(i, 0)],
+                m[(i, 1)],
+                m[(i, 2)],
+                m[(i, 3)]
+            ));
+        }
+        s.push_str("]\n");
+        s.push_str(&format!("translation_mm = [{:?}, {:?}, {:?}]\n", t.x, t.y, t.z));
+        s.push_str(&format!("rotation_zyz_deg = [{:?}, {:?}, {:?}]\n", zyz[0], zyz[1], zyz[2]));
+        s.push_str(&format!("rotation_rpy_deg = [{:?}, {:?}, {:?}]\n", rpy[0], rpy[1], rpy[2]));
+        s
+    }
+
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let text = self.to_toml_string();
+        crate::io::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
+    }
+}
+
+fn num(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+fn vec3(t: &toml::Table, key: &str) -> std::result::Result<Option<[f64; 3]>, String> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Array(a)) if a.len() == 3 => {
+            let mut out = [0.0; 3];
+            for (o, v) in out.iter_mut().zip(a) {
+                *o = num(v).ok_or_else(|| format!("`{key}` entry {v} is not a number"))?;
+            }
+            Ok(Some(out))
+        }
+        Some(v) => Err(format!("`{key}` must be 3 numbers, found {v}")),
+    }
+}

@@ -1,0 +1,354 @@
+//! PCD (PCL's format), versions 0.6/0.7: `ascii`, `binary` and `binary_compressed`
+//! (LZF, field-major) readers and writers.
+//!
+//! Read: `x y z` (required), `normal_x normal_y normal_z`, `vp_x vp_y vp_z`; other
+//! fields are skipped. Non-finite points (organized clouds mark holes with NaN) are kept
+//! as they are: filters drop them, as PCL's do. Written: `x y z` and the attributes the
+//! cloud has, as doubles (so values round-trip exactly), `scan`/`ray` as `U 4`.
+
+use super::carmen::push_f64;
+use super::lzf::{lzf_compress, lzf_decompress};
+use super::{display, read_bytes, write_atomic};
+use crate::error::{Error, Result};
+use crate::scan::Cloud;
+use std::io::Write;
+use std::path::Path;
+
+/// How a PCD body is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PcdEncoding {
+    Ascii,
+    Binary,
+    BinaryCompressed,
+}
+
+/// What a PCD header says beside the fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PcdHeader {
+    pub fields: Vec<String>,
+    pub width: usize,
+    pub height: usize,
+    /// Sensor acquisition pose `tx ty tz qw qx qy qz`.
+    pub viewpoint: [f64; 7],
+    pub encoding: PcdEncoding,
+}
+
+#[derive(Clone, Copy)]
+struct Field {
+    ty: u8,
+    size: usize,
+    count: usize,
+    offset: usize,
+}
+
+fn value(b: &[u8], ty: u8, size: usize) -> f64 {
+    macro_rules! le {
+        ($t:ty) => {
+            <$t>::from_le_bytes(b[..std::mem::size_of::<$t>()].try_into().expect("size checked")) as f64
+        };
+    }
+    match (ty, size) {
+        (b'F', 4) => le!(f32),
+        (b'F', 8) => le!(f64),
+        (b'I', 1) => b[0] as i8 as f64,
+        (b'I', 2) => le!(i16),
+        (b'I', 4) => le!(i32),
+        (b'I', 8) => le!(i64),
+        (b'U', 1) => b[0] as f64,
+        (b'U', 2) => le!(u16),
+        (b'U', 4) => le!(u32),
+        (b'U', 8) => le!(u64),
+        _ => f64::NAN,
+    }
+}
+
+/// Parses PCD bytes; `file` names it in messages.
+pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
+    let mut pos = 0;
+    let mut ln = 0;
+    let mut fields: Vec<String> = vec![];
+    let mut sizes: Vec<usize> = vec![];
+    let mut types: Vec<u8> = vec![];
+    let mut counts: Vec<usize> = vec![];
+    let (mut width, mut height, mut points) = (None, 1usize, None);
+    let mut viewpoint = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+    let encoding;
+    loop {
+        if pos >= data.len() {
+            return Err(Error::parse(file, ln.max(1), "header ends without a DATA line (not a PCD file or truncated)"));
+        }
+        let end = data[pos..].iter().position(|&b| b == b'\n').map_or(data.len(), |e| pos + e);
+        ln += 1;
+        let line = std::str::from_utf8(&data[pos..end]).map_err(|_| Error::parse(file, ln, "header line is not text"))?;
+        pos = (end + 1).min(data.len());
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let rest = &t[1..];
+        let uints = |what: &str| -> Result<Vec<usize>> {
+            rest.iter()
+                .map(|s| s.parse::<usize>().map_err(|_| Error::parse(file, ln, format!("{what}: '{s}' is not a whole number"))))
+                .collect()
+        };
+        match t[0] {
+            "VERSION" => {}
+            "FIELDS" | "COLUMNS" => fields = rest.iter().map(|s| s.to_string()).collect(),
+            "SIZE" => sizes = uints("SIZE")?,
+            "TYPE" => {
+                types = rest
+                    .iter()
+                    .map(|s| match *s {
+                        "F" | "I" | "U" => Ok(s.as_bytes()[0]),
+                        o => Err(Error::parse(file, ln, format!("TYPE '{o}' is not F, I or U"))),
+                    })
+                    .collect::<Result<_>>()?
+            }
+            "COUNT" => counts = uints("COUNT")?,
+            "WIDTH" => width = uints("WIDTH")?.first().copied(),
+            "HEIGHT" => height = uints("HEIGHT")?.first().copied().unwrap_or(1),
+            "POINTS" => points = uints("POINTS")?.first().copied(),
+            "VIEWPOINT" => {
+                if rest.len() != 7 {
+                    return Err(Error::parse(file, ln, "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz)"));
+                }
+                for (v, s) in viewpoint.iter_mut().zip(rest) {
+                    *v = s.parse().map_err(|_| Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number")))?;
+                }
+            }
+            "DATA" => {
+                encoding = match rest.first().copied() {
+                    Some("ascii") => PcdEncoding::Ascii,
+                    Some("binary") => PcdEncoding::Binary,
+                    Some("binary_compressed") => PcdEncoding::BinaryCompressed,
+                    o => return Err(Error::parse(file, ln, format!("unknown DATA encoding {o:?}"))),
+                };
+                break;
+            }
+            o => return Err(Error::parse(file, ln, format!("unknown header key '{o}'"))),
+        }
+    }
+    let nf = fields.len();
+    if nf == 0 {
+        return Err(Error::parse(file, ln, "no FIELDS line in the header"));
+    }
+    if counts.is_empty() {
+        counts = vec![1; nf];
+    }
+    if sizes.len() != nf || types.len() != nf || counts.len() != nf {
+        return Err(Error::parse(
+            file,
+            ln,
+            format!("FIELDS has {nf} entries but SIZE {}, TYPE {}, COUNT {}", sizes.len(), types.len(), counts.len()),
+        ));
+    }
+    let mut layout = Vec::with_capacity(nf);
+    let mut off = 0usize;
+    for i in 0..nf {
+        let ok = matches!((types[i], sizes[i]), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8));
+        if !ok || counts[i] == 0 || counts[i] > 1 << 20 {
+            return Err(Error::parse(file, ln, format!("field '{}' has an unsupported TYPE/SIZE/COUNT", fields[i])));
+        }
+        layout.push(Field { ty: types[i], size: sizes[i], count: counts[i], offset: off });
+        off += sizes[i] * counts[i];
+    }
+    let step = off;
+    let width = width.ok_or_else(|| Error::parse(file, ln, "no WIDTH in the header"))?;
+    let n = points.unwrap_or(width.saturating_mul(height));
+    if width.checked_mul(height) != Some(n) {
+        return Err(Error::parse(file, ln, format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {height}")));
+    }
+    let col = |name: &str| fields.iter().position(|f| f == name);
+    let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
+        return Err(Error::parse(file, ln, "FIELDS lacks x, y and z"));
+    };
+    let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
+        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+        _ => None,
+    };
+    let inormal = tri("normal_x", "normal_y", "normal_z");
+    let ivp = tri("vp_x", "vp_y", "vp_z");
+    let iscan = col("scan");
+    let iray = col("ray");
+    let body = &data[pos..];
+    // per point, the first value of every field
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let mut get_rows = |rec: &dyn Fn(usize, usize) -> f64| {
+        rows = (0..n).map(|p| (0..nf).map(|f| rec(p, f)).collect()).collect();
+    };
+    match encoding {
+        PcdEncoding::Ascii => {
+            let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
+            let per: usize = counts.iter().sum();
+            if text.len() / 2 + 1 < n {
+                return Err(Error::parse(file, ln, format!("header declares {n} points, the body is too short for them")));
+            }
+            let mut out = Vec::with_capacity(n);
+            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+            for p in 0..n {
+                let Some((i, l)) = lines.next() else {
+                    return Err(Error::parse(file, ln + 1, format!("file ends after {p} of {n} points (truncated)")));
+                };
+                let lno = ln + 1 + i;
+                let toks: Vec<&str> = l.split_whitespace().collect();
+                if toks.len() != per {
+                    return Err(Error::parse(file, lno, format!("point has {} values, the header declares {per}", toks.len())));
+                }
+                let mut row = Vec::with_capacity(nf);
+                let mut k = 0;
+                for f in &layout {
+                    let v = toks[k]
+                        .parse::<f64>()
+                        .map_err(|_| Error::parse(file, lno, format!("'{}' is not a number", toks[k])))?;
+                    row.push(v);
+                    k += f.count;
+                }
+                out.push(row);
+            }
+            rows = out;
+        }
+        PcdEncoding::Binary => {
+            let need = n.checked_mul(step).filter(|&b| b <= body.len()).ok_or_else(|| Error::ParseBinary {
+                file: file.into(),
+                offset: pos as u64,
+                msg: format!("binary body has {} bytes, {n} points of {step} bytes need more (truncated)", body.len()),
+            })?;
+            let body = &body[..need];
+            get_rows(&|p, f| {
+                let fl = layout[f];
+                value(&body[p * step + fl.offset..], fl.ty, fl.size)
+            });
+        }
+        PcdEncoding::BinaryCompressed => {
+            let bad = |o: usize, m: String| Error::ParseBinary { file: file.into(), offset: (pos + o) as u64, msg: m };
+            if body.len() < 8 {
+                return Err(bad(0, "compressed body shorter than its 8-byte size header".into()));
+            }
+            let csize = u32::from_le_bytes(body[0..4].try_into().expect("4 bytes")) as usize;
+            let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
+            if n.checked_mul(step) != Some(usize_) {
+                return Err(bad(4, format!("uncompressed size {usize_} differs from {n} points × {step} bytes")));
+            }
+            if 8 + csize > body.len() {
+                return Err(bad(0, format!("compressed size {csize} runs past the end of the file (truncated)")));
+            }
+            let raw = lzf_decompress(&body[8..8 + csize], usize_).map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
+            // field-major: field f occupies n × size·count bytes starting at n × offset
+            get_rows(&|p, f| {
+                let fl = layout[f];
+                let base = n * fl.offset;
+                value(&raw[base + p * fl.size * fl.count..], fl.ty, fl.size)
+            });
+        }
+    }
+    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
+    let cloud = Cloud {
+        points: pick3([ix, iy, iz]),
+        normals: inormal.map(pick3),
+        viewpoints: ivp.map(pick3),
+        scan: iscan.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+        ray: iray.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+    };
+    Ok((cloud, PcdHeader { fields, width, height, viewpoint, encoding }))
+}
+
+pub fn read_pcd(path: &Path) -> Result<(Cloud, PcdHeader)> {
+    let data = read_bytes(path)?;
+    read_pcd_bytes(&data, &display(path))
+}
+
+/// Writes a cloud (unorganized: WIDTH = points, HEIGHT = 1).
+pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
+    cloud.validate()?;
+    let n = cloud.len();
+    let mut names = vec!["x", "y", "z"];
+    let mut cols: Vec<Vec<f64>> = (0..3).map(|k| cloud.points.iter().map(|p| p[k]).collect()).collect();
+    if let Some(v) = &cloud.normals {
+        names.extend(["normal_x", "normal_y", "normal_z"]);
+        cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
+    }
+    if let Some(v) = &cloud.viewpoints {
+        names.extend(["vp_x", "vp_y", "vp_z"]);
+        cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
+    }
+    let nfloat = names.len();
+    let mut ints: Vec<&Vec<u32>> = vec![];
+    if let Some(v) = &cloud.scan {
+        names.push("scan");
+        ints.push(v);
+    }
+    if let Some(v) = &cloud.ray {
+        names.push("ray");
+        ints.push(v);
+    }
+    let sizes: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "8" } else { "4" }).collect();
+    let types: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "F" } else { "U" }).collect();
+    let data = match enc {
+        PcdEncoding::Ascii => "ascii",
+        PcdEncoding::Binary => "binary",
+        PcdEncoding::BinaryCompressed => "binary_compressed",
+    };
+    let header = format!(
+        "# .PCD v0.7 - Point Cloud Data file format (written by lamina)\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\n\
+         WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n",
+        names.join(" "),
+        sizes.join(" "),
+        types.join(" "),
+        vec!["1"; names.len()].join(" ")
+    );
+    write_atomic(path, |w| {
+        w.write_all(header.as_bytes())?;
+        match enc {
+            PcdEncoding::Ascii => {
+                let mut s = String::new();
+                for i in 0..n {
+                    s.clear();
+                    for (k, c) in cols.iter().enumerate() {
+                        if k > 0 {
+                            s.push(' ');
+                        }
+                        push_f64(&mut s, c[i]);
+                    }
+                    for c in &ints {
+                        s.push(' ');
+                        s.push_str(&c[i].to_string());
+                    }
+                    s.push('\n');
+                    w.write_all(s.as_bytes())?;
+                }
+            }
+            PcdEncoding::Binary => {
+                let mut rec = Vec::new();
+                for i in 0..n {
+                    rec.clear();
+                    for c in &cols {
+                        rec.extend_from_slice(&c[i].to_le_bytes());
+                    }
+                    for c in &ints {
+                        rec.extend_from_slice(&c[i].to_le_bytes());
+                    }
+                    w.write_all(&rec)?;
+                }
+            }
+            PcdEncoding::BinaryCompressed => {
+                let mut raw = Vec::with_capacity(n * (8 * cols.len() + 4 * ints.len()));
+                for c in &cols {
+                    for v in c {
+                        raw.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+                for c in &ints {
+                    for v in c.iter() {
+                        raw.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+                let comp = lzf_compress(&raw);
+                w.write_all(&(comp.len() as u32).to_le_bytes())?;
+                w.write_all(&(raw.len() as u32).to_le_bytes())?;
+                w.write_all(&comp)?;
+            }
+        }
+        Ok(())
+    })
+}

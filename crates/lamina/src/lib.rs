@@ -1,0 +1,18 @@
+//! lamina: 3D objects from a 2D laser scanner carried by a robot arm.
+//!
+//! Data flows one way: scans → cloud → segments → meshes → parts → grasps.
+//! Modules, one per pipeline stage (see ARCHITECTURE.md):
+//! - [`frames`]: rotations (ZYZ, RPY, quaternions), rigid transforms, the hand-eye transform;
+//! - [`scan`]: the scanner model, scan logs, polar → base projection, point clouds;
+//! - [`io`]: `.path`, `.carmen`, OBJ, PLY, PCD, STL readers and writers;
+//! - [`mesh`]: the triangle-mesh type;
+//! - [`sim`]: the simulated rig (arm following a `.path`, LMS400 ray casting with noise, scenes).
+
+pub mod error;
+pub mod frames;
+pub mod io;
+pub mod mesh;
+pub mod scan;
+pub mod sim;
+
+pub use error::{Error, Result};

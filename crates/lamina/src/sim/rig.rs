@@ -1,0 +1,86 @@
+//! The simulated arm: follows a `.path` trajectory and says where the tool is at each
+//! acquisition.
+//!
+//! Segment i → i+1 with k acquisitions and the laser on yields acquisitions at
+//! fractions f = j/k, j = 0…k−1 (the segment's end pose is the next segment's start):
+//! position interpolated linearly, orientation by slerp (shortest arc). Segment
+//! duration = max(distance / v, angle / ω) with v = s/100 · 2 m/s and
+//! ω = s/100 · 180°/s (a Comau Smart SiX-class arm); time stamps follow. The
+//! simulated tool is exact (the real arm's ±0.05 mm repeatability is below the laser's noise).
+
+use crate::error::{Error, Result};
+use crate::frames::{matrix_to_zyz, pose_from_zyz};
+use crate::io::Trajectory;
+use crate::scan::Scanner;
+use nalgebra::UnitQuaternion;
+
+/// Linear speed at s = 100 (m/s).
+pub const MAX_LINEAR_SPEED: f64 = 2.0;
+/// Angular speed at s = 100 (rad/s).
+pub const MAX_ANGULAR_SPEED: f64 = std::f64::consts::PI;
+/// Most acquisitions one trajectory may ask for.
+pub const MAX_ACQUISITIONS: u64 = 20_000_000;
+
+/// Tool poses (m, rad ZYZ) and time stamps (s) of every acquisition, plus notes on
+/// what the real rig could not do (e.g. fire faster than the scanner's rate).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Acquisitions {
+    pub poses: Vec<[f64; 6]>,
+    pub stamps: Vec<f64>,
+    pub warnings: Vec<String>,
+}
+
+/// Follows `traj`; see the module documentation for the interpolation rule.
+///
+/// # Errors
+/// `Error::Invalid` for an invalid trajectory, speed 0 on a segment that moves, or more
+/// than [`MAX_ACQUISITIONS`] acquisitions.
+pub fn follow(traj: &Trajectory, scanner: &Scanner) -> Result<Acquisitions> {
+    traj.validate()?;
+    let total: u64 = traj.segments.iter().filter(|s| s.laser_on).map(|s| s.steps as u64).sum();
+    if total > MAX_ACQUISITIONS {
+        return Err(Error::invalid(format!("trajectory asks for {total} acquisitions (more than {MAX_ACQUISITIONS})")));
+    }
+    let mut out = Acquisitions { poses: Vec::with_capacity(total as usize), stamps: Vec::with_capacity(total as usize), warnings: vec![] };
+    let mut t0 = 0.0;
+    for (i, seg) in traj.segments.iter().enumerate() {
+        let (a, b) = (traj.pose_si(i), traj.pose_si(i + 1));
+        let pa = pose_from_zyz([a[0], a[1], a[2]], [a[3], a[4], a[5]]);
+        let pb = pose_from_zyz([b[0], b[1], b[2]], [b[3], b[4], b[5]]);
+        let dist = (pb.translation.vector - pa.translation.vector).norm();
+        let angle = pa.rotation.angle_to(&pb.rotation);
+        let moves = dist > 1e-12 || angle > 1e-12;
+        if seg.speed <= 0.0 && moves {
+            return Err(Error::invalid(format!("segment {} (poses {} → {}): speed 0 on a segment that moves", i + 1, i + 1, i + 2)));
+        }
+        let dur = if moves {
+            (dist / (seg.speed / 100.0 * MAX_LINEAR_SPEED)).max(angle / (seg.speed / 100.0 * MAX_ANGULAR_SPEED))
+        } else {
+            0.0
+        };
+        if seg.laser_on && seg.steps > 0 {
+            let rate = seg.steps as f64 / dur.max(1e-12);
+            if dur > 0.0 && rate > scanner.rate_hz * 1.0001 {
+                out.warnings.push(format!(
+                    "segment {}: {} acquisitions in {:.3} s is {:.0} Hz, faster than the scanner's {} Hz",
+                    i + 1,
+                    seg.steps,
+                    dur,
+                    rate,
+                    scanner.rate_hz
+                ));
+            }
+            let (qa, qb): (UnitQuaternion<f64>, UnitQuaternion<f64>) = (pa.rotation, pb.rotation);
+            for j in 0..seg.steps {
+                let f = j as f64 / seg.steps as f64;
+                let p = pa.translation.vector.lerp(&pb.translation.vector, f);
+                let q = qa.try_slerp(&qb, f, 1e-12).unwrap_or(qa);
+                let zyz = matrix_to_zyz(q.to_rotation_matrix().matrix());
+                out.poses.push([p.x, p.y, p.z, zyz[0], zyz[1], zyz[2]]);
+                out.stamps.push(t0 + f * dur);
+            }
+        }
+        t0 += dur;
+    }
+    Ok(out)
+}
