@@ -2,7 +2,9 @@
 //! are borrowed when C-contiguous float64 and copied otherwise.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use std::borrow::Cow;
 
@@ -14,9 +16,13 @@ pub fn flatten<T: Copy, const K: usize>(v: Vec<[T; K]>) -> Vec<T> {
     unsafe { Vec::from_raw_parts(ptr as *mut T, len * K, cap * K) }
 }
 
-pub fn rows_to_py<'py, T: numpy::Element + Copy, const K: usize>(py: Python<'py>, v: Vec<[T; K]>) -> PyResult<Bound<'py, PyArray2<T>>> {
+pub fn rows_to_py<'py, T: numpy::Element + Copy, const K: usize>(
+    py: Python<'py>,
+    v: Vec<[T; K]>,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
     let n = v.len();
-    let a = Array2::from_shape_vec((n, K), flatten(v)).map_err(|e| crate::errors::invalid(e.to_string()))?;
+    let a = Array2::from_shape_vec((n, K), flatten(v))
+        .map_err(|e| crate::errors::invalid(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
@@ -24,16 +30,28 @@ pub fn vec_to_py<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'p
     Array1::from_vec(v).into_pyarray(py)
 }
 
-pub fn matrix_to_py<'py, T: numpy::Element>(py: Python<'py>, v: Vec<T>, rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<T>>> {
-    let a = Array2::from_shape_vec((rows, cols), v).map_err(|e| crate::errors::invalid(e.to_string()))?;
+pub fn matrix_to_py<'py, T: numpy::Element>(
+    py: Python<'py>,
+    v: Vec<T>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    let a = Array2::from_shape_vec((rows, cols), v)
+        .map_err(|e| crate::errors::invalid(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
 /// An n × K array as rows (borrowed when possible).
-pub fn rows<'a, const K: usize>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Cow<'a, [[f64; K]]>> {
+pub fn rows<'a, const K: usize>(
+    a: &'a PyReadonlyArray2<'_, f64>,
+    what: &str,
+) -> PyResult<Cow<'a, [[f64; K]]>> {
     let shape = a.shape();
     if shape[1] != K {
-        return Err(crate::errors::invalid(format!("{what} must be n × {K}, got {} × {}", shape[0], shape[1])));
+        return Err(crate::errors::invalid(format!(
+            "{what} must be n × {K}, got {} × {}",
+            shape[0], shape[1]
+        )));
     }
     if let Ok(s) = a.as_slice() {
         // SAFETY: a contiguous n·K slice of f64 is n contiguous [f64; K].
@@ -41,7 +59,12 @@ pub fn rows<'a, const K: usize>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) ->
         return Ok(Cow::Borrowed(r));
     }
     let v = a.as_array();
-    Ok(Cow::Owned(v.rows().into_iter().map(|r| std::array::from_fn(|k| r[k])).collect()))
+    Ok(Cow::Owned(
+        v.rows()
+            .into_iter()
+            .map(|r| std::array::from_fn(|k| r[k]))
+            .collect(),
+    ))
 }
 
 /// An array as a flat slice (borrowed when contiguous).
@@ -66,7 +89,10 @@ pub fn mat3(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
 pub fn mat4_from(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<nalgebra::Matrix4<f64>> {
     let v = a.as_array();
     if v.shape() != [4, 4] {
-        return Err(crate::errors::invalid(format!("{what} must be 4 × 4, got {:?}", v.shape())));
+        return Err(crate::errors::invalid(format!(
+            "{what} must be 4 × 4, got {:?}",
+            v.shape()
+        )));
     }
     Ok(nalgebra::Matrix4::from_fn(|i, j| v[[i, j]]))
 }
@@ -74,7 +100,10 @@ pub fn mat4_from(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<nalgebra
 pub fn mat3_from(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<nalgebra::Matrix3<f64>> {
     let v = a.as_array();
     if v.shape() != [3, 3] {
-        return Err(crate::errors::invalid(format!("{what} must be 3 × 3, got {:?}", v.shape())));
+        return Err(crate::errors::invalid(format!(
+            "{what} must be 3 × 3, got {:?}",
+            v.shape()
+        )));
     }
     Ok(nalgebra::Matrix3::from_fn(|i, j| v[[i, j]]))
 }

@@ -3,10 +3,30 @@
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyOSError};
 use pyo3::prelude::*;
 
-pyo3::create_exception!(_lamina, LaminaError, PyException, "Base class of every error lamina raises.");
-pyo3::create_exception!(_lamina, ParseError, LaminaError, "A file does not follow its format (the message names file and line).");
-pyo3::create_exception!(_lamina, ConfigError, LaminaError, "A configuration (TOML) file or option is wrong.");
-pyo3::create_exception!(_lamina, InvalidInputError, LaminaError, "A parameter or input value is out of its domain.");
+pyo3::create_exception!(
+    _lamina,
+    LaminaError,
+    PyException,
+    "Base class of every error lamina raises."
+);
+pyo3::create_exception!(
+    _lamina,
+    ParseError,
+    LaminaError,
+    "A file does not follow its format (the message names file and line)."
+);
+pyo3::create_exception!(
+    _lamina,
+    ConfigError,
+    LaminaError,
+    "A configuration (TOML) file or option is wrong."
+);
+pyo3::create_exception!(
+    _lamina,
+    InvalidInputError,
+    LaminaError,
+    "A parameter or input value is out of its domain."
+);
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -46,13 +66,18 @@ pub fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> lamina::Result<T> + Send
                 .map(|s| s.to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            Err(LaminaError::new_err(format!("internal error (a bug in lamina, please report it): {what}")))
+            Err(LaminaError::new_err(format!(
+                "internal error (a bug in lamina, please report it): {what}"
+            )))
         }
     }
 }
 
 /// Runs `f` on a pool of `threads` threads (0 = all cores).
-pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> lamina::Result<T> + Send) -> lamina::Result<T> {
+pub fn with_threads<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> lamina::Result<T> + Send,
+) -> lamina::Result<T> {
     if threads == 0 {
         return f();
     }

@@ -20,7 +20,14 @@ pub struct PyScanner {
 impl PyScanner {
     #[new]
     #[pyo3(signature = (start_deg=55.0, end_deg=125.0, step_deg=0.5, range_min=0.7, range_max=3.0, rate_hz=190.0))]
-    fn new(start_deg: f64, end_deg: f64, step_deg: f64, range_min: f64, range_max: f64, rate_hz: f64) -> PyResult<Self> {
+    fn new(
+        start_deg: f64,
+        end_deg: f64,
+        step_deg: f64,
+        range_min: f64,
+        range_max: f64,
+        rate_hz: f64,
+    ) -> PyResult<Self> {
         let inner = Scanner {
             start_angle: start_deg.to_radians(),
             end_angle: end_deg.to_radians(),
@@ -62,7 +69,12 @@ impl PyScanner {
     }
     /// Ray angles in radians.
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vec_to_py(py, (0..self.inner.rays()).map(|k| self.inner.angle(k)).collect())
+        vec_to_py(
+            py,
+            (0..self.inner.rays())
+                .map(|k| self.inner.angle(k))
+                .collect(),
+        )
     }
     fn __repr__(&self) -> String {
         format!(
@@ -115,7 +127,9 @@ fn transform<'py>(
     let p = rows::<6>(&poses, "poses")?;
     let sc = scanner.map_or_else(Scanner::default, |s| s.inner);
     let he = hand_eye.map(|h| h.inner).unwrap_or_default();
-    let cloud = run(py, || with_threads(threads, || lamina::scan::transform_log(&r, n, &p, &sc, &he)))?;
+    let cloud = run(py, || {
+        with_threads(threads, || lamina::scan::transform_log(&r, n, &p, &sc, &he))
+    })?;
     cloud_to_dict(py, cloud)
 }
 

@@ -28,19 +28,29 @@ impl PyScene {
         if !(detail > 0.0 && detail <= 16.0) {
             return Err(invalid(format!("detail must be in (0, 16], got {detail}")));
         }
-        Ok(PyScene { inner: run(py, || s::Scene::builtin(&name, detail))? })
+        Ok(PyScene {
+            inner: run(py, || s::Scene::builtin(&name, detail))?,
+        })
     }
     /// Reads a scene TOML file.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(PyScene { inner: run(py, || s::Scene::load(&path))? })
+        Ok(PyScene {
+            inner: run(py, || s::Scene::load(&path))?,
+        })
     }
     /// Every surface in base coordinates → (vertices, triangles).
-    fn ground_truth<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
+    fn ground_truth<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
         mesh_to_py(py, self.inner.ground_truth())
     }
     /// [(name, vertices, triangles)] of the objects (table excluded).
-    fn objects<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)>> {
+    fn objects<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Vec<(String, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)>> {
         self.inner
             .objects
             .iter()
@@ -57,7 +67,10 @@ impl PyScene {
     }
     fn __repr__(&self) -> String {
         let names: Vec<&str> = self.inner.objects.iter().map(|o| o.name.as_str()).collect();
-        format!("Scene(table={}, objects={names:?})", self.inner.table.is_some())
+        format!(
+            "Scene(table={}, objects={names:?})",
+            self.inner.table.is_some()
+        )
     }
 }
 
@@ -77,7 +90,15 @@ fn sweep<'py>(
     speed: f64,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
     let he = hand_eye.map(|h| h.inner).unwrap_or_default();
-    let p = s::SweepParams { passes, height, half_length, aim_ratio, spacing, speed, ..Default::default() };
+    let p = s::SweepParams {
+        passes,
+        height,
+        half_length,
+        aim_ratio,
+        spacing,
+        speed,
+        ..Default::default()
+    };
     let t = run(py, || s::thesis_sweep(&scene.inner, &he, &p))?;
     traj_to_py(py, t)
 }
@@ -113,7 +134,12 @@ impl PySimulation {
         let traj = traj_from_py(&poses, &segments)?;
         let scanner = scanner.map_or_else(Scanner::default, |s| s.inner);
         let scene = &scene.inner;
-        let (bvh, acq) = run(py, || Ok((Bvh::build(&scene.ground_truth()), s::follow(&traj, &scanner)?)))?;
+        let (bvh, acq) = run(py, || {
+            Ok((
+                Bvh::build(&scene.ground_truth()),
+                s::follow(&traj, &scanner)?,
+            ))
+        })?;
         Ok(PySimulation {
             bvh,
             scanner,
@@ -148,13 +174,30 @@ impl PySimulation {
     }
     /// Ranges of acquisitions start…stop−1 → (stop − start) × N.
     #[pyo3(signature = (start, stop, threads=0))]
-    fn run<'py>(&self, py: Python<'py>, start: usize, stop: usize, threads: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        start: usize,
+        stop: usize,
+        threads: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         if start > stop || stop > self.acq.poses.len() {
-            return Err(invalid(format!("scan range {start}…{stop} outside 0…{}", self.acq.poses.len())));
+            return Err(invalid(format!(
+                "scan range {start}…{stop} outside 0…{}",
+                self.acq.poses.len()
+            )));
         }
-        let sim = LaserSim { bvh: &self.bvh, scanner: self.scanner, hand_eye: self.hand_eye.clone(), noise: self.noise, seed: self.seed };
+        let sim = LaserSim {
+            bvh: &self.bvh,
+            scanner: self.scanner,
+            hand_eye: self.hand_eye.clone(),
+            noise: self.noise,
+            seed: self.seed,
+        };
         let poses = &self.acq.poses[start..stop];
-        let r = run(py, || with_threads(threads, || Ok(sim.run(poses, start as u64))))?;
+        let r = run(py, || {
+            with_threads(threads, || Ok(sim.run(poses, start as u64)))
+        })?;
         matrix_to_py(py, r, stop - start, self.scanner.rays())
     }
 }
@@ -168,9 +211,15 @@ pub struct PyRayMesh {
 #[pymethods]
 impl PyRayMesh {
     #[new]
-    fn new(py: Python<'_>, vertices: PyReadonlyArray2<'_, f64>, triangles: PyReadonlyArray2<'_, u32>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        vertices: PyReadonlyArray2<'_, f64>,
+        triangles: PyReadonlyArray2<'_, u32>,
+    ) -> PyResult<Self> {
         let m = mesh_from_py(&vertices, &triangles)?;
-        Ok(PyRayMesh { bvh: run(py, || Ok(Bvh::build(&m)))? })
+        Ok(PyRayMesh {
+            bvh: run(py, || Ok(Bvh::build(&m)))?,
+        })
     }
     /// Nearest hits → (t: n, inf on a miss; triangle: n, -1 on a miss). Directions need
     /// not be unit; t is in units of their length.
@@ -195,7 +244,10 @@ impl PyRayMesh {
                 Ok(o.par_iter()
                     .zip(d.par_iter())
                     .with_min_len(1024)
-                    .map(|(o, d)| bvh.cast(*o, *d, 0.0, t_max).map_or((f64::INFINITY, -1), |h| (h.t, h.triangle as i64)))
+                    .map(|(o, d)| {
+                        bvh.cast(*o, *d, 0.0, t_max)
+                            .map_or((f64::INFINITY, -1), |h| (h.t, h.triangle as i64))
+                    })
                     .collect())
             })
         })?;

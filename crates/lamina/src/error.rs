@@ -11,16 +11,27 @@ use std::path::PathBuf;
 pub enum Error {
     /// A text or binary file does not follow its format.
     #[error("{file}:{line}: {msg}")]
-    Parse { file: String, line: usize, msg: String },
+    Parse {
+        file: String,
+        line: usize,
+        msg: String,
+    },
     /// A binary file is malformed at a byte offset.
     #[error("{file}: byte {offset}: {msg}")]
-    ParseBinary { file: String, offset: u64, msg: String },
+    ParseBinary {
+        file: String,
+        offset: u64,
+        msg: String,
+    },
     /// The file does not exist.
     #[error("{0}: no such file")]
     NotFound(PathBuf),
     /// Reading or writing failed at the operating-system level.
     #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     /// A parameter or an input value is out of its domain.
     #[error("{0}")]
     Invalid(String),
@@ -33,7 +44,11 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     pub fn parse(file: impl Into<String>, line: usize, msg: impl Into<String>) -> Self {
-        Error::Parse { file: file.into(), line, msg: msg.into() }
+        Error::Parse {
+            file: file.into(),
+            line,
+            msg: msg.into(),
+        }
     }
     pub fn invalid(msg: impl Into<String>) -> Self {
         Error::Invalid(msg.into())

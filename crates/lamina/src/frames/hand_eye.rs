@@ -36,7 +36,9 @@ impl Default for HandEye {
 
 impl HandEye {
     pub fn from_matrix(m: &Matrix4<f64>) -> Result<Self> {
-        Ok(HandEye { tool_from_laser: pose_from_matrix4(m, 1e-6)? })
+        Ok(HandEye {
+            tool_from_laser: pose_from_matrix4(m, 1e-6)?,
+        })
     }
 
     pub fn matrix(&self) -> Matrix4<f64> {
@@ -45,23 +47,39 @@ impl HandEye {
 
     /// Parses the TOML text of a hand-eye file; `name` is used in messages.
     pub fn from_toml_str(text: &str, name: &str) -> Result<Self> {
-        let cfg = |msg: String| Error::Config { file: name.to_string(), msg };
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        let cfg = |msg: String| Error::Config {
+            file: name.to_string(),
+            msg,
+        };
+        let v: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| cfg(e.to_string()))?;
         if let Some(m) = v.get("matrix") {
-            let rows = m.as_array().ok_or_else(|| cfg("`matrix` must be an array of 4 rows".into()))?;
+            let rows = m
+                .as_array()
+                .ok_or_else(|| cfg("`matrix` must be an array of 4 rows".into()))?;
             let mut flat = Vec::with_capacity(16);
             for r in rows {
                 match r {
                     toml::Value::Array(cols) => {
                         for c in cols {
-                            flat.push(num(c).ok_or_else(|| cfg(format!("`matrix` entry {c} is not a number")))?);
+                            flat.push(num(c).ok_or_else(|| {
+                                cfg(format!("`matrix` entry {c} is not a number"))
+                            })?);
                         }
                     }
-                    other => flat.push(num(other).ok_or_else(|| cfg(format!("`matrix` entry {other} is not a number")))?),
+                    other => {
+                        flat.push(num(other).ok_or_else(|| {
+                            cfg(format!("`matrix` entry {other} is not a number"))
+                        })?)
+                    }
                 }
             }
             if flat.len() != 16 {
-                return Err(cfg(format!("`matrix` must have 16 numbers (4×4 row-major), found {}", flat.len())));
+                return Err(cfg(format!(
+                    "`matrix` must have 16 numbers (4×4 row-major), found {}",
+                    flat.len()
+                )));
             }
             let m = Matrix4::from_row_slice(&flat);
             return HandEye::from_matrix(&m).map_err(|e| cfg(format!("`matrix`: {e}")));
@@ -72,7 +90,9 @@ impl HandEye {
             (Some(t), Some(a)) => Ok(HandEye {
                 tool_from_laser: pose_from_zyz(t.map(|x| x * 1e-3), a.map(f64::to_radians)),
             }),
-            _ => Err(cfg("no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into())),
+            _ => Err(cfg(
+                "no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into(),
+            )),
         }
     }
 
@@ -84,7 +104,11 @@ impl HandEye {
     /// TOML text: the authoritative matrix plus readable fields.
     pub fn to_toml_string(&self) -> String {
         let m = self.matrix();
-        let r = self.tool_from_laser.rotation.to_rotation_matrix().into_inner();
+        let r = self
+            .tool_from_laser
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let zyz = matrix_to_zyz(&r).map(f64::to_degrees);
         let rpy = matrix_to_rpy(&r).map(f64::to_degrees);
         let t = self.tool_from_laser.translation.vector * 1e3;
@@ -103,9 +127,18 @@ impl HandEye {
             ));
         }
         s.push_str("]\n");
-        s.push_str(&format!("translation_mm = [{:?}, {:?}, {:?}]\n", t.x, t.y, t.z));
-        s.push_str(&format!("rotation_zyz_deg = [{:?}, {:?}, {:?}]\n", zyz[0], zyz[1], zyz[2]));
-        s.push_str(&format!("rotation_rpy_deg = [{:?}, {:?}, {:?}]\n", rpy[0], rpy[1], rpy[2]));
+        s.push_str(&format!(
+            "translation_mm = [{:?}, {:?}, {:?}]\n",
+            t.x, t.y, t.z
+        ));
+        s.push_str(&format!(
+            "rotation_zyz_deg = [{:?}, {:?}, {:?}]\n",
+            zyz[0], zyz[1], zyz[2]
+        ));
+        s.push_str(&format!(
+            "rotation_rpy_deg = [{:?}, {:?}, {:?}]\n",
+            rpy[0], rpy[1], rpy[2]
+        ));
         s
     }
 

@@ -55,7 +55,9 @@ pub fn pose_from_matrix4(m: &Matrix4<f64>, tol: f64) -> Result<Pose> {
         )));
     }
     if r.determinant() < 0.0 {
-        return Err(Error::invalid("rotation block has determinant −1 (a reflection, not a rotation)"));
+        return Err(Error::invalid(
+            "rotation block has determinant −1 (a reflection, not a rotation)",
+        ));
     }
     let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
     Ok(pose_from_parts(&r, [t.x, t.y, t.z]))

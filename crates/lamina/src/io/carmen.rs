@@ -18,8 +18,18 @@ use std::path::Path;
 /// Largest ray count a FLASER line may announce.
 const MAX_RAYS: usize = 1_000_000;
 
-const CARMEN_2D_RECORDS: [&str; 10] =
-    ["PARAM", "SYNC", "ROBOTLASER1", "ROBOTLASER2", "RAWLASER1", "RAWLASER2", "RAWLASER3", "RAWLASER4", "TRUEPOS", "NMEAGGA"];
+const CARMEN_2D_RECORDS: [&str; 10] = [
+    "PARAM",
+    "SYNC",
+    "ROBOTLASER1",
+    "ROBOTLASER2",
+    "RAWLASER1",
+    "RAWLASER2",
+    "RAWLASER3",
+    "RAWLASER4",
+    "TRUEPOS",
+    "NMEAGGA",
+];
 
 fn plain_2d(file: &str, line: usize, what: &str) -> Error {
     Error::parse(
@@ -48,18 +58,36 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
         match toks[0] {
             "FLASER" => {
                 if let Some((pl, _, _)) = pending {
-                    return Err(Error::parse(file, ln, format!("FLASER at line {pl} has no ODOM line after it")));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("FLASER at line {pl} has no ODOM line after it"),
+                    ));
                 }
-                let n_tok = toks.get(1).ok_or_else(|| Error::parse(file, ln, "FLASER without a range count"))?;
-                let n: usize = n_tok
-                    .parse()
-                    .map_err(|_| Error::parse(file, ln, format!("FLASER range count '{n_tok}' is not a whole number")))?;
+                let n_tok = toks
+                    .get(1)
+                    .ok_or_else(|| Error::parse(file, ln, "FLASER without a range count"))?;
+                let n: usize = n_tok.parse().map_err(|_| {
+                    Error::parse(
+                        file,
+                        ln,
+                        format!("FLASER range count '{n_tok}' is not a whole number"),
+                    )
+                })?;
                 if n > MAX_RAYS {
-                    return Err(Error::parse(file, ln, format!("FLASER announces {n} ranges (more than {MAX_RAYS})")));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("FLASER announces {n} ranges (more than {MAX_RAYS})"),
+                    ));
                 }
                 let have = toks.len() - 2;
                 if have < n {
-                    return Err(Error::parse(file, ln, format!("FLASER announces {n} ranges, line has {have}")));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("FLASER announces {n} ranges, line has {have}"),
+                    ));
                 }
                 let mut ranges = Vec::with_capacity(n);
                 for (k, tok) in toks[2..2 + n].iter().enumerate() {
@@ -67,55 +95,97 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
                 }
                 let trailing = &toks[2 + n..];
                 if trailing.len() >= 6 && looks_like_2d_trailer(&trailing[6..]) {
-                    return Err(plain_2d(file, ln, "FLASER line carries a 2D odometry x y theta and an IPC trailer"));
+                    return Err(plain_2d(
+                        file,
+                        ln,
+                        "FLASER line carries a 2D odometry x y theta and an IPC trailer",
+                    ));
                 }
-                let stamp = trailing.first().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN);
+                let stamp = trailing
+                    .first()
+                    .and_then(|t| t.parse::<f64>().ok())
+                    .unwrap_or(f64::NAN);
                 if log.is_empty() && log.rays == 0 {
                     log.rays = n;
                 } else if n != log.rays {
                     return Err(Error::parse(
                         file,
                         ln,
-                        format!("FLASER announces {n} ranges, earlier scans have {}", log.rays),
+                        format!(
+                            "FLASER announces {n} ranges, earlier scans have {}",
+                            log.rays
+                        ),
                     ));
                 }
                 pending = Some((ln, ranges, stamp));
             }
             "ODOM" => {
-                let Some((_, ranges, fl_stamp)) = pending.take() else {
-                    return Err(Error::parse(file, ln, "ODOM line without a FLASER line before it"));
-                };
                 let vals = &toks[1..];
                 if vals.len() >= 7 && looks_like_2d_trailer(&vals[6..]) {
-                    return Err(plain_2d(file, ln, "ODOM x y theta tv rv accel with an IPC trailer"));
+                    return Err(plain_2d(
+                        file,
+                        ln,
+                        "ODOM x y theta tv rv accel with an IPC trailer",
+                    ));
                 }
+                let Some((_, ranges, fl_stamp)) = pending.take() else {
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        "ODOM line without a FLASER line before it",
+                    ));
+                };
                 if vals.len() < 6 {
                     return Err(if vals.len() == 3 {
                         plain_2d(file, ln, "ODOM has 3 values, x y theta")
                     } else {
-                        Error::parse(file, ln, format!("ODOM needs 6 values 'x y z alpha beta gamma', line has {}", vals.len()))
+                        Error::parse(
+                            file,
+                            ln,
+                            format!(
+                                "ODOM needs 6 values 'x y z alpha beta gamma', line has {}",
+                                vals.len()
+                            ),
+                        )
                     });
                 }
                 let mut p = [0.0; 6];
                 for (k, (v, tok)) in p.iter_mut().zip(vals).enumerate() {
                     *v = parse_finite(tok, file, ln, ["x", "y", "z", "alpha", "beta", "gamma"][k])?;
                 }
-                let stamp = vals.get(6).and_then(|t| t.parse::<f64>().ok()).unwrap_or(fl_stamp);
+                let stamp = vals
+                    .get(6)
+                    .and_then(|t| t.parse::<f64>().ok())
+                    .unwrap_or(fl_stamp);
                 log.ranges.extend_from_slice(&ranges);
                 log.poses.push(p);
                 log.stamps.push(stamp);
             }
-            r if CARMEN_2D_RECORDS.contains(&r) => return Err(plain_2d(file, ln, &format!("{r} record"))),
+            r if CARMEN_2D_RECORDS.contains(&r) => {
+                return Err(plain_2d(file, ln, &format!("{r} record")))
+            }
             r => {
-                return Err(Error::parse(file, ln, format!("unknown record '{r}' (expected FLASER or ODOM)")));
+                return Err(Error::parse(
+                    file,
+                    ln,
+                    format!("unknown record '{r}' (expected FLASER or ODOM)"),
+                ));
             }
         }
     }
     if let Some((pl, _, _)) = pending {
-        return Err(Error::parse(file, pl, "truncated log: FLASER without its ODOM line at the end of the file"));
+        return Err(Error::parse(
+            file,
+            pl,
+            "truncated log: FLASER without its ODOM line at the end of the file",
+        ));
     }
     if log.is_empty() {
-        return Err(Error::parse(file, last.max(1), "no scan in the file (empty log)"));
+        return Err(Error::parse(
+            file,
+            last.max(1),
+            "no scan in the file (empty log)",
+        ));
     }
     Ok(log)
 }

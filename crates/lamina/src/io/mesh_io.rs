@@ -25,7 +25,9 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
             d.into_mesh()
         }
         "stl" => read_stl_bytes(&data, &name),
-        e => Err(Error::invalid(format!("{name}: unknown mesh extension '.{e}' (expected .obj, .ply or .stl)"))),
+        e => Err(Error::invalid(format!(
+            "{name}: unknown mesh extension '.{e}' (expected .obj, .ply or .stl)"
+        ))),
     }
 }
 
@@ -45,7 +47,10 @@ pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
                 Ok(())
             })
         }
-        e => Err(Error::invalid(format!("{}: unknown mesh extension '.{e}' (expected .ply or .obj)", path.display()))),
+        e => Err(Error::invalid(format!(
+            "{}: unknown mesh extension '.{e}' (expected .ply or .obj)",
+            path.display()
+        ))),
     }
 }
 
@@ -67,10 +72,15 @@ impl Welder {
 
 /// Parses STL (binary if the size matches the binary layout, else ascii).
 pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
-    let mut w = Welder { map: HashMap::new(), vertices: vec![] };
+    let mut w = Welder {
+        map: HashMap::new(),
+        vertices: vec![],
+    };
     let mut tris = Vec::new();
-    let binary_count = (data.len() >= 84).then(|| u32::from_le_bytes(data[80..84].try_into().expect("4 bytes")) as usize);
-    let is_binary = binary_count.is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(data.len()));
+    let binary_count = (data.len() >= 84)
+        .then(|| u32::from_le_bytes(data[80..84].try_into().expect("4 bytes")) as usize);
+    let is_binary = binary_count
+        .is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(data.len()));
     if is_binary || !data.starts_with(b"solid") {
         let n = binary_count.ok_or_else(|| Error::ParseBinary {
             file: file.into(),
@@ -82,7 +92,10 @@ pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
             return Err(Error::ParseBinary {
                 file: file.into(),
                 offset: data.len() as u64,
-                msg: format!("binary STL declares {n} triangles ({need} bytes), file has {} (truncated)", data.len()),
+                msg: format!(
+                    "binary STL declares {n} triangles ({need} bytes), file has {} (truncated)",
+                    data.len()
+                ),
             });
         }
         for t in 0..n {
@@ -95,7 +108,11 @@ pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
                     *vc = f32::from_le_bytes(rec[o..o + 4].try_into().expect("4 bytes")) as f64;
                 }
                 if v.iter().any(|c| !c.is_finite()) {
-                    return Err(Error::ParseBinary { file: file.into(), offset: (84 + 50 * t) as u64, msg: "non-finite vertex".into() });
+                    return Err(Error::ParseBinary {
+                        file: file.into(),
+                        offset: (84 + 50 * t) as u64,
+                        msg: "non-finite vertex".into(),
+                    });
                 }
                 *id = w.id(v);
             }
@@ -119,7 +136,11 @@ pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
                 }
                 Some("endloop") => {
                     if corner.len() < 3 {
-                        return Err(Error::parse(file, i + 1, format!("facet with {} vertices", corner.len())));
+                        return Err(Error::parse(
+                            file,
+                            i + 1,
+                            format!("facet with {} vertices", corner.len()),
+                        ));
                     }
                     for j in 1..corner.len() - 1 {
                         tris.push([corner[0], corner[j], corner[j + 1]]);

@@ -12,7 +12,11 @@ use std::path::Path;
 
 fn parse_v(toks: &[&str], file: &str, ln: usize) -> Result<[f64; 3]> {
     if toks.len() < 4 {
-        return Err(Error::parse(file, ln, format!("vertex needs 3 coordinates, line has {}", toks.len() - 1)));
+        return Err(Error::parse(
+            file,
+            ln,
+            format!("vertex needs 3 coordinates, line has {}", toks.len() - 1),
+        ));
     }
     Ok([
         parse_finite(toks[1], file, ln, "x")?,
@@ -34,7 +38,11 @@ pub fn read_obj_cloud(path: &Path) -> Result<Cloud> {
         }
     }
     if pts.is_empty() {
-        return Err(Error::parse(&name, 1, "no vertex ('v x y z' line) in the file"));
+        return Err(Error::parse(
+            &name,
+            1,
+            "no vertex ('v x y z' line) in the file",
+        ));
     }
     Ok(Cloud::from_points(pts))
 }
@@ -67,18 +75,26 @@ pub fn read_obj_mesh_str(text: &str, file: &str) -> Result<TriMesh> {
             "v" => vs.push(parse_v(&toks, file, ln)?),
             "f" => {
                 if toks.len() < 4 {
-                    return Err(Error::parse(file, ln, format!("face needs at least 3 vertices, has {}", toks.len() - 1)));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("face needs at least 3 vertices, has {}", toks.len() - 1),
+                    ));
                 }
                 let mut idx = Vec::with_capacity(toks.len() - 1);
                 for tok in &toks[1..] {
                     let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first
-                        .parse()
-                        .map_err(|_| Error::parse(file, ln, format!("face vertex '{tok}' is not an index")))?;
+                    let i: i64 = first.parse().map_err(|_| {
+                        Error::parse(file, ln, format!("face vertex '{tok}' is not an index"))
+                    })?;
                     let n = vs.len() as i64;
                     let k = if i > 0 { i - 1 } else { n + i };
                     if i == 0 || k < 0 || k >= n {
-                        return Err(Error::parse(file, ln, format!("face vertex index {i} out of range (1…{n} so far)")));
+                        return Err(Error::parse(
+                            file,
+                            ln,
+                            format!("face vertex index {i} out of range (1…{n} so far)"),
+                        ));
                     }
                     idx.push(k as u32);
                 }
@@ -90,7 +106,11 @@ pub fn read_obj_mesh_str(text: &str, file: &str) -> Result<TriMesh> {
         }
     }
     if tris.is_empty() {
-        return Err(Error::parse(file, 1, "no face ('f' line) in the file: not a mesh"));
+        return Err(Error::parse(
+            file,
+            1,
+            "no face ('f' line) in the file: not a mesh",
+        ));
     }
     TriMesh::new(vs, tris)
 }

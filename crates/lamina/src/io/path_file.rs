@@ -32,7 +32,14 @@ impl Trajectory {
     /// Pose `i` in metres and radians.
     pub fn pose_si(&self, i: usize) -> [f64; 6] {
         let p = &self.poses_mm_deg[i];
-        [p[0] * 1e-3, p[1] * 1e-3, p[2] * 1e-3, p[3].to_radians(), p[4].to_radians(), p[5].to_radians()]
+        [
+            p[0] * 1e-3,
+            p[1] * 1e-3,
+            p[2] * 1e-3,
+            p[3].to_radians(),
+            p[4].to_radians(),
+            p[5].to_radians(),
+        ]
     }
 
     /// Checks sizes and ranges (speed in [0, 100], finite poses).
@@ -49,7 +56,10 @@ impl Trajectory {
         }
         for (i, s) in self.segments.iter().enumerate() {
             if !(0.0..=100.0).contains(&s.speed) {
-                return Err(Error::invalid(format!("segment {i}: speed {} outside [0, 100]", s.speed)));
+                return Err(Error::invalid(format!(
+                    "segment {i}: speed {} outside [0, 100]",
+                    s.speed
+                )));
             }
         }
         Ok(())
@@ -59,9 +69,17 @@ impl Trajectory {
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         for (i, p) in self.poses_mm_deg.iter().enumerate() {
-            s.push_str(&format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], p[3], p[4], p[5]));
+            s.push_str(&format!(
+                "{} {} {} {} {} {}\n",
+                p[0], p[1], p[2], p[3], p[4], p[5]
+            ));
             if let Some(seg) = self.segments.get(i) {
-                s.push_str(&format!("{} {} {}\n", u8::from(seg.laser_on), seg.steps, seg.speed));
+                s.push_str(&format!(
+                    "{} {} {}\n",
+                    u8::from(seg.laser_on),
+                    seg.steps,
+                    seg.speed
+                ));
             }
         }
         s
@@ -81,7 +99,10 @@ pub fn read_path_str(text: &str, file: &str) -> Result<Trajectory> {
                 return Err(Error::parse(
                     file,
                     ln,
-                    format!("expected a pose 'x y z alpha beta gamma' (6 numbers), found {} fields", toks.len()),
+                    format!(
+                        "expected a pose 'x y z alpha beta gamma' (6 numbers), found {} fields",
+                        toks.len()
+                    ),
                 ));
             }
             let mut p = [0.0; 6];
@@ -94,30 +115,62 @@ pub fn read_path_str(text: &str, file: &str) -> Result<Trajectory> {
                 return Err(Error::parse(
                     file,
                     ln,
-                    format!("expected segment parameters 'e k s' (3 fields), found {} fields", toks.len()),
+                    format!(
+                        "expected segment parameters 'e k s' (3 fields), found {} fields",
+                        toks.len()
+                    ),
                 ));
             }
             let laser_on = match toks[0].to_ascii_lowercase().as_str() {
                 "1" | "true" | "on" => true,
                 "0" | "false" | "off" => false,
-                o => return Err(Error::parse(file, ln, format!("laser flag e: '{o}' is not 0/1 (or true/false)"))),
+                o => {
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("laser flag e: '{o}' is not 0/1 (or true/false)"),
+                    ))
+                }
             };
             let steps: u32 = toks[1].parse().map_err(|_| {
-                Error::parse(file, ln, format!("acquisitions k: '{}' is not a non-negative integer", toks[1]))
+                Error::parse(
+                    file,
+                    ln,
+                    format!(
+                        "acquisitions k: '{}' is not a non-negative integer",
+                        toks[1]
+                    ),
+                )
             })?;
             let speed = parse_finite(toks[2], file, ln, "speed s")?;
             if !(0.0..=100.0).contains(&speed) {
-                return Err(Error::parse(file, ln, format!("speed s = {speed} is outside [0, 100]")));
+                return Err(Error::parse(
+                    file,
+                    ln,
+                    format!("speed s = {speed} is outside [0, 100]"),
+                ));
             }
-            t.segments.push(PathSegment { laser_on, steps, speed });
+            t.segments.push(PathSegment {
+                laser_on,
+                steps,
+                speed,
+            });
         }
         expect_pose = !expect_pose;
     }
     if t.poses_mm_deg.is_empty() {
-        return Err(Error::parse(file, last_line.max(1), "no pose in the file (empty trajectory)"));
+        return Err(Error::parse(
+            file,
+            last_line.max(1),
+            "no pose in the file (empty trajectory)",
+        ));
     }
     if expect_pose {
-        return Err(Error::parse(file, last_line, "file ends after segment parameters: the final pose is missing"));
+        return Err(Error::parse(
+            file,
+            last_line,
+            "file ends after segment parameters: the final pose is missing",
+        ));
     }
     Ok(t)
 }

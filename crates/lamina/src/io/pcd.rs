@@ -44,7 +44,11 @@ struct Field {
 fn value(b: &[u8], ty: u8, size: usize) -> f64 {
     macro_rules! le {
         ($t:ty) => {
-            <$t>::from_le_bytes(b[..std::mem::size_of::<$t>()].try_into().expect("size checked")) as f64
+            <$t>::from_le_bytes(
+                b[..std::mem::size_of::<$t>()]
+                    .try_into()
+                    .expect("size checked"),
+            ) as f64
         };
     }
     match (ty, size) {
@@ -75,11 +79,19 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     let encoding;
     loop {
         if pos >= data.len() {
-            return Err(Error::parse(file, ln.max(1), "header ends without a DATA line (not a PCD file or truncated)"));
+            return Err(Error::parse(
+                file,
+                ln.max(1),
+                "header ends without a DATA line (not a PCD file or truncated)",
+            ));
         }
-        let end = data[pos..].iter().position(|&b| b == b'\n').map_or(data.len(), |e| pos + e);
+        let end = data[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(data.len(), |e| pos + e);
         ln += 1;
-        let line = std::str::from_utf8(&data[pos..end]).map_err(|_| Error::parse(file, ln, "header line is not text"))?;
+        let line = std::str::from_utf8(&data[pos..end])
+            .map_err(|_| Error::parse(file, ln, "header line is not text"))?;
         pos = (end + 1).min(data.len());
         let line = line.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -89,7 +101,11 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         let rest = &t[1..];
         let uints = |what: &str| -> Result<Vec<usize>> {
             rest.iter()
-                .map(|s| s.parse::<usize>().map_err(|_| Error::parse(file, ln, format!("{what}: '{s}' is not a whole number"))))
+                .map(|s| {
+                    s.parse::<usize>().map_err(|_| {
+                        Error::parse(file, ln, format!("{what}: '{s}' is not a whole number"))
+                    })
+                })
                 .collect()
         };
         match t[0] {
@@ -101,7 +117,11 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     .iter()
                     .map(|s| match *s {
                         "F" | "I" | "U" => Ok(s.as_bytes()[0]),
-                        o => Err(Error::parse(file, ln, format!("TYPE '{o}' is not F, I or U"))),
+                        o => Err(Error::parse(
+                            file,
+                            ln,
+                            format!("TYPE '{o}' is not F, I or U"),
+                        )),
                     })
                     .collect::<Result<_>>()?
             }
@@ -111,10 +131,16 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             "POINTS" => points = uints("POINTS")?.first().copied(),
             "VIEWPOINT" => {
                 if rest.len() != 7 {
-                    return Err(Error::parse(file, ln, "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz)"));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz)",
+                    ));
                 }
                 for (v, s) in viewpoint.iter_mut().zip(rest) {
-                    *v = s.parse().map_err(|_| Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number")))?;
+                    *v = s.parse().map_err(|_| {
+                        Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number"))
+                    })?;
                 }
             }
             "DATA" => {
@@ -122,7 +148,13 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     Some("ascii") => PcdEncoding::Ascii,
                     Some("binary") => PcdEncoding::Binary,
                     Some("binary_compressed") => PcdEncoding::BinaryCompressed,
-                    o => return Err(Error::parse(file, ln, format!("unknown DATA encoding {o:?}"))),
+                    o => {
+                        return Err(Error::parse(
+                            file,
+                            ln,
+                            format!("unknown DATA encoding {o:?}"),
+                        ))
+                    }
                 };
                 break;
             }
@@ -140,24 +172,45 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         return Err(Error::parse(
             file,
             ln,
-            format!("FIELDS has {nf} entries but SIZE {}, TYPE {}, COUNT {}", sizes.len(), types.len(), counts.len()),
+            format!(
+                "FIELDS has {nf} entries but SIZE {}, TYPE {}, COUNT {}",
+                sizes.len(),
+                types.len(),
+                counts.len()
+            ),
         ));
     }
     let mut layout = Vec::with_capacity(nf);
     let mut off = 0usize;
     for i in 0..nf {
-        let ok = matches!((types[i], sizes[i]), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8));
+        let ok = matches!(
+            (types[i], sizes[i]),
+            (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8)
+        );
         if !ok || counts[i] == 0 || counts[i] > 1 << 20 {
-            return Err(Error::parse(file, ln, format!("field '{}' has an unsupported TYPE/SIZE/COUNT", fields[i])));
+            return Err(Error::parse(
+                file,
+                ln,
+                format!("field '{}' has an unsupported TYPE/SIZE/COUNT", fields[i]),
+            ));
         }
-        layout.push(Field { ty: types[i], size: sizes[i], count: counts[i], offset: off });
+        layout.push(Field {
+            ty: types[i],
+            size: sizes[i],
+            count: counts[i],
+            offset: off,
+        });
         off += sizes[i] * counts[i];
     }
     let step = off;
     let width = width.ok_or_else(|| Error::parse(file, ln, "no WIDTH in the header"))?;
     let n = points.unwrap_or(width.saturating_mul(height));
     if width.checked_mul(height) != Some(n) {
-        return Err(Error::parse(file, ln, format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {height}")));
+        return Err(Error::parse(
+            file,
+            ln,
+            format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {height}"),
+        ));
     }
     let col = |name: &str| fields.iter().position(|f| f == name);
     let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
@@ -175,32 +228,54 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     // per point, the first value of every field
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let mut get_rows = |rec: &dyn Fn(usize, usize) -> f64| {
-        rows = (0..n).map(|p| (0..nf).map(|f| rec(p, f)).collect()).collect();
+        rows = (0..n)
+            .map(|p| (0..nf).map(|f| rec(p, f)).collect())
+            .collect();
     };
     match encoding {
         PcdEncoding::Ascii => {
-            let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
+            let text = std::str::from_utf8(body)
+                .map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
             let per: usize = counts.iter().sum();
             if text.len() / 2 + 1 < n {
-                return Err(Error::parse(file, ln, format!("header declares {n} points, the body is too short for them")));
+                return Err(Error::parse(
+                    file,
+                    ln,
+                    format!("header declares {n} points, the body is too short for them"),
+                ));
             }
             let mut out = Vec::with_capacity(n);
-            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+            let mut lines = text
+                .lines()
+                .enumerate()
+                .filter(|(_, l)| !l.trim().is_empty());
             for p in 0..n {
                 let Some((i, l)) = lines.next() else {
-                    return Err(Error::parse(file, ln + 1, format!("file ends after {p} of {n} points (truncated)")));
+                    return Err(Error::parse(
+                        file,
+                        ln + 1,
+                        format!("file ends after {p} of {n} points (truncated)"),
+                    ));
                 };
                 let lno = ln + 1 + i;
                 let toks: Vec<&str> = l.split_whitespace().collect();
                 if toks.len() != per {
-                    return Err(Error::parse(file, lno, format!("point has {} values, the header declares {per}", toks.len())));
+                    return Err(Error::parse(
+                        file,
+                        lno,
+                        format!("point has {} values, the header declares {per}", toks.len()),
+                    ));
                 }
                 let mut row = Vec::with_capacity(nf);
                 let mut k = 0;
                 for f in &layout {
-                    let v = toks[k]
-                        .parse::<f64>()
-                        .map_err(|_| Error::parse(file, lno, format!("'{}' is not a number", toks[k])))?;
+                    let bad = || Error::parse(file, lno, format!("'{}' is not a number", toks[k]));
+                    // a 4-byte float field holds the f32 nearest to the text, as PCL reads it
+                    let v = if f.ty == b'F' && f.size == 4 {
+                        toks[k].parse::<f32>().map_err(|_| bad())? as f64
+                    } else {
+                        toks[k].parse::<f64>().map_err(|_| bad())?
+                    };
                     row.push(v);
                     k += f.count;
                 }
@@ -221,19 +296,33 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             });
         }
         PcdEncoding::BinaryCompressed => {
-            let bad = |o: usize, m: String| Error::ParseBinary { file: file.into(), offset: (pos + o) as u64, msg: m };
+            let bad = |o: usize, m: String| Error::ParseBinary {
+                file: file.into(),
+                offset: (pos + o) as u64,
+                msg: m,
+            };
             if body.len() < 8 {
-                return Err(bad(0, "compressed body shorter than its 8-byte size header".into()));
+                return Err(bad(
+                    0,
+                    "compressed body shorter than its 8-byte size header".into(),
+                ));
             }
             let csize = u32::from_le_bytes(body[0..4].try_into().expect("4 bytes")) as usize;
             let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
             if n.checked_mul(step) != Some(usize_) {
-                return Err(bad(4, format!("uncompressed size {usize_} differs from {n} points × {step} bytes")));
+                return Err(bad(
+                    4,
+                    format!("uncompressed size {usize_} differs from {n} points × {step} bytes"),
+                ));
             }
             if 8 + csize > body.len() {
-                return Err(bad(0, format!("compressed size {csize} runs past the end of the file (truncated)")));
+                return Err(bad(
+                    0,
+                    format!("compressed size {csize} runs past the end of the file (truncated)"),
+                ));
             }
-            let raw = lzf_decompress(&body[8..8 + csize], usize_).map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
+            let raw = lzf_decompress(&body[8..8 + csize], usize_)
+                .map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
             // field-major: field f occupies n × size·count bytes starting at n × offset
             get_rows(&|p, f| {
                 let fl = layout[f];
@@ -242,7 +331,9 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             });
         }
     }
-    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
+    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> {
+        rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect()
+    };
     let cloud = Cloud {
         points: pick3([ix, iy, iz]),
         normals: inormal.map(pick3),
@@ -250,7 +341,16 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         scan: iscan.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
         ray: iray.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
     };
-    Ok((cloud, PcdHeader { fields, width, height, viewpoint, encoding }))
+    Ok((
+        cloud,
+        PcdHeader {
+            fields,
+            width,
+            height,
+            viewpoint,
+            encoding,
+        },
+    ))
 }
 
 pub fn read_pcd(path: &Path) -> Result<(Cloud, PcdHeader)> {
@@ -263,7 +363,9 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
     cloud.validate()?;
     let n = cloud.len();
     let mut names = vec!["x", "y", "z"];
-    let mut cols: Vec<Vec<f64>> = (0..3).map(|k| cloud.points.iter().map(|p| p[k]).collect()).collect();
+    let mut cols: Vec<Vec<f64>> = (0..3)
+        .map(|k| cloud.points.iter().map(|p| p[k]).collect())
+        .collect();
     if let Some(v) = &cloud.normals {
         names.extend(["normal_x", "normal_y", "normal_z"]);
         cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
@@ -282,8 +384,12 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
         names.push("ray");
         ints.push(v);
     }
-    let sizes: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "8" } else { "4" }).collect();
-    let types: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "F" } else { "U" }).collect();
+    let sizes: Vec<&str> = (0..names.len())
+        .map(|i| if i < nfloat { "8" } else { "4" })
+        .collect();
+    let types: Vec<&str> = (0..names.len())
+        .map(|i| if i < nfloat { "F" } else { "U" })
+        .collect();
     let data = match enc {
         PcdEncoding::Ascii => "ascii",
         PcdEncoding::Binary => "binary",

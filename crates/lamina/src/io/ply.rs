@@ -103,7 +103,8 @@ impl Cursor<'_> {
         self.pos += n;
         macro_rules! num {
             ($ty:ty) => {{
-                let a: [u8; std::mem::size_of::<$ty>()] = b.try_into().expect("slice length checked");
+                let a: [u8; std::mem::size_of::<$ty>()] =
+                    b.try_into().expect("slice length checked");
                 if self.big {
                     <$ty>::from_be_bytes(a) as f64
                 } else {
@@ -135,16 +136,22 @@ impl AsciiTokens<'_> {
     fn next(&mut self) -> Result<f64> {
         loop {
             if let Some(t) = self.current.next() {
-                return t
-                    .parse::<f64>()
-                    .map_err(|_| Error::parse(self.file, self.line, format!("'{t}' is not a number")));
+                return t.parse::<f64>().map_err(|_| {
+                    Error::parse(self.file, self.line, format!("'{t}' is not a number"))
+                });
             }
             match self.lines.next() {
                 Some((i, l)) => {
                     self.line = i + 1;
                     self.current = l.split_whitespace();
                 }
-                None => return Err(Error::parse(self.file, self.line, "file ends before the declared element counts (truncated)")),
+                None => {
+                    return Err(Error::parse(
+                        self.file,
+                        self.line,
+                        "file ends before the declared element counts (truncated)",
+                    ))
+                }
             }
         }
     }
@@ -153,12 +160,25 @@ impl AsciiTokens<'_> {
 /// Parses PLY bytes; `file` names it in messages.
 pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     // header
-    let end = find_header_end(data).ok_or_else(|| Error::parse(file, 1, "no 'end_header' line: not a PLY file or truncated header"))?;
-    let header = std::str::from_utf8(&data[..end.0]).map_err(|_| Error::parse(file, 1, "PLY header is not text"))?;
+    let end = find_header_end(data).ok_or_else(|| {
+        Error::parse(
+            file,
+            1,
+            "no 'end_header' line: not a PLY file or truncated header",
+        )
+    })?;
+    let header = std::str::from_utf8(&data[..end.0])
+        .map_err(|_| Error::parse(file, 1, "PLY header is not text"))?;
     let mut lines = header.lines().enumerate();
     match lines.next() {
         Some((_, l)) if l.trim() == "ply" => {}
-        _ => return Err(Error::parse(file, 1, "first line is not 'ply': not a PLY file")),
+        _ => {
+            return Err(Error::parse(
+                file,
+                1,
+                "first line is not 'ply': not a PLY file",
+            ))
+        }
     }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
@@ -179,34 +199,64 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
             }
             Some("element") => {
                 if t.len() != 3 {
-                    return Err(Error::parse(file, ln, "element line must be 'element NAME COUNT'"));
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        "element line must be 'element NAME COUNT'",
+                    ));
                 }
-                let count: usize =
-                    t[2].parse().map_err(|_| Error::parse(file, ln, format!("element count '{}' is not a whole number", t[2])))?;
-                elements.push(Element { name: t[1].to_string(), count, props: vec![] });
+                let count: usize = t[2].parse().map_err(|_| {
+                    Error::parse(
+                        file,
+                        ln,
+                        format!("element count '{}' is not a whole number", t[2]),
+                    )
+                })?;
+                elements.push(Element {
+                    name: t[1].to_string(),
+                    count,
+                    props: vec![],
+                });
             }
             Some("property") => {
-                let el = elements.last_mut().ok_or_else(|| Error::parse(file, ln, "property before any element"))?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| Error::parse(file, ln, "property before any element"))?;
                 if t.get(1) == Some(&"list") {
                     if t.len() != 5 {
-                        return Err(Error::parse(file, ln, "list property must be 'property list COUNT_TYPE ITEM_TYPE NAME'"));
+                        return Err(Error::parse(
+                            file,
+                            ln,
+                            "list property must be 'property list COUNT_TYPE ITEM_TYPE NAME'",
+                        ));
                     }
                     let (Some(c), Some(it)) = (Scalar::parse(t[2]), Scalar::parse(t[3])) else {
-                        return Err(Error::parse(file, ln, format!("unknown list types '{} {}'", t[2], t[3])));
+                        return Err(Error::parse(
+                            file,
+                            ln,
+                            format!("unknown list types '{} {}'", t[2], t[3]),
+                        ));
                     };
                     el.props.push(Prop::List(t[4].to_string(), c, it));
                 } else {
                     if t.len() != 3 {
-                        return Err(Error::parse(file, ln, "property must be 'property TYPE NAME'"));
+                        return Err(Error::parse(
+                            file,
+                            ln,
+                            "property must be 'property TYPE NAME'",
+                        ));
                     }
-                    let ty = Scalar::parse(t[1]).ok_or_else(|| Error::parse(file, ln, format!("unknown property type '{}'", t[1])))?;
+                    let ty = Scalar::parse(t[1]).ok_or_else(|| {
+                        Error::parse(file, ln, format!("unknown property type '{}'", t[1]))
+                    })?;
                     el.props.push(Prop::Scalar(t[2].to_string(), ty));
                 }
             }
             Some(o) => return Err(Error::parse(file, ln, format!("unknown header line '{o}'"))),
         }
     }
-    let encoding = encoding.ok_or_else(|| Error::parse(file, header_lines, "header has no 'format' line"))?;
+    let encoding =
+        encoding.ok_or_else(|| Error::parse(file, header_lines, "header has no 'format' line"))?;
     let vertex = elements
         .iter()
         .position(|e| e.name == "vertex")
@@ -220,7 +270,11 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
         .collect();
     let col = |n: &str| vprops.iter().position(|p| p == n);
     let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
-        return Err(Error::parse(file, header_lines, "vertex element lacks x, y and z properties"));
+        return Err(Error::parse(
+            file,
+            header_lines,
+            "vertex element lacks x, y and z properties",
+        ));
     };
     let normal = match (col("nx"), col("ny"), col("nz")) {
         (Some(a), Some(b), Some(c)) => Some([a, b, c]),
@@ -264,13 +318,26 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     let mut vps = vp.map(|_| Vec::with_capacity(nv));
     let mut scans = iscan.map(|_| Vec::with_capacity(nv));
     let mut rays = iray.map(|_| Vec::with_capacity(nv));
-    let mut bin = Cursor { data: body, pos: 0, big: encoding == PlyEncoding::BinaryBigEndian, file };
+    let mut bin = Cursor {
+        data: body,
+        pos: 0,
+        big: encoding == PlyEncoding::BinaryBigEndian,
+        file,
+    };
     let body_text = if encoding == PlyEncoding::Ascii {
-        Some(std::str::from_utf8(body).map_err(|_| Error::parse(file, header_lines + 1, "ascii PLY body is not text"))?)
+        Some(
+            std::str::from_utf8(body)
+                .map_err(|_| Error::parse(file, header_lines + 1, "ascii PLY body is not text"))?,
+        )
     } else {
         None
     };
-    let mut asc = body_text.map(|t| AsciiTokens { lines: t.lines().enumerate(), current: "".split_whitespace(), line: header_lines, file });
+    let mut asc = body_text.map(|t| AsciiTokens {
+        lines: t.lines().enumerate(),
+        current: "".split_whitespace(),
+        line: header_lines,
+        file,
+    });
     let mut vals = vec![0.0f64; 0];
     for (ei, el) in elements.iter().enumerate() {
         for _ in 0..el.count {
@@ -288,14 +355,23 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
                     Prop::List(name, c, it) => {
                         let n = next(*c)?;
                         if !(n >= 0.0 && n.fract() == 0.0 && n <= 1e6) {
-                            return Err(Error::parse(file, header_lines, format!("list length {n} in element '{}' is invalid", el.name)));
+                            return Err(Error::parse(
+                                file,
+                                header_lines,
+                                format!("list length {n} in element '{}' is invalid", el.name),
+                            ));
                         }
-                        let keep = el.name == "face" && (name == "vertex_indices" || name == "vertex_index");
+                        let keep = el.name == "face"
+                            && (name == "vertex_indices" || name == "vertex_index");
                         for _ in 0..n as usize {
                             let v = next(*it)?;
                             if keep {
                                 if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
-                                    return Err(Error::parse(file, header_lines, format!("face index {v} is invalid")));
+                                    return Err(Error::parse(
+                                        file,
+                                        header_lines,
+                                        format!("face index {v} is invalid"),
+                                    ));
                                 }
                                 face.push(v as u32);
                             }
@@ -330,11 +406,29 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     out.cloud.viewpoints = vps;
     out.cloud.scan = scans;
     out.cloud.ray = rays;
-    if let Some(i) = out.cloud.points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-        return Err(Error::parse(file, header_lines, format!("vertex {i} has a non-finite coordinate")));
+    if let Some(i) = out
+        .cloud
+        .points
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(Error::parse(
+            file,
+            header_lines,
+            format!("vertex {i} has a non-finite coordinate"),
+        ));
     }
-    if let Some((i, t)) = out.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= nv)) {
-        return Err(Error::parse(file, header_lines, format!("face {i} {t:?} refers to a vertex beyond the {nv} vertices")));
+    if let Some((i, t)) = out
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|&v| v as usize >= nv))
+    {
+        return Err(Error::parse(
+            file,
+            header_lines,
+            format!("face {i} {t:?} refers to a vertex beyond the {nv} vertices"),
+        ));
     }
     Ok(out)
 }
@@ -404,14 +498,24 @@ pub fn write_ply_cloud(path: &Path, cloud: &Cloud, enc: PlyEncoding) -> Result<(
             if let Some(v) = &cloud.viewpoints {
                 f.extend_from_slice(&v[i]);
             }
-            let ints: Vec<u32> = [cloud.scan.as_ref(), cloud.ray.as_ref()].iter().flatten().map(|v| v[i]).collect();
+            let ints: Vec<u32> = [cloud.scan.as_ref(), cloud.ray.as_ref()]
+                .iter()
+                .flatten()
+                .map(|v| v[i])
+                .collect();
             write_record(w, enc, &f, &ints, &mut line)?;
         }
         Ok(())
     })
 }
 
-fn write_record(w: &mut impl Write, enc: PlyEncoding, f: &[f64], ints: &[u32], line: &mut String) -> std::io::Result<()> {
+fn write_record(
+    w: &mut impl Write,
+    enc: PlyEncoding,
+    f: &[f64],
+    ints: &[u32],
+    line: &mut String,
+) -> std::io::Result<()> {
     match enc {
         PlyEncoding::Ascii => {
             line.clear();

@@ -14,7 +14,10 @@ pub struct TriMesh {
 
 impl TriMesh {
     pub fn new(vertices: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<Self> {
-        let m = TriMesh { vertices, triangles };
+        let m = TriMesh {
+            vertices,
+            triangles,
+        };
         m.validate()?;
         Ok(m)
     }
@@ -22,11 +25,24 @@ impl TriMesh {
     /// Checks indices are in range and coordinates finite.
     pub fn validate(&self) -> Result<()> {
         let n = self.vertices.len();
-        if let Some((i, t)) = self.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= n)) {
-            return Err(Error::invalid(format!("triangle {i} {t:?} refers to a vertex beyond the {n} vertices")));
+        if let Some((i, t)) = self
+            .triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
+        {
+            return Err(Error::invalid(format!(
+                "triangle {i} {t:?} refers to a vertex beyond the {n} vertices"
+            )));
         }
-        if let Some(i) = self.vertices.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
-            return Err(Error::invalid(format!("vertex {i} has a non-finite coordinate")));
+        if let Some(i) = self
+            .vertices
+            .iter()
+            .position(|v| v.iter().any(|c| !c.is_finite()))
+        {
+            return Err(Error::invalid(format!(
+                "vertex {i} has a non-finite coordinate"
+            )));
         }
         Ok(())
     }
@@ -35,7 +51,12 @@ impl TriMesh {
     pub fn append(&mut self, other: &TriMesh) {
         let off = self.vertices.len() as u32;
         self.vertices.extend_from_slice(&other.vertices);
-        self.triangles.extend(other.triangles.iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
+        );
     }
 
     /// Axis-aligned bounds `(min, max)`; `None` for a mesh without vertices.
@@ -62,18 +83,28 @@ impl TriMesh {
                 [q.x, q.y, q.z]
             })
             .collect();
-        TriMesh { vertices, triangles: self.triangles.clone() }
+        TriMesh {
+            vertices,
+            triangles: self.triangles.clone(),
+        }
     }
 
     /// The mesh scaled about the origin.
     pub fn scaled(&self, s: f64) -> TriMesh {
-        TriMesh { vertices: self.vertices.iter().map(|v| v.map(|c| c * s)).collect(), triangles: self.triangles.clone() }
+        TriMesh {
+            vertices: self.vertices.iter().map(|v| v.map(|c| c * s)).collect(),
+            triangles: self.triangles.clone(),
+        }
     }
 
     /// The mesh moved by a translation.
     pub fn translated(&self, t: [f64; 3]) -> TriMesh {
         TriMesh {
-            vertices: self.vertices.iter().map(|v| [v[0] + t[0], v[1] + t[1], v[2] + t[2]]).collect(),
+            vertices: self
+                .vertices
+                .iter()
+                .map(|v| [v[0] + t[0], v[1] + t[1], v[2] + t[2]])
+                .collect(),
             triangles: self.triangles.clone(),
         }
     }

@@ -19,7 +19,10 @@ pub struct Cloud {
 
 impl Cloud {
     pub fn from_points(points: Vec<[f64; 3]>) -> Self {
-        Cloud { points, ..Default::default() }
+        Cloud {
+            points,
+            ..Default::default()
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -34,7 +37,9 @@ impl Cloud {
     pub fn validate(&self) -> Result<()> {
         let n = self.points.len();
         let check = |name: &str, len: Option<usize>| match len {
-            Some(l) if l != n => Err(Error::invalid(format!("cloud has {n} points but {l} {name}"))),
+            Some(l) if l != n => Err(Error::invalid(format!(
+                "cloud has {n} points but {l} {name}"
+            ))),
             _ => Ok(()),
         };
         check("normals", self.normals.as_ref().map(Vec::len))?;

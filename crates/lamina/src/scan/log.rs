@@ -22,7 +22,10 @@ pub struct ScanLog {
 
 impl ScanLog {
     pub fn new(rays: usize) -> Self {
-        ScanLog { rays, ..Default::default() }
+        ScanLog {
+            rays,
+            ..Default::default()
+        }
     }
 
     /// Number of scans S.
@@ -75,7 +78,11 @@ impl ScanLog {
                 self.rays
             )));
         }
-        if let Some(i) = self.poses.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = self
+            .poses
+            .iter()
+            .position(|p| p.iter().any(|v| !v.is_finite()))
+        {
             return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
         }
         Ok(())

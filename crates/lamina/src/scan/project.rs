@@ -26,14 +26,25 @@ pub fn scan_to_base(
     rays: &mut Vec<u32>,
 ) {
     let m = base_from_laser;
-    let (r00, r01, r10, r11, r20, r21) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)], m[(2, 0)], m[(2, 1)]);
+    let (r00, r01, r10, r11, r20, r21) = (
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(2, 0)],
+        m[(2, 1)],
+    );
     let (tx, ty, tz) = (m[(0, 3)], m[(1, 3)], m[(2, 3)]);
     for (k, (&rho, &(s, c))) in ranges.iter().zip(table).enumerate() {
         if !scanner.is_valid(rho) {
             continue;
         }
         let (x, y) = (rho * s, rho * c);
-        points.push([r00 * x + r01 * y + tx, r10 * x + r11 * y + ty, r20 * x + r21 * y + tz]);
+        points.push([
+            r00 * x + r01 * y + tx,
+            r10 * x + r11 * y + ty,
+            r20 * x + r21 * y + tz,
+        ]);
         rays.push(k as u32);
     }
 }
@@ -80,7 +91,12 @@ pub fn transform_log(
     }
     let table = scanner.sin_cos_table();
     if rays == 0 || poses.is_empty() {
-        return Ok(Cloud { viewpoints: Some(vec![]), scan: Some(vec![]), ray: Some(vec![]), ..Default::default() });
+        return Ok(Cloud {
+            viewpoints: Some(vec![]),
+            scan: Some(vec![]),
+            ray: Some(vec![]),
+            ..Default::default()
+        });
     }
     // Chunks of scans transformed in parallel, concatenated in order.
     const CHUNK: usize = 256;
@@ -96,7 +112,14 @@ pub fn transform_log(
                 let s = ci * CHUNK + j;
                 let m = base_from_laser(pose, hand_eye).to_homogeneous();
                 let before = pts.len();
-                scan_to_base(&ranges[s * rays..(s + 1) * rays], scanner, &table, &m, &mut pts, &mut ray);
+                scan_to_base(
+                    &ranges[s * rays..(s + 1) * rays],
+                    scanner,
+                    &table,
+                    &m,
+                    &mut pts,
+                    &mut ray,
+                );
                 let added = pts.len() - before;
                 let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
                 scan.extend(std::iter::repeat_n(s as u32, added));

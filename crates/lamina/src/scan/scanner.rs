@@ -39,15 +39,27 @@ impl Scanner {
     /// Checks the parameters (finite, step > 0, end ≥ start, 0 ≤ min < max, rate > 0,
     /// at most 100 000 rays).
     pub fn validate(&self) -> Result<()> {
-        let all = [self.start_angle, self.end_angle, self.step, self.range_min, self.range_max, self.rate_hz];
+        let all = [
+            self.start_angle,
+            self.end_angle,
+            self.step,
+            self.range_min,
+            self.range_max,
+            self.rate_hz,
+        ];
         if all.iter().any(|v| !v.is_finite()) {
             return Err(Error::invalid("scanner parameters must be finite"));
         }
         if self.step <= 0.0 {
-            return Err(Error::invalid(format!("scanner angular step must be > 0, got {}", self.step)));
+            return Err(Error::invalid(format!(
+                "scanner angular step must be > 0, got {}",
+                self.step
+            )));
         }
         if self.end_angle < self.start_angle {
-            return Err(Error::invalid("scanner end angle is before its start angle"));
+            return Err(Error::invalid(
+                "scanner end angle is before its start angle",
+            ));
         }
         if !(self.range_min >= 0.0 && self.range_max > self.range_min) {
             return Err(Error::invalid(format!(
@@ -59,7 +71,10 @@ impl Scanner {
             return Err(Error::invalid("scanner rate must be > 0 Hz"));
         }
         if self.rays() > 100_000 {
-            return Err(Error::invalid(format!("scanner would have {} rays (more than 100000)", self.rays())));
+            return Err(Error::invalid(format!(
+                "scanner would have {} rays (more than 100000)",
+                self.rays()
+            )));
         }
         Ok(())
     }

@@ -54,7 +54,10 @@ struct Aabb {
 }
 
 impl Aabb {
-    const EMPTY: Aabb = Aabb { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+    const EMPTY: Aabb = Aabb {
+        lo: [f64::INFINITY; 3],
+        hi: [f64::NEG_INFINITY; 3],
+    };
     fn grow(&mut self, p: &[f64; 3]) {
         for k in 0..3 {
             self.lo[k] = self.lo[k].min(p[k]);
@@ -68,7 +71,11 @@ impl Aabb {
         }
     }
     fn area(&self) -> f64 {
-        let d = [self.hi[0] - self.lo[0], self.hi[1] - self.lo[1], self.hi[2] - self.lo[2]];
+        let d = [
+            self.hi[0] - self.lo[0],
+            self.hi[1] - self.lo[1],
+            self.hi[2] - self.lo[2],
+        ];
         if d[0] < 0.0 {
             return 0.0;
         }
@@ -80,7 +87,11 @@ fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -98,12 +109,21 @@ impl Bvh {
             for &i in t {
                 b.grow(&mesh.vertices[i as usize]);
             }
-            centroids.push([(b.lo[0] + b.hi[0]) * 0.5, (b.lo[1] + b.hi[1]) * 0.5, (b.lo[2] + b.hi[2]) * 0.5]);
+            centroids.push([
+                (b.lo[0] + b.hi[0]) * 0.5,
+                (b.lo[1] + b.hi[1]) * 0.5,
+                (b.lo[2] + b.hi[2]) * 0.5,
+            ]);
             boxes.push(b);
         }
         let mut ids: Vec<u32> = (0..n as u32).collect();
         let mut nodes = Vec::with_capacity(2 * n.max(1));
-        nodes.push(Node { lo: [0.0; 3], first: 0, hi: [0.0; 3], count: 0 });
+        nodes.push(Node {
+            lo: [0.0; 3],
+            first: 0,
+            hi: [0.0; 3],
+            count: 0,
+        });
         if n > 0 {
             Self::split(&mut nodes, 0, &mut ids, 0, &boxes, &centroids, 0);
         }
@@ -112,14 +132,26 @@ impl Bvh {
             .map(|&i| {
                 let t = mesh.triangles[i as usize];
                 let [a, b, c] = t.map(|k| mesh.vertices[k as usize]);
-                Tri { v0: a, e1: sub(&b, &a), e2: sub(&c, &a) }
+                Tri {
+                    v0: a,
+                    e1: sub(&b, &a),
+                    e2: sub(&c, &a),
+                }
             })
             .collect();
         Bvh { nodes, tris, ids }
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn split(nodes: &mut Vec<Node>, ni: usize, ids: &mut [u32], first: usize, boxes: &[Aabb], cen: &[[f64; 3]], depth: usize) {
+    fn split(
+        nodes: &mut Vec<Node>,
+        ni: usize,
+        ids: &mut [u32],
+        first: usize,
+        boxes: &[Aabb],
+        cen: &[[f64; 3]],
+        depth: usize,
+    ) {
         let mut bb = Aabb::EMPTY;
         let mut cb = Aabb::EMPTY;
         for &i in ids.iter() {
@@ -129,7 +161,12 @@ impl Bvh {
         let lo = [0, 1, 2].map(|k| (bb.lo[k] as f32).next_down_() - PAD);
         let hi = [0, 1, 2].map(|k| (bb.hi[k] as f32).next_up_() + PAD);
         let make_leaf = |nodes: &mut Vec<Node>| {
-            nodes[ni] = Node { lo, first: first as u32, hi, count: ids.len() as u32 };
+            nodes[ni] = Node {
+                lo,
+                first: first as u32,
+                hi,
+                count: ids.len() as u32,
+            };
         };
         if ids.len() <= LEAF || depth >= MAX_DEPTH {
             return make_leaf(nodes);
@@ -174,7 +211,18 @@ impl Bvh {
         }
         if !best.0.is_finite() {
             // every centroid coincides: split by index
-            return Self::children(nodes, ni, ids, first, ids.len() / 2, lo, hi, boxes, cen, depth);
+            return Self::children(
+                nodes,
+                ni,
+                ids,
+                first,
+                ids.len() / 2,
+                lo,
+                hi,
+                boxes,
+                cen,
+                depth,
+            );
         }
         if best.0 >= bb.area() * ids.len() as f64 && ids.len() <= 2 * LEAF {
             return make_leaf(nodes);
@@ -207,9 +255,24 @@ impl Bvh {
         depth: usize,
     ) {
         let left = nodes.len();
-        nodes.push(Node { lo: [0.0; 3], first: 0, hi: [0.0; 3], count: 0 });
-        nodes.push(Node { lo: [0.0; 3], first: 0, hi: [0.0; 3], count: 0 });
-        nodes[ni] = Node { lo, first: left as u32, hi, count: 0 };
+        nodes.push(Node {
+            lo: [0.0; 3],
+            first: 0,
+            hi: [0.0; 3],
+            count: 0,
+        });
+        nodes.push(Node {
+            lo: [0.0; 3],
+            first: 0,
+            hi: [0.0; 3],
+            count: 0,
+        });
+        nodes[ni] = Node {
+            lo,
+            first: left as u32,
+            hi,
+            count: 0,
+        };
         let (a, b) = ids.split_at_mut(mid);
         Self::split(nodes, left, a, first, boxes, cen, depth + 1);
         Self::split(nodes, left + 1, b, first + mid, boxes, cen, depth + 1);
@@ -231,7 +294,13 @@ impl Bvh {
             return None;
         }
         let o32 = origin.map(|v| v as f32);
-        let inv = dir.map(|d| if d != 0.0 { (1.0 / d) as f32 } else { f32::INFINITY.copysign(d as f32) });
+        let inv = dir.map(|d| {
+            if d != 0.0 {
+                (1.0 / d) as f32
+            } else {
+                f32::INFINITY.copysign(d as f32)
+            }
+        });
         let mut best_t = t_max;
         let mut best_i = u32::MAX;
         let mut stack = [0u32; 2 * MAX_DEPTH + 4];
@@ -289,7 +358,10 @@ impl Bvh {
             // pop, skipping nodes that can no longer hold a nearer hit
             loop {
                 if sp == 0 {
-                    return (best_i != u32::MAX).then(|| Hit { t: best_t, triangle: self.ids[best_i as usize] });
+                    return (best_i != u32::MAX).then(|| Hit {
+                        t: best_t,
+                        triangle: self.ids[best_i as usize],
+                    });
                 }
                 sp -= 1;
                 let cand = stack[sp] as usize;

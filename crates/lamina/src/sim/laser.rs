@@ -26,16 +26,32 @@ impl LaserSim<'_> {
         let o = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
         let n = self.scanner.rays();
         let mut rng = scan_rng(self.seed, index);
-        let bias = self.noise.map_or(0.0, |nm| uniform_sym(&mut rng, nm.bias_max));
-        let reach = self.scanner.range_max + self.noise.map_or(0.0, |nm| nm.bias_max + 6.0 * nm.sigma_far);
+        let bias = self
+            .noise
+            .map_or(0.0, |nm| uniform_sym(&mut rng, nm.bias_max));
+        let reach = self.scanner.range_max
+            + self
+                .noise
+                .map_or(0.0, |nm| nm.bias_max + 6.0 * nm.sigma_far);
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
             let (jitter, z) = match &self.noise {
-                Some(nm) => (uniform_sym(&mut rng, nm.angular_max), gaussian(&mut rng, 1.0)),
+                Some(nm) => (
+                    uniform_sym(&mut rng, nm.angular_max),
+                    gaussian(&mut rng, 1.0),
+                ),
                 None => (0.0, 0.0),
             };
-            let (s, c) = if jitter == 0.0 { self.scanner.angle(k).sin_cos() } else { (self.scanner.angle(k) + jitter).sin_cos() };
-            let d = [m[(0, 0)] * s + m[(0, 1)] * c, m[(1, 0)] * s + m[(1, 1)] * c, m[(2, 0)] * s + m[(2, 1)] * c];
+            let (s, c) = if jitter == 0.0 {
+                self.scanner.angle(k).sin_cos()
+            } else {
+                (self.scanner.angle(k) + jitter).sin_cos()
+            };
+            let d = [
+                m[(0, 0)] * s + m[(0, 1)] * c,
+                m[(1, 0)] * s + m[(1, 1)] * c,
+                m[(2, 0)] * s + m[(2, 1)] * c,
+            ];
             let reading = match self.bvh.cast(o, d, 0.0, reach) {
                 None => 0.0,
                 Some(hit) => {
@@ -58,7 +74,11 @@ impl LaserSim<'_> {
     /// Scans at every pose, numbered from `first_index` (for the noise streams), in
     /// parallel; S × N ranges, row-major.
     pub fn run(&self, poses: &[[f64; 6]], first_index: u64) -> Vec<f64> {
-        let parts: Vec<Vec<f64>> = poses.par_iter().enumerate().map(|(i, p)| self.scan(first_index + i as u64, p)).collect();
+        let parts: Vec<Vec<f64>> = poses
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| self.scan(first_index + i as u64, p))
+            .collect();
         parts.concat()
     }
 }

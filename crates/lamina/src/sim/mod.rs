@@ -39,17 +39,37 @@ pub struct SimConfig {
 
 impl Default for SimConfig {
     fn default() -> Self {
-        SimConfig { scanner: Scanner::default(), hand_eye: HandEye::default(), noise: Some(NoiseModel::lms400()), seed: 0 }
+        SimConfig {
+            scanner: Scanner::default(),
+            hand_eye: HandEye::default(),
+            noise: Some(NoiseModel::lms400()),
+            seed: 0,
+        }
     }
 }
 
 /// Runs the arm along `traj` in `scene` and returns the log (and the rig's warnings).
-pub fn simulate(scene: &Scene, traj: &Trajectory, cfg: &SimConfig) -> Result<(ScanLog, Vec<String>)> {
+pub fn simulate(
+    scene: &Scene,
+    traj: &Trajectory,
+    cfg: &SimConfig,
+) -> Result<(ScanLog, Vec<String>)> {
     cfg.scanner.validate()?;
     let acq = follow(traj, &cfg.scanner)?;
     let bvh = Bvh::build(&scene.ground_truth());
-    let sim = LaserSim { bvh: &bvh, scanner: cfg.scanner, hand_eye: cfg.hand_eye.clone(), noise: cfg.noise, seed: cfg.seed };
+    let sim = LaserSim {
+        bvh: &bvh,
+        scanner: cfg.scanner,
+        hand_eye: cfg.hand_eye.clone(),
+        noise: cfg.noise,
+        seed: cfg.seed,
+    };
     let ranges = sim.run(&acq.poses, 0);
-    let log = ScanLog { rays: cfg.scanner.rays(), ranges, poses: acq.poses, stamps: acq.stamps };
+    let log = ScanLog {
+        rays: cfg.scanner.rays(),
+        ranges,
+        poses: acq.poses,
+        stamps: acq.stamps,
+    };
     Ok((log, acq.warnings))
 }

@@ -37,11 +37,22 @@ pub struct Acquisitions {
 /// than [`MAX_ACQUISITIONS`] acquisitions.
 pub fn follow(traj: &Trajectory, scanner: &Scanner) -> Result<Acquisitions> {
     traj.validate()?;
-    let total: u64 = traj.segments.iter().filter(|s| s.laser_on).map(|s| s.steps as u64).sum();
+    let total: u64 = traj
+        .segments
+        .iter()
+        .filter(|s| s.laser_on)
+        .map(|s| s.steps as u64)
+        .sum();
     if total > MAX_ACQUISITIONS {
-        return Err(Error::invalid(format!("trajectory asks for {total} acquisitions (more than {MAX_ACQUISITIONS})")));
+        return Err(Error::invalid(format!(
+            "trajectory asks for {total} acquisitions (more than {MAX_ACQUISITIONS})"
+        )));
     }
-    let mut out = Acquisitions { poses: Vec::with_capacity(total as usize), stamps: Vec::with_capacity(total as usize), warnings: vec![] };
+    let mut out = Acquisitions {
+        poses: Vec::with_capacity(total as usize),
+        stamps: Vec::with_capacity(total as usize),
+        warnings: vec![],
+    };
     let mut t0 = 0.0;
     for (i, seg) in traj.segments.iter().enumerate() {
         let (a, b) = (traj.pose_si(i), traj.pose_si(i + 1));
@@ -51,10 +62,16 @@ pub fn follow(traj: &Trajectory, scanner: &Scanner) -> Result<Acquisitions> {
         let angle = pa.rotation.angle_to(&pb.rotation);
         let moves = dist > 1e-12 || angle > 1e-12;
         if seg.speed <= 0.0 && moves {
-            return Err(Error::invalid(format!("segment {} (poses {} → {}): speed 0 on a segment that moves", i + 1, i + 1, i + 2)));
+            return Err(Error::invalid(format!(
+                "segment {} (poses {} → {}): speed 0 on a segment that moves",
+                i + 1,
+                i + 1,
+                i + 2
+            )));
         }
         let dur = if moves {
-            (dist / (seg.speed / 100.0 * MAX_LINEAR_SPEED)).max(angle / (seg.speed / 100.0 * MAX_ANGULAR_SPEED))
+            (dist / (seg.speed / 100.0 * MAX_LINEAR_SPEED))
+                .max(angle / (seg.speed / 100.0 * MAX_ANGULAR_SPEED))
         } else {
             0.0
         };

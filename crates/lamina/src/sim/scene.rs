@@ -33,7 +33,12 @@ pub struct Table {
 
 impl Default for Table {
     fn default() -> Self {
-        Table { height: 0.0, center: [0.0, 0.9], size: [1.2, 0.8], thickness: None }
+        Table {
+            height: 0.0,
+            center: [0.0, 0.9],
+            size: [1.2, 0.8],
+            thickness: None,
+        }
     }
 }
 
@@ -51,7 +56,10 @@ impl Table {
                 ],
                 triangles: vec![[0, 1, 2], [0, 2, 3]],
             },
-            Some(t) => super::shapes::cuboid([cx - hx, cy - hy, self.height - t], [cx + hx, cy + hy, self.height]),
+            Some(t) => super::shapes::cuboid(
+                [cx - hx, cy - hy, self.height - t],
+                [cx + hx, cy + hy, self.height],
+            ),
         }
     }
 }
@@ -86,24 +94,47 @@ impl Scene {
     /// then move so its bounding-box centre is at `position` and its lowest point on the
     /// table top (z = 0 without a table).
     pub fn place(&mut self, name: &str, mesh: &TriMesh, p: &Placement) -> Result<()> {
-        let (lo, hi) = mesh.bounds().ok_or_else(|| Error::invalid(format!("object '{name}': mesh has no vertex")))?;
+        let (lo, hi) = mesh
+            .bounds()
+            .ok_or_else(|| Error::invalid(format!("object '{name}': mesh has no vertex")))?;
         let longest = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
         let s = match (p.fit, p.scale) {
-            (Some(_), Some(_)) => return Err(Error::invalid(format!("object '{name}': give `fit` or `scale`, not both"))),
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid(format!(
+                    "object '{name}': give `fit` or `scale`, not both"
+                )))
+            }
             (Some(f), None) => {
                 if !(f > 0.0 && longest > 0.0) {
-                    return Err(Error::invalid(format!("object '{name}': fit must be > 0 and the mesh not flat to a point")));
+                    return Err(Error::invalid(format!(
+                        "object '{name}': fit must be > 0 and the mesh not flat to a point"
+                    )));
                 }
                 f / longest
             }
             (None, Some(s)) if s > 0.0 && s.is_finite() => s,
-            (None, Some(s)) => return Err(Error::invalid(format!("object '{name}': scale {s} must be > 0"))),
+            (None, Some(s)) => {
+                return Err(Error::invalid(format!(
+                    "object '{name}': scale {s} must be > 0"
+                )))
+            }
             (None, None) => 1.0,
         };
-        let c = Vector3::new((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0);
+        let c = Vector3::new(
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0,
+        );
         let r = zyz_to_matrix(p.rotation_zyz[0], p.rotation_zyz[1], p.rotation_zyz[2]);
-        let mut v: Vec<[f64; 3]> = mesh.vertices.iter().map(|q| (r * ((Vector3::from(*q) - c) * s)).into()).collect();
-        let m = TriMesh { vertices: std::mem::take(&mut v), triangles: mesh.triangles.clone() };
+        let mut v: Vec<[f64; 3]> = mesh
+            .vertices
+            .iter()
+            .map(|q| (r * ((Vector3::from(*q) - c) * s)).into())
+            .collect();
+        let m = TriMesh {
+            vertices: std::mem::take(&mut v),
+            triangles: mesh.triangles.clone(),
+        };
         let (lo2, hi2) = m.bounds().expect("non-empty");
         let z0 = self.table.as_ref().map_or(0.0, |t| t.height);
         let shift = [
@@ -111,7 +142,10 @@ impl Scene {
             p.position[1] - (lo2[1] + hi2[1]) / 2.0,
             z0 - lo2[2],
         ];
-        self.objects.push(SceneObject { name: name.to_string(), mesh: m.translated(shift) });
+        self.objects.push(SceneObject {
+            name: name.to_string(),
+            mesh: m.translated(shift),
+        });
         Ok(())
     }
 
@@ -139,7 +173,10 @@ impl Scene {
     /// A built-in scene: `tabletop` (all five objects on the table) or the name of one
     /// built-in object, alone at the table's centre.
     pub fn builtin(name: &str, detail: f64) -> Result<Scene> {
-        let mut s = Scene { table: Some(Table::default()), objects: vec![] };
+        let mut s = Scene {
+            table: Some(Table::default()),
+            objects: vec![],
+        };
         let c = s.table.as_ref().map_or([0.0, 0.9], |t| t.center);
         let place = |x: f64, y: f64, yaw_deg: f64| Placement {
             fit: None,
@@ -148,7 +185,13 @@ impl Scene {
             rotation_zyz: [yaw_deg.to_radians(), 0.0, 0.0],
         };
         if name == "tabletop" {
-            let layout = [("doll", -0.3, 0.12, 0.0), ("jug", 0.0, 0.15, 30.0), ("horse", 0.3, 0.12, 20.0), ("table", -0.16, -0.15, 10.0), ("t", 0.18, -0.15, -15.0)];
+            let layout = [
+                ("doll", -0.3, 0.12, 0.0),
+                ("jug", 0.0, 0.15, 30.0),
+                ("horse", 0.3, 0.12, 20.0),
+                ("table", -0.16, -0.15, 10.0),
+                ("t", 0.18, -0.15, -15.0),
+            ];
             for (obj, x, y, yaw) in layout {
                 let m = builtin(obj, detail).expect("builtin names are known");
                 s.place(obj, &m, &place(x, y, yaw))?;
@@ -156,7 +199,10 @@ impl Scene {
             return Ok(s);
         }
         let m = builtin(name, detail).ok_or_else(|| {
-            Error::invalid(format!("unknown built-in scene '{name}' (known: tabletop, {})", BUILTIN_OBJECTS.join(", ")))
+            Error::invalid(format!(
+                "unknown built-in scene '{name}' (known: tabletop, {})",
+                BUILTIN_OBJECTS.join(", ")
+            ))
         })?;
         s.place(name, &m, &place(0.0, 0.0, 0.0))?;
         Ok(s)
@@ -164,18 +210,29 @@ impl Scene {
 
     /// Parses a scene TOML text; `file` names it in messages; meshes are read relative to `dir`.
     pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Scene> {
-        let cfg = |msg: String| Error::Config { file: file.to_string(), msg };
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        let cfg = |msg: String| Error::Config {
+            file: file.to_string(),
+            msg,
+        };
+        let v: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| cfg(e.to_string()))?;
         for k in v.keys() {
             if k != "table" && k != "object" {
-                return Err(cfg(format!("unknown key '{k}' (expected [table] and [[object]])")));
+                return Err(cfg(format!(
+                    "unknown key '{k}' (expected [table] and [[object]])"
+                )));
             }
         }
         let mut s = Scene::default();
         if let Some(t) = v.get("table") {
-            let t = t.as_table().ok_or_else(|| cfg("`table` must be a table".into()))?;
+            let t = t
+                .as_table()
+                .ok_or_else(|| cfg("`table` must be a table".into()))?;
             let d = Table::default();
-            let kind = t.get("kind").map_or(Ok("plane"), |k| k.as_str().ok_or(cfg("table.kind must be a string".into())))?;
+            let kind = t.get("kind").map_or(Ok("plane"), |k| {
+                k.as_str().ok_or(cfg("table.kind must be a string".into()))
+            })?;
             let thickness = match kind {
                 "plane" => None,
                 "box" => Some(get_f(t, "thickness", "table", file)?.unwrap_or(0.03)),
@@ -195,32 +252,62 @@ impl Scene {
         let objs = match v.get("object") {
             None => vec![],
             Some(toml::Value::Array(a)) => a.clone(),
-            Some(_) => return Err(cfg("`object` must be an array of tables ([[object]])".into())),
+            Some(_) => {
+                return Err(cfg(
+                    "`object` must be an array of tables ([[object]])".into()
+                ))
+            }
         };
         for (i, o) in objs.iter().enumerate() {
             let ctx = format!("object {}", i + 1);
-            let o = o.as_table().ok_or_else(|| cfg(format!("{ctx} is not a table")))?;
+            let o = o
+                .as_table()
+                .ok_or_else(|| cfg(format!("{ctx} is not a table")))?;
             for k in o.keys() {
-                if !["mesh", "builtin", "fit", "scale", "position", "rotation_zyz_deg", "name"].contains(&k.as_str()) {
+                if ![
+                    "mesh",
+                    "builtin",
+                    "fit",
+                    "scale",
+                    "position",
+                    "rotation_zyz_deg",
+                    "name",
+                ]
+                .contains(&k.as_str())
+                {
                     return Err(cfg(format!("{ctx}: unknown key '{k}'")));
                 }
             }
             let (name, mesh) = match (o.get("mesh"), o.get("builtin")) {
                 (Some(m), None) => {
-                    let rel = m.as_str().ok_or_else(|| cfg(format!("{ctx}: `mesh` must be a path string")))?;
+                    let rel = m
+                        .as_str()
+                        .ok_or_else(|| cfg(format!("{ctx}: `mesh` must be a path string")))?;
                     let path = dir.join(rel);
                     (rel.to_string(), crate::io::read_mesh(&path)?)
                 }
                 (None, Some(b)) => {
-                    let b = b.as_str().ok_or_else(|| cfg(format!("{ctx}: `builtin` must be a string")))?;
+                    let b = b
+                        .as_str()
+                        .ok_or_else(|| cfg(format!("{ctx}: `builtin` must be a string")))?;
                     let m = builtin(b, 1.0).ok_or_else(|| {
-                        cfg(format!("{ctx}: unknown builtin '{b}' (known: {})", BUILTIN_OBJECTS.join(", ")))
+                        cfg(format!(
+                            "{ctx}: unknown builtin '{b}' (known: {})",
+                            BUILTIN_OBJECTS.join(", ")
+                        ))
                     })?;
                     (b.to_string(), m)
                 }
-                _ => return Err(cfg(format!("{ctx}: give exactly one of `mesh` or `builtin`"))),
+                _ => {
+                    return Err(cfg(format!(
+                        "{ctx}: give exactly one of `mesh` or `builtin`"
+                    )))
+                }
             };
-            let name = o.get("name").and_then(|n| n.as_str()).map_or(name, str::to_string);
+            let name = o
+                .get("name")
+                .and_then(|n| n.as_str())
+                .map_or(name, str::to_string);
             let pos = get_arr::<2>(o, "position", &ctx, file)?
                 .or_else(|| s.table.as_ref().map(|t| t.center))
                 .unwrap_or([0.0, 0.0]);
@@ -234,7 +321,9 @@ impl Scene {
             s.place(&name, &mesh, &p).map_err(|e| cfg(e.to_string()))?;
         }
         if s.table.is_none() && s.objects.is_empty() {
-            return Err(cfg("the scene has neither a [table] nor any [[object]]".into()));
+            return Err(cfg(
+                "the scene has neither a [table] nor any [[object]]".into()
+            ));
         }
         Ok(s)
     }
@@ -259,13 +348,24 @@ fn get_f(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<f64
         None => Ok(None),
         Some(v) => match num(v) {
             Some(x) if x.is_finite() => Ok(Some(x)),
-            _ => Err(Error::Config { file: file.into(), msg: format!("{ctx}: `{key}` must be a finite number, found {v}") }),
+            _ => Err(Error::Config {
+                file: file.into(),
+                msg: format!("{ctx}: `{key}` must be a finite number, found {v}"),
+            }),
         },
     }
 }
 
-fn get_arr<const N: usize>(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<[f64; N]>> {
-    let bad = || Error::Config { file: file.into(), msg: format!("{ctx}: `{key}` must be {N} numbers") };
+fn get_arr<const N: usize>(
+    t: &toml::Table,
+    key: &str,
+    ctx: &str,
+    file: &str,
+) -> Result<Option<[f64; N]>> {
+    let bad = || Error::Config {
+        file: file.into(),
+        msg: format!("{ctx}: `{key}` must be {N} numbers"),
+    };
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::Array(a)) if a.len() == N => {

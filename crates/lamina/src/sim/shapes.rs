@@ -18,7 +18,10 @@ pub const BUILTIN_OBJECTS: [&str; 5] = ["doll", "jug", "horse", "table", "t"];
 /// from the bottom pole (r = 0) to the top pole (r = 0), counter-clockwise seen with
 /// the solid on the left; `seg` segments around.
 pub fn revolve(profile: &[(f64, f64)], seg: usize) -> TriMesh {
-    debug_assert!(profile.len() >= 3 && seg >= 3, "profile needs ≥ 3 points, ≥ 3 segments");
+    debug_assert!(
+        profile.len() >= 3 && seg >= 3,
+        "profile needs ≥ 3 points, ≥ 3 segments"
+    );
     let inner = &profile[1..profile.len() - 1];
     let mut v = vec![[0.0, 0.0, profile[0].1]];
     for &(r, z) in inner {
@@ -36,7 +39,12 @@ pub fn revolve(profile: &[(f64, f64)], seg: usize) -> TriMesh {
     }
     for i in 0..inner.len() - 1 {
         for j in 0..seg {
-            let (a, b, c, d) = (ring(i, j), ring(i, j + 1), ring(i + 1, j + 1), ring(i + 1, j));
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j + 1),
+                ring(i + 1, j),
+            );
             t.push([a, b, c]);
             t.push([a, c, d]);
         }
@@ -45,7 +53,10 @@ pub fn revolve(profile: &[(f64, f64)], seg: usize) -> TriMesh {
     for j in 0..seg {
         t.push([top, ring(last, j), ring(last, j + 1)]);
     }
-    TriMesh { vertices: v, triangles: t }
+    TriMesh {
+        vertices: v,
+        triangles: t,
+    }
 }
 
 /// An ellipsoid with semi-axes `radii` at `center`.
@@ -59,7 +70,11 @@ pub fn ellipsoid(center: [f64; 3], radii: [f64; 3], detail: f64) -> TriMesh {
         .collect();
     let mut m = revolve(&profile, 2 * n);
     for p in &mut m.vertices {
-        *p = [center[0] + p[0] * radii[0], center[1] + p[1] * radii[1], center[2] + p[2] * radii[2]];
+        *p = [
+            center[0] + p[0] * radii[0],
+            center[1] + p[1] * radii[1],
+            center[2] + p[2] * radii[2],
+        ];
     }
     m
 }
@@ -72,7 +87,11 @@ pub fn sphere(center: [f64; 3], r: f64, detail: f64) -> TriMesh {
 /// Rotation taking +z to the unit vector `d`.
 fn frame_z_to(d: Vector3<f64>) -> Matrix3<f64> {
     let z = d.normalize();
-    let helper = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if z.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let x = helper.cross(&z).normalize();
     let y = z.cross(&x);
     Matrix3::from_columns(&[x, y, z])
@@ -107,15 +126,31 @@ pub fn capsule(a: [f64; 3], b: [f64; 3], r: f64, detail: f64) -> TriMesh {
 /// An axis-aligned box from `lo` to `hi`.
 pub fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
     let v: Vec<[f64; 3]> = (0..8)
-        .map(|i| [if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }])
+        .map(|i| {
+            [
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ]
+        })
         .collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
     let mut t = Vec::new();
     for q in quads {
         t.push([q[0], q[1], q[2]]);
         t.push([q[0], q[2], q[3]]);
     }
-    TriMesh { vertices: v, triangles: t }
+    TriMesh {
+        vertices: v,
+        triangles: t,
+    }
 }
 
 /// A closed tube of radius `r` along the polyline `path` (flat end caps).
@@ -163,7 +198,10 @@ pub fn tube(path: &[[f64; 3]], r: f64, detail: f64) -> TriMesh {
         t.push([c0, ring(0, j + 1), ring(0, j)]);
         t.push([c1, ring(last, j), ring(last, j + 1)]);
     }
-    TriMesh { vertices: v, triangles: t }
+    TriMesh {
+        vertices: v,
+        triangles: t,
+    }
 }
 
 fn union(parts: Vec<TriMesh>) -> TriMesh {
@@ -214,15 +252,20 @@ pub fn jug(detail: f64) -> TriMesh {
     union(vec![body, tube(&handle, 0.009, detail)])
 }
 
-/// A horse ≈ 22 cm long: body, four legs, neck, head, tail.
+/// A horse ≈ 27 cm long, 22 cm tall: body, four legs, neck, head, tail.
 pub fn horse(detail: f64) -> TriMesh {
     let mut parts = vec![
-        capsule([-0.07, 0.0, 0.12], [0.07, 0.0, 0.12], 0.04, detail),
-        capsule([0.08, 0.0, 0.13], [0.115, 0.0, 0.2], 0.022, detail),
-        capsule([0.115, 0.0, 0.205], [0.16, 0.0, 0.18], 0.02, detail),
-        capsule([-0.1, 0.0, 0.135], [-0.135, 0.0, 0.07], 0.008, detail),
+        capsule([-0.06, 0.0, 0.12], [0.06, 0.0, 0.12], 0.04, detail),
+        capsule([0.07, 0.0, 0.13], [0.1, 0.0, 0.19], 0.022, detail),
+        capsule([0.1, 0.0, 0.195], [0.135, 0.0, 0.175], 0.018, detail),
+        capsule([-0.085, 0.0, 0.135], [-0.11, 0.0, 0.08], 0.008, detail),
     ];
-    for (x, y) in [(0.065, 0.025), (0.065, -0.025), (-0.065, 0.025), (-0.065, -0.025)] {
+    for (x, y) in [
+        (0.055, 0.025),
+        (0.055, -0.025),
+        (-0.055, 0.025),
+        (-0.055, -0.025),
+    ] {
         parts.push(capsule([x, y, 0.11], [x, y, 0.012], 0.012, detail));
     }
     union(parts)
@@ -232,33 +275,46 @@ pub fn horse(detail: f64) -> TriMesh {
 pub fn small_table(_detail: f64) -> TriMesh {
     let mut parts = vec![cuboid([-0.1, -0.07, 0.12], [0.1, 0.07, 0.135])];
     for (x, y) in [(-0.08, -0.05), (-0.08, 0.05), (0.08, -0.05), (0.08, 0.05)] {
-        parts.push(cuboid([x - 0.0075, y - 0.0075, 0.0], [x + 0.0075, y + 0.0075, 0.1205]));
+        parts.push(cuboid(
+            [x - 0.0075, y - 0.0075, 0.0],
+            [x + 0.0075, y + 0.0075, 0.1205],
+        ));
     }
     union(parts)
 }
 
 /// An upright T block 16 cm wide, 20 cm tall: a stem and a cross bar.
 pub fn t_block(_detail: f64) -> TriMesh {
-    union(vec![cuboid([-0.02, -0.02, 0.0], [0.02, 0.02, 0.1605]), cuboid([-0.08, -0.02, 0.16], [0.08, 0.02, 0.2])])
+    union(vec![
+        cuboid([-0.02, -0.02, 0.0], [0.02, 0.02, 0.1605]),
+        cuboid([-0.08, -0.02, 0.16], [0.08, 0.02, 0.2]),
+    ])
 }
 
 /// A built-in object by name (see [`BUILTIN_OBJECTS`]).
 pub fn builtin(name: &str, detail: f64) -> Option<TriMesh> {
-    Some(match name {
+    let m = match name {
         "doll" => doll(detail),
         "jug" => jug(detail),
         "horse" => horse(detail),
         "table" => small_table(detail),
         "t" | "T" => t_block(detail),
         _ => return None,
-    })
+    };
+    // tessellated round ends need not touch z = 0 exactly: stand the object on it
+    let z0 = m.bounds().map_or(0.0, |(lo, _)| lo[2]);
+    Some(m.translated([0.0, 0.0, -z0]))
 }
 
 /// Rotates a mesh about the z axis (radians).
 pub fn yawed(m: &TriMesh, yaw: f64) -> TriMesh {
     let r = rot_z(yaw);
     TriMesh {
-        vertices: m.vertices.iter().map(|v| (r * Vector3::from(*v)).into()).collect(),
+        vertices: m
+            .vertices
+            .iter()
+            .map(|v| (r * Vector3::from(*v)).into())
+            .collect(),
         triangles: m.triangles.clone(),
     }
 }

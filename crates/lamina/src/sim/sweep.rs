@@ -41,7 +41,15 @@ pub struct SweepParams {
 
 impl Default for SweepParams {
     fn default() -> Self {
-        SweepParams { passes: 1, height: None, half_length: None, aim_ratio: 0.5, spacing: 0.002, waypoint_step: 0.05, speed: 1.0 }
+        SweepParams {
+            passes: 1,
+            height: None,
+            half_length: None,
+            aim_ratio: 0.5,
+            spacing: 0.002,
+            waypoint_step: 0.05,
+            speed: 1.0,
+        }
     }
 }
 
@@ -49,13 +57,29 @@ impl Default for SweepParams {
 /// put the laser of `hand_eye` on the sweep line.
 pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Result<Trajectory> {
     if !(1..=4).contains(&p.passes) {
-        return Err(Error::invalid(format!("passes must be 1–4, got {}", p.passes)));
+        return Err(Error::invalid(format!(
+            "passes must be 1–4, got {}",
+            p.passes
+        )));
     }
-    let positive = [p.spacing, p.waypoint_step, p.speed, p.height.unwrap_or(1.0), p.half_length.unwrap_or(1.0)];
-    if positive.iter().any(|v| !(v.is_finite() && *v > 0.0)) || p.speed > 100.0 || !(0.0..1.0).contains(&p.aim_ratio) {
-        return Err(Error::invalid("sweep height, length and spacing must be > 0, speed in (0, 100], aim_ratio in [0, 1)"));
+    let positive = [
+        p.spacing,
+        p.waypoint_step,
+        p.speed,
+        p.height.unwrap_or(1.0),
+        p.half_length.unwrap_or(1.0),
+    ];
+    if positive.iter().any(|v| !(v.is_finite() && *v > 0.0))
+        || p.speed > 100.0
+        || !(0.0..1.0).contains(&p.aim_ratio)
+    {
+        return Err(Error::invalid(
+            "sweep height, length and spacing must be > 0, speed in (0, 100], aim_ratio in [0, 1)",
+        ));
     }
-    let (lo, hi) = scene.objects_bounds().ok_or_else(|| Error::invalid("the scene is empty: nothing to scan"))?;
+    let (lo, hi) = scene
+        .objects_bounds()
+        .ok_or_else(|| Error::invalid("the scene is empty: nothing to scan"))?;
     let table_z = scene.table.as_ref().map_or(lo[2], |t| t.height);
     let centre = Vector3::new((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, table_z);
     let reach = 0.5 * ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt() + 0.1;
@@ -76,16 +100,34 @@ pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Resul
             let o = centre + rz * Vector3::new(x, 0.0, height);
             // line of sight from the laser to (aim_ratio·x, aim_z): γ = atan2(Δx, Δz)
             let gamma = ((1.0 - p.aim_ratio) * x).atan2(height - aim_z);
-            let (alpha, beta) = (std::f64::consts::FRAC_PI_2 + psi, std::f64::consts::FRAC_PI_2);
+            let (alpha, beta) = (
+                std::f64::consts::FRAC_PI_2 + psi,
+                std::f64::consts::FRAC_PI_2,
+            );
             let r = zyz_to_matrix(alpha, beta, gamma);
             let pos = o - r * d;
-            t.poses_mm_deg.push([pos.x * 1e3, pos.y * 1e3, pos.z * 1e3, alpha.to_degrees(), beta.to_degrees(), gamma.to_degrees()]);
+            t.poses_mm_deg.push([
+                pos.x * 1e3,
+                pos.y * 1e3,
+                pos.z * 1e3,
+                alpha.to_degrees(),
+                beta.to_degrees(),
+                gamma.to_degrees(),
+            ]);
             if w < segs {
-                t.segments.push(PathSegment { laser_on: true, steps, speed: p.speed });
+                t.segments.push(PathSegment {
+                    laser_on: true,
+                    steps,
+                    speed: p.speed,
+                });
             }
         }
         if pass + 1 < p.passes {
-            t.segments.push(PathSegment { laser_on: false, steps: 0, speed: p.speed.max(20.0) });
+            t.segments.push(PathSegment {
+                laser_on: false,
+                steps: 0,
+                speed: p.speed.max(20.0),
+            });
         }
     }
     Ok(t)

@@ -1,0 +1,43 @@
+# lamina — make help lists the targets.
+VENV    ?= .venv
+PY      := $(VENV)/bin/python
+PIP     := $(PY) -m pip
+export VIRTUAL_ENV := $(abspath $(VENV))
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+
+.PHONY: help venv build demo test test-rust test-py bench fmt lint clean
+
+help: ## this list
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 12
+
+$(VENV)/.deps: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q "maturin>=1.5,<2" "numpy>=1.24" "typer>=0.12" "rich>=13" "pytest>=8" "pytest-timeout>=2.3"
+	touch $@
+
+venv: $(VENV)/.deps ## create .venv with the build and test tools
+
+build: venv ## build the Rust core and install lamina into .venv
+	$(VENV)/bin/maturin develop --release -q
+
+demo: build ## simulate the built-in tabletop and write the results to lamina-demo/
+	$(VENV)/bin/lamina demo --out lamina-demo
+
+test: build ## cargo test + pytest
+	cargo test -p lamina --release -q
+	$(PY) -m pytest -q
+
+bench: build ## install the peers (Open3D, scipy) and run the benchmarks
+	$(PIP) install -q -e ".[bench]" --no-build-isolation || $(PIP) install -q "open3d==0.20.*" "scipy>=1.11"
+	$(PY) bench/run_all.py
+
+fmt: ## format Rust code
+	cargo fmt --all
+
+lint: ## clippy
+	cargo clippy --workspace --all-targets -- -D warnings
+
+clean: ## remove build products
+	cargo clean
+	rm -rf $(VENV) lamina-demo

@@ -1,0 +1,7 @@
+//! The core's integration tests (one binary, as the style guide asks). Values are
+//! computed by hand or by brute force here, never by the code under test.
+
+mod common;
+mod frames_tests;
+mod io_tests;
+mod sim_tests;

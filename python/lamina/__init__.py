@@ -1,0 +1,62 @@
+"""lamina: 3D objects a robot can pick, from a 2D laser scanner carried by a robot arm.
+
+The heavy work runs in the Rust core (``lamina._lamina``); this package is the front:
+numpy-first wrappers, the ``lamina`` command line, configuration and plotting.
+
+Quick start
+-----------
+>>> import lamina
+>>> scene = lamina.load_scene("builtin:jug")
+>>> result = lamina.simulate(scene, noise=False)
+>>> len(result.cloud) > 1000
+True
+"""
+
+from ._errors import ConfigError, InvalidInputError, LaminaError, ParseError
+from ._lamina import (
+    HandEye,
+    RayMesh,
+    Scanner,
+    Scene,
+    __version__,
+    matrix_to_quaternion,
+    matrix_to_rpy,
+    matrix_to_zyz,
+    quaternion_to_matrix,
+    read_mesh,
+    rpy_to_matrix,
+    write_mesh,
+    zyz_to_matrix,
+)
+from .cloud import Cloud, read_pcd
+from .log import ScanLog, Trajectory, transform
+from .sim import SimResult, load_scene, simulate, sweep
+
+__all__ = [
+    "LaminaError",
+    "ParseError",
+    "ConfigError",
+    "InvalidInputError",
+    "HandEye",
+    "Scanner",
+    "Scene",
+    "RayMesh",
+    "Cloud",
+    "ScanLog",
+    "Trajectory",
+    "SimResult",
+    "transform",
+    "simulate",
+    "sweep",
+    "load_scene",
+    "read_pcd",
+    "read_mesh",
+    "write_mesh",
+    "zyz_to_matrix",
+    "matrix_to_zyz",
+    "rpy_to_matrix",
+    "matrix_to_rpy",
+    "quaternion_to_matrix",
+    "matrix_to_quaternion",
+    "__version__",
+]

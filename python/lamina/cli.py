@@ -1,0 +1,167 @@
+"""The ``lamina`` command line.
+
+Every command that turns ranges into points takes ``--hand-eye FILE``. Errors print
+one line (``lamina: error: …``) and exit with status 1; nothing partial is written.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+import time
+from enum import Enum
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from . import _lamina
+from ._errors import LaminaError
+from ._lamina import HandEye
+from .log import ScanLog, Trajectory
+
+app = typer.Typer(
+    name="lamina",
+    help="3D objects from a 2D laser scanner on a robot arm: simulate, transform, …",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+out = Console()
+err = Console(stderr=True)
+
+
+class Noise(str, Enum):
+    lms400 = "lms400"
+    off = "off"
+
+
+def _fail(msg: str) -> None:
+    err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
+    raise typer.Exit(1)
+
+
+def _guard(fn):
+    """One clear line and exit status 1 for every expected failure."""
+
+    @functools.wraps(fn)
+    def wrapper(*a, **kw):
+        try:
+            return fn(*a, **kw)
+        except (typer.Exit, typer.Abort):
+            raise
+        except FileNotFoundError as e:
+            _fail(str(e) if e.filename is None else f"{e.filename}: no such file")
+        except (LaminaError, OSError, ValueError) as e:
+            _fail(str(e))
+        except KeyboardInterrupt:
+            _fail("interrupted")
+
+    return wrapper
+
+
+def _hand_eye(path: Optional[Path]) -> HandEye:
+    return HandEye.load(str(path)) if path is not None else HandEye()
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+        disable=not err.is_terminal,
+    )
+
+
+def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, hand_eye: Optional[Path], passes: int, spacing: float, detail: float):
+    from .sim import load_scene, simulate
+
+    scene = load_scene(scene_spec, detail)
+    he = _hand_eye(hand_eye)
+    traj = Trajectory.read(path) if path is not None else None
+    with _progress() as prog:
+        task = prog.add_task("scanning", total=None)
+
+        def tick(done: int, total: int) -> None:
+            prog.update(task, completed=done, total=total)
+
+        return simulate(scene, traj, noise=noise == Noise.lms400, seed=seed, hand_eye=he, passes=passes, spacing=spacing, progress=tick)
+
+
+@app.command()
+@_guard
+def simulate(
+    scene: str = typer.Option("builtin:tabletop", help="builtin:tabletop | builtin:NAME (doll, jug, horse, table, t) | scene.toml"),
+    path: Optional[Path] = typer.Option(None, "--path", help="trajectory to follow (.path); default: the thesis sweep for the scene"),
+    noise: Noise = typer.Option(Noise.lms400, help="LMS400 noise model, or off for exact geometry"),
+    seed: int = typer.Option(0, help="noise seed"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="the rig's TRUE laser→tool transform (TOML); default: the thesis calibration"),
+    passes: int = typer.Option(1, min=1, max=4, help="sweeps from 1–4 sides (generated trajectory only)"),
+    spacing: float = typer.Option(0.002, help="scan spacing along the sweep, metres (generated trajectory only)"),
+    detail: float = typer.Option(1.0, help="tessellation of built-in objects"),
+    out_dir: Path = typer.Option(..., "--out", help="output directory"),
+) -> None:
+    """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply,
+    sweep.path and ground_truth.ply into --out."""
+    t0 = time.perf_counter()
+    res = _simulate(scene, path, noise, seed, hand_eye, passes, spacing, detail)
+    files = res.write(out_dir)
+    for w in res.warnings:
+        err.print(f"[yellow]warning:[/] {w}", highlight=False)
+    out.print(f"simulated {len(res.log)} scans, {len(res.cloud)} points in {time.perf_counter() - t0:.2f} s")
+    for k, p in files.items():
+        out.print(f"  {k:13s} {p}", highlight=False)
+
+
+@app.command()
+@_guard
+def transform(
+    log: Path = typer.Argument(..., help="scan log (.carmen)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
+    out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
+) -> None:
+    """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by
+    scan, ray by ray)."""
+    if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):
+        _fail(f"{out_file}: output must end in .ply, .obj or .pcd")
+    he = _hand_eye(hand_eye)
+    lg = ScanLog.read(log)
+    cloud = lg.to_cloud(None, he)
+    cloud.write(out_file)
+    out.print(f"{len(lg)} scans → {len(cloud)} points → {out_file}", highlight=False)
+
+
+@app.command()
+@_guard
+def demo(
+    out_dir: Path = typer.Option(Path("lamina-demo"), "--out", help="output directory"),
+    seed: int = typer.Option(0, help="noise seed"),
+) -> None:
+    """Simulate the built-in tabletop scene (five objects on a table) with LMS400 noise
+    and write the log, the cloud and the ground truth."""
+    t0 = time.perf_counter()
+    res = _simulate("builtin:tabletop", None, Noise.lms400, seed, None, 1, 0.002, 1.0)
+    files = res.write(out_dir)
+    out.print(f"[bold]lamina demo[/]: built-in tabletop, {len(res.log)} scans of {res.log.ranges.shape[1]} rays, "
+              f"{len(res.cloud)} points, {time.perf_counter() - t0:.2f} s")
+    for k, p in files.items():
+        out.print(f"  {k:13s} {p}", highlight=False)
+
+
+def main() -> None:
+    try:
+        app()
+    except SystemExit:
+        raise
+    except Exception as e:  # a bug: still one line, non-zero exit
+        print(f"lamina: internal error: {type(e).__name__}: {e}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

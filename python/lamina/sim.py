@@ -1,0 +1,139 @@
+"""The simulated rig from Python: scenes, sweeps, and a whole acquisition run.
+
+The arm, the laser and the ray casting run in the Rust core; this module drives them
+in chunks (for progress and Ctrl-C) and writes what the acquisition program writes.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import _lamina
+from ._lamina import HandEye, RayMesh, Scanner, Scene
+from .cloud import Cloud
+from .log import ScanLog, Trajectory
+
+__all__ = ["Scene", "RayMesh", "load_scene", "sweep", "simulate", "SimResult"]
+
+BUILTIN_SCENES = ("tabletop", "doll", "jug", "horse", "table", "t")
+
+
+def load_scene(spec: str, detail: float = 1.0) -> Scene:
+    """``builtin:NAME`` (tabletop, doll, jug, horse, table, t) or a scene TOML path."""
+    if spec.startswith("builtin:"):
+        return Scene.builtin(spec.split(":", 1)[1], detail)
+    return Scene.load(os.fspath(spec))
+
+
+def sweep(scene: Scene, hand_eye: HandEye | None = None, passes: int = 1, spacing: float = 0.002, **kw) -> Trajectory:
+    """The thesis-style sweep for ``scene`` (only x, z, γ vary), or 2–4 passes from
+    several sides. See ``docs/simulator.md`` for the geometry."""
+    return Trajectory(*_lamina.sweep(scene, hand_eye, passes=passes, spacing=spacing, **kw))
+
+
+@dataclass
+class SimResult:
+    """What one simulated acquisition produced."""
+
+    scene: Scene
+    trajectory: Trajectory
+    log: ScanLog
+    cloud: Cloud
+    hand_eye: HandEye
+    warnings: list[str] = field(default_factory=list)
+
+    def write(self, out_dir: str | os.PathLike) -> dict[str, Path]:
+        """Writes ``scan.carmen``, ``cloud.obj``, ``cloud.ply``, ``sweep.path`` and
+        ``ground_truth.ply`` into ``out_dir``. The files are made in a staging folder
+        and moved in only when all are written, so a failure leaves nothing partial."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
+        names = {
+            "log": "scan.carmen",
+            "cloud_obj": "cloud.obj",
+            "cloud_ply": "cloud.ply",
+            "path": "sweep.path",
+            "ground_truth": "ground_truth.ply",
+        }
+        try:
+            self.log.write(stage / names["log"])
+            self.cloud.write(stage / names["cloud_obj"])
+            self.cloud.write(stage / names["cloud_ply"])
+            self.trajectory.write(stage / names["path"])
+            v, f = self.scene.ground_truth()
+            _lamina.write_mesh(os.fspath(stage / names["ground_truth"]), v, f)
+            for n in names.values():
+                os.replace(stage / n, out / n)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+        return {k: out / n for k, n in names.items()}
+
+
+def simulate(
+    scene: Scene,
+    trajectory: Trajectory | None = None,
+    *,
+    noise: bool = True,
+    seed: int = 0,
+    hand_eye: HandEye | None = None,
+    measured_hand_eye: HandEye | None = None,
+    scanner: Scanner | None = None,
+    passes: int = 1,
+    spacing: float = 0.002,
+    threads: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+    chunk: int = 256,
+) -> SimResult:
+    """Runs the simulated arm and LMS400 in ``scene``.
+
+    Parameters
+    ----------
+    scene : Scene
+    trajectory : Trajectory, optional
+        The ``.path`` to follow; default: :func:`sweep` of the scene.
+    noise : bool
+        LMS400 noise model (``False``: exact geometry).
+    seed : int
+        Noise seed; the same seed gives the same log.
+    hand_eye : HandEye, optional
+        The rig's *true* laser → tool transform (default: the thesis calibration).
+    measured_hand_eye : HandEye, optional
+        The transform used to turn the log into the cloud (default: ``hand_eye``);
+        differ them for calibration experiments.
+    progress : callable(done, total), optional
+
+    Returns
+    -------
+    SimResult
+        The log, and the cloud computed from the log exactly as ``lamina transform`` does.
+    """
+    hand_eye = hand_eye or HandEye()
+    if trajectory is None:
+        trajectory = sweep(scene, hand_eye, passes=passes, spacing=spacing)
+    sim = _lamina.Simulation(
+        scene,
+        np.ascontiguousarray(trajectory.poses_mm_deg, dtype=np.float64),
+        np.ascontiguousarray(trajectory.segments, dtype=np.float64),
+        scanner=scanner,
+        hand_eye=hand_eye,
+        noise=noise,
+        seed=seed,
+    )
+    n = sim.n_scans
+    ranges = np.empty((n, sim.rays))
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        ranges[start:stop] = sim.run(start, stop, threads)
+        if progress:
+            progress(stop, n)
+    log = ScanLog(ranges, sim.poses, sim.stamps)
+    cloud = log.to_cloud(scanner, measured_hand_eye or hand_eye, threads)
+    return SimResult(scene, trajectory, log, cloud, hand_eye, list(sim.warnings))
