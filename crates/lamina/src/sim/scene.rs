@@ -90,13 +90,29 @@ pub struct Placement {
 }
 
 impl Scene {
-    /// Places `mesh`: scale (fit or factor), rotate (ZYZ about its bounding-box centre),
-    /// then move so its bounding-box centre is at `position` and its lowest point on the
-    /// table top (z = 0 without a table).
+    /// Places `mesh`: rotate (ZYZ about its bounding-box centre), scale (`fit`: the
+    /// longest side of the rotated bounding box becomes `fit`; or a factor), then move so
+    /// its bounding-box centre is at `position` and its lowest point on the table top
+    /// (z = 0 without a table).
     pub fn place(&mut self, name: &str, mesh: &TriMesh, p: &Placement) -> Result<()> {
         let (lo, hi) = mesh
             .bounds()
             .ok_or_else(|| Error::invalid(format!("object '{name}': mesh has no vertex")))?;
+        let c = Vector3::new(
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0,
+        );
+        let r = zyz_to_matrix(p.rotation_zyz[0], p.rotation_zyz[1], p.rotation_zyz[2]);
+        let rotated = TriMesh {
+            vertices: mesh
+                .vertices
+                .iter()
+                .map(|q| (r * (Vector3::from(*q) - c)).into())
+                .collect(),
+            triangles: mesh.triangles.clone(),
+        };
+        let (lo, hi) = rotated.bounds().expect("non-empty");
         let longest = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
         let s = match (p.fit, p.scale) {
             (Some(_), Some(_)) => {
@@ -120,21 +136,7 @@ impl Scene {
             }
             (None, None) => 1.0,
         };
-        let c = Vector3::new(
-            (lo[0] + hi[0]) / 2.0,
-            (lo[1] + hi[1]) / 2.0,
-            (lo[2] + hi[2]) / 2.0,
-        );
-        let r = zyz_to_matrix(p.rotation_zyz[0], p.rotation_zyz[1], p.rotation_zyz[2]);
-        let mut v: Vec<[f64; 3]> = mesh
-            .vertices
-            .iter()
-            .map(|q| (r * ((Vector3::from(*q) - c) * s)).into())
-            .collect();
-        let m = TriMesh {
-            vertices: std::mem::take(&mut v),
-            triangles: mesh.triangles.clone(),
-        };
+        let m = rotated.scaled(s);
         let (lo2, hi2) = m.bounds().expect("non-empty");
         let z0 = self.table.as_ref().map_or(0.0, |t| t.height);
         let shift = [

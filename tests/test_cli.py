@@ -1,0 +1,92 @@
+"""The command line: the acquisition program's outputs, exact round trips, and one
+clear line with nothing partial on bad input."""
+
+import numpy as np
+import pytest
+
+import lamina
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    from conftest import run_cli
+
+    out = tmp_path_factory.mktemp("sim")
+    r = run_cli("simulate", "--scene", "builtin:jug", "--seed", "3", "--spacing", "0.004", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out, r.stdout
+
+
+def test_simulate_writes_the_five_files(simulated):
+    out, stdout = simulated
+    for n in ("scan.carmen", "cloud.obj", "cloud.ply", "sweep.path", "ground_truth.ply"):
+        assert (out / n).stat().st_size > 0, n
+        assert n in stdout
+    assert not [p for p in out.iterdir() if p.name.startswith(".")], "no staging files left"
+
+
+def test_path_to_carmen_to_cloud_equals_simulate(simulated, cli, tmp_path):
+    out, _ = simulated
+    ply = lamina.Cloud.read(out / "cloud.ply")
+    obj = lamina.Cloud.read(out / "cloud.obj")
+    np.testing.assert_array_equal(obj.points, ply.points)  # same order
+    r = cli("transform", str(out / "scan.carmen"), "--out", str(tmp_path / "t.ply"))
+    assert r.returncode == 0, r.stderr
+    t = lamina.Cloud.read(tmp_path / "t.ply")
+    for k in ("points", "viewpoints", "scan", "ray"):
+        np.testing.assert_array_equal(getattr(t, k), getattr(ply, k), err_msg=k)
+    # following the written .path again reproduces the log to the bit
+    r = cli("simulate", "--scene", "builtin:jug", "--seed", "3", "--path", str(out / "sweep.path"), "--out", str(tmp_path / "again"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "again" / "scan.carmen").read_bytes() == (out / "scan.carmen").read_bytes()
+
+
+def test_hand_eye_option_changes_the_cloud(simulated, cli, tmp_path):
+    out, _ = simulated
+    m = lamina.HandEye().matrix.copy()
+    m[0, 3] += 0.01
+    lamina.HandEye(m).save(str(tmp_path / "he.toml"))
+    r = cli("transform", str(out / "scan.carmen"), "--hand-eye", str(tmp_path / "he.toml"), "--out", str(tmp_path / "s.obj"))
+    assert r.returncode == 0, r.stderr
+    a = lamina.Cloud.read(tmp_path / "s.obj").points
+    b = lamina.Cloud.read(out / "cloud.obj").points
+    assert a.shape == b.shape and np.abs(a - b).max() > 0.005
+
+
+@pytest.mark.parametrize(
+    "content,match",
+    [
+        (None, "no such file"),
+        ("", "no scan"),
+        ("FLASER 141 1 1\n", "FLASER announces 141 ranges, line has 2"),
+        ("\x89PNG\r\n\x1a\n\x00\x00", "not a text file"),
+        ("ODOM 1 2 0.1 0 0 0 12.5 myhost 12.6\n", "plain 2D CARMEN log"),
+    ],
+)
+def test_transform_bad_input_one_line_nothing_written(cli, tmp_path, content, match):
+    log = tmp_path / "in.carmen"
+    if content is not None:
+        log.write_bytes(content.encode("latin-1"))
+    dest = tmp_path / "out.ply"
+    r = cli("transform", str(log), "--out", str(dest))
+    assert r.returncode == 1
+    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1 and lines[0].startswith("lamina: error:") and match in lines[0], r.stderr
+    assert not dest.exists()
+    assert list(tmp_path.iterdir()) == ([log] if content is not None else [])
+
+
+def test_simulate_bad_scene_and_path(cli, tmp_path):
+    (tmp_path / "s.toml").write_text("[[object]]\nbuiltin = \"unicorn\"\n")
+    r = cli("simulate", "--scene", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "unknown builtin 'unicorn'" in r.stderr
+    (tmp_path / "p.path").write_text("0 0 0 0 0 0\n1 5\n")
+    r = cli("simulate", "--path", str(tmp_path / "p.path"), "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "p.path:2:" in r.stderr
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_demo(cli, tmp_path):
+    r = cli("demo", "--out", str(tmp_path / "d"), timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "cloud.ply" in r.stdout and (tmp_path / "d" / "cloud.ply").exists()
