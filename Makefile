@@ -29,7 +29,7 @@ test: build ## cargo test + pytest
 	$(PY) -m pytest -q
 
 bench: build ## install the peers (Open3D, scipy) and run the benchmarks
-	$(PIP) install -q -e ".[bench]" --no-build-isolation || $(PIP) install -q "open3d==0.20.*" "scipy>=1.11"
+	$(PIP) install -q "open3d==0.20.*" "scipy>=1.11"   # the [bench] extra of pyproject.toml
 	$(PY) bench/run_all.py
 
 fmt: ## format Rust code

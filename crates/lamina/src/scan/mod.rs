@@ -13,5 +13,5 @@ mod scanner;
 
 pub use cloud::Cloud;
 pub use log::{pose_of, ScanLog};
-pub use project::{base_from_laser, scan_to_base, transform_log};
+pub use project::{base_from_laser, transform_log};
 pub use scanner::Scanner;

@@ -13,19 +13,20 @@ use crate::frames::{HandEye, Pose};
 use nalgebra::Matrix4;
 use rayon::prelude::*;
 
-/// Transforms one scan: valid readings only, in ray order.
-///
-/// Arguments: `ranges` (N readings), `table` = `scanner.sin_cos_table()`,
-/// `base_from_laser` (the scan's pose). Appends points and their ray indices.
-pub fn scan_to_base(
+/// Writes the valid points of one scan into the front of the given slices; returns how many.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn fill_scan(
     ranges: &[f64],
     scanner: &Scanner,
     table: &[(f64, f64)],
-    base_from_laser: &Matrix4<f64>,
-    points: &mut Vec<[f64; 3]>,
-    rays: &mut Vec<u32>,
-) {
-    let m = base_from_laser;
+    m: &Matrix4<f64>,
+    scan_index: u32,
+    points: &mut [[f64; 3]],
+    viewpoints: &mut [[f64; 3]],
+    scan: &mut [u32],
+    ray: &mut [u32],
+) -> usize {
     let (r00, r01, r10, r11, r20, r21) = (
         m[(0, 0)],
         m[(0, 1)],
@@ -34,19 +35,24 @@ pub fn scan_to_base(
         m[(2, 0)],
         m[(2, 1)],
     );
-    let (tx, ty, tz) = (m[(0, 3)], m[(1, 3)], m[(2, 3)]);
+    let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
+    let mut j = 0;
     for (k, (&rho, &(s, c))) in ranges.iter().zip(table).enumerate() {
         if !scanner.is_valid(rho) {
             continue;
         }
         let (x, y) = (rho * s, rho * c);
-        points.push([
-            r00 * x + r01 * y + tx,
-            r10 * x + r11 * y + ty,
-            r20 * x + r21 * y + tz,
-        ]);
-        rays.push(k as u32);
+        points[j] = [
+            r00 * x + r01 * y + vp[0],
+            r10 * x + r11 * y + vp[1],
+            r20 * x + r21 * y + vp[2],
+        ];
+        viewpoints[j] = vp;
+        scan[j] = scan_index;
+        ray[j] = k as u32;
+        j += 1;
     }
+    j
 }
 
 /// `base_from_laser` for a tool pose `x y z α β γ` and a hand-eye transform.
@@ -98,49 +104,60 @@ pub fn transform_log(
             ..Default::default()
         });
     }
-    // Chunks of scans transformed in parallel, concatenated in order.
-    const CHUNK: usize = 256;
-    let parts: Vec<(Vec<[f64; 3]>, Vec<u32>, Vec<u32>, Vec<[f64; 3]>)> = poses
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(ci, chunk)| {
-            let mut pts = Vec::with_capacity(chunk.len() * rays);
-            let mut ray = Vec::with_capacity(chunk.len() * rays);
-            let mut scan = Vec::with_capacity(chunk.len() * rays);
-            let mut vps = Vec::with_capacity(chunk.len() * rays);
-            for (j, pose) in chunk.iter().enumerate() {
-                let s = ci * CHUNK + j;
+    // Two passes: count the valid readings of every scan, then fill the final arrays in
+    // place, in parallel over blocks of scans (no intermediate buffers, log order kept).
+    let counts: Vec<usize> = ranges
+        .par_chunks(rays)
+        .map(|r| r.iter().filter(|&&x| scanner.is_valid(x)).count())
+        .collect();
+    let total: usize = counts.iter().sum();
+    let mut points = vec![[0.0f64; 3]; total];
+    let mut viewpoints = vec![[0.0f64; 3]; total];
+    let mut scan = vec![0u32; total];
+    let mut ray = vec![0u32; total];
+    const BLOCK: usize = 512;
+    {
+        // split the outputs into one disjoint slice per block of scans
+        let mut blocks = Vec::with_capacity(poses.len().div_ceil(BLOCK));
+        let (mut p, mut v, mut s, mut r) = (
+            &mut points[..],
+            &mut viewpoints[..],
+            &mut scan[..],
+            &mut ray[..],
+        );
+        for (b, c) in counts.chunks(BLOCK).enumerate() {
+            let n: usize = c.iter().sum();
+            let (p0, p1) = std::mem::take(&mut p).split_at_mut(n);
+            let (v0, v1) = std::mem::take(&mut v).split_at_mut(n);
+            let (s0, s1) = std::mem::take(&mut s).split_at_mut(n);
+            let (r0, r1) = std::mem::take(&mut r).split_at_mut(n);
+            blocks.push((b * BLOCK, p0, v0, s0, r0));
+            (p, v, s, r) = (p1, v1, s1, r1);
+        }
+        blocks.into_par_iter().for_each(|(first, p, v, s, r)| {
+            let mut k = 0;
+            for (si, pose) in poses.iter().enumerate().skip(first).take(BLOCK) {
                 let m = base_from_laser(pose, hand_eye).to_homogeneous();
-                let before = pts.len();
-                scan_to_base(
-                    &ranges[s * rays..(s + 1) * rays],
+                k += fill_scan(
+                    &ranges[si * rays..(si + 1) * rays],
                     scanner,
                     &table,
                     &m,
-                    &mut pts,
-                    &mut ray,
+                    si as u32,
+                    &mut p[k..],
+                    &mut v[k..],
+                    &mut s[k..],
+                    &mut r[k..],
                 );
-                let added = pts.len() - before;
-                let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
-                scan.extend(std::iter::repeat_n(s as u32, added));
-                vps.extend(std::iter::repeat_n(vp, added));
             }
-            (pts, ray, scan, vps)
-        })
-        .collect();
-    let total: usize = parts.iter().map(|p| p.0.len()).sum();
-    let mut cloud = Cloud {
-        points: Vec::with_capacity(total),
-        normals: None,
-        viewpoints: Some(Vec::with_capacity(total)),
-        scan: Some(Vec::with_capacity(total)),
-        ray: Some(Vec::with_capacity(total)),
-    };
-    for (p, r, s, v) in parts {
-        cloud.points.extend(p);
-        cloud.ray.as_mut().map(|x| x.extend(r));
-        cloud.scan.as_mut().map(|x| x.extend(s));
-        cloud.viewpoints.as_mut().map(|x| x.extend(v));
+        });
     }
+    let cloud = Cloud {
+        points,
+        normals: None,
+        viewpoints: Some(viewpoints),
+        scan: Some(scan),
+        ray: Some(ray),
+    };
     Ok(cloud)
 }

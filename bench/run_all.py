@@ -1,0 +1,8 @@
+"""Runs every benchmark under bench/ (make bench)."""
+
+import runpy
+from pathlib import Path
+
+for script in ["bench_foundation.py"]:
+    print(f"## {script}\n", flush=True)
+    runpy.run_path(str(Path(__file__).parent / script), run_name="__main__")
