@@ -29,6 +29,7 @@ test: build ## cargo test + pytest
 	$(PY) -m pytest -q
 
 bench: build ## install the peers (Open3D, scipy) and run the benchmarks
+	@ldconfig -p | grep -q libusb-1.0 || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q libusb-1.0-0 >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q libusb-1.0-0 >/dev/null)); } || echo "note: Open3D needs libusb-1.0 (apt-get install libusb-1.0-0)"
 	$(PIP) install -q "open3d==0.20.*" "scipy>=1.11"   # the [bench] extra of pyproject.toml
 	$(PY) bench/run_all.py
 

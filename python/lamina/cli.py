@@ -106,8 +106,7 @@ def simulate(
     detail: float = typer.Option(1.0, help="tessellation of built-in objects"),
     out_dir: Path = typer.Option(..., "--out", help="output directory"),
 ) -> None:
-    """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply,
-    sweep.path and ground_truth.ply into --out."""
+    """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply, sweep.path and ground_truth.ply into --out."""
     t0 = time.perf_counter()
     res = _simulate(scene, path, noise, seed, hand_eye, passes, spacing, detail)
     files = res.write(out_dir)
@@ -125,8 +124,7 @@ def transform(
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
     out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
 ) -> None:
-    """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by
-    scan, ray by ray)."""
+    """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by scan, ray by ray)."""
     if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):
         _fail(f"{out_file}: output must end in .ply, .obj or .pcd")
     he = _hand_eye(hand_eye)
@@ -141,11 +139,11 @@ def transform(
 def demo(
     out_dir: Path = typer.Option(Path("lamina-demo"), "--out", help="output directory"),
     seed: int = typer.Option(0, help="noise seed"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
 ) -> None:
-    """Simulate the built-in tabletop scene (five objects on a table) with LMS400 noise
-    and write the log, the cloud and the ground truth."""
+    """Simulate the built-in tabletop scene (five objects on a table) with LMS400 noise; write the log, the cloud and the ground truth."""
     t0 = time.perf_counter()
-    res = _simulate("builtin:tabletop", None, Noise.lms400, seed, None, 1, 0.002, 1.0)
+    res = _simulate("builtin:tabletop", None, Noise.lms400, seed, hand_eye, 1, 0.002, 1.0)
     files = res.write(out_dir)
     out.print(f"[bold]lamina demo[/]: built-in tabletop, {len(res.log)} scans of {res.log.ranges.shape[1]} rays, "
               f"{len(res.cloud)} points, {time.perf_counter() - t0:.2f} s")

@@ -2,9 +2,7 @@
 //! are borrowed when C-contiguous float64 and copied otherwise.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use std::borrow::Cow;
 
@@ -21,8 +19,7 @@ pub fn rows_to_py<'py, T: numpy::Element + Copy, const K: usize>(
     v: Vec<[T; K]>,
 ) -> PyResult<Bound<'py, PyArray2<T>>> {
     let n = v.len();
-    let a = Array2::from_shape_vec((n, K), flatten(v))
-        .map_err(|e| crate::errors::invalid(e.to_string()))?;
+    let a = Array2::from_shape_vec((n, K), flatten(v)).map_err(|e| crate::errors::invalid(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
@@ -36,16 +33,12 @@ pub fn matrix_to_py<'py, T: numpy::Element>(
     rows: usize,
     cols: usize,
 ) -> PyResult<Bound<'py, PyArray2<T>>> {
-    let a = Array2::from_shape_vec((rows, cols), v)
-        .map_err(|e| crate::errors::invalid(e.to_string()))?;
+    let a = Array2::from_shape_vec((rows, cols), v).map_err(|e| crate::errors::invalid(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
 /// An n × K array as rows (borrowed when possible).
-pub fn rows<'a, const K: usize>(
-    a: &'a PyReadonlyArray2<'_, f64>,
-    what: &str,
-) -> PyResult<Cow<'a, [[f64; K]]>> {
+pub fn rows<'a, const K: usize>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Cow<'a, [[f64; K]]>> {
     let shape = a.shape();
     if shape[1] != K {
         return Err(crate::errors::invalid(format!(
@@ -60,10 +53,7 @@ pub fn rows<'a, const K: usize>(
     }
     let v = a.as_array();
     Ok(Cow::Owned(
-        v.rows()
-            .into_iter()
-            .map(|r| std::array::from_fn(|k| r[k]))
-            .collect(),
+        v.rows().into_iter().map(|r| std::array::from_fn(|k| r[k])).collect(),
     ))
 }
 

@@ -74,10 +74,7 @@ pub fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> lamina::Result<T> + Send
 }
 
 /// Runs `f` on a pool of `threads` threads (0 = all cores).
-pub fn with_threads<T: Send>(
-    threads: usize,
-    f: impl FnOnce() -> lamina::Result<T> + Send,
-) -> lamina::Result<T> {
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> lamina::Result<T> + Send) -> lamina::Result<T> {
     if threads == 0 {
         return f();
     }

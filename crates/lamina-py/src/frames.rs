@@ -13,12 +13,7 @@ fn m3<'py>(py: Python<'py>, m: nalgebra::Matrix3<f64>) -> PyResult<Bound<'py, Py
 
 /// R = Rz(alpha)·Ry(beta)·Rz(gamma), radians (Comau ZYZ).
 #[pyfunction]
-fn zyz_to_matrix(
-    py: Python<'_>,
-    alpha: f64,
-    beta: f64,
-    gamma: f64,
-) -> PyResult<Bound<'_, PyArray2<f64>>> {
+fn zyz_to_matrix(py: Python<'_>, alpha: f64, beta: f64, gamma: f64) -> PyResult<Bound<'_, PyArray2<f64>>> {
     m3(py, f::zyz_to_matrix(alpha, beta, gamma))
 }
 
@@ -31,12 +26,7 @@ fn matrix_to_zyz(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64)> {
 
 /// R = Rz(yaw)·Ry(pitch)·Rx(roll), radians (ROS convention).
 #[pyfunction]
-fn rpy_to_matrix(
-    py: Python<'_>,
-    roll: f64,
-    pitch: f64,
-    yaw: f64,
-) -> PyResult<Bound<'_, PyArray2<f64>>> {
+fn rpy_to_matrix(py: Python<'_>, roll: f64, pitch: f64, yaw: f64) -> PyResult<Bound<'_, PyArray2<f64>>> {
     m3(py, f::rpy_to_matrix(roll, pitch, yaw))
 }
 
@@ -49,8 +39,7 @@ fn matrix_to_rpy(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64)> {
 /// Quaternion (x, y, z, w) → rotation matrix.
 #[pyfunction]
 fn quaternion_to_matrix(py: Python<'_>, q: [f64; 4]) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let m = f::quaternion_to_matrix(q)
-        .ok_or_else(|| invalid("quaternion must be finite and non-zero"))?;
+    let m = f::quaternion_to_matrix(q).ok_or_else(|| invalid("quaternion must be finite and non-zero"))?;
     m3(py, m)
 }
 
@@ -108,11 +97,8 @@ impl PyHandEye {
     }
 
     fn __repr__(&self) -> String {
-        let t = self.inner.tool_from_laser.translation.vector * 1e3;
-        format!(
-            "HandEye(translation_mm=[{:.4}, {:.4}, {:.4}])",
-            t.x, t.y, t.z
-        )
+        let t = self.inner.translation().map(|v| v * 1e3);
+        format!("HandEye(translation_mm=[{:.4}, {:.4}, {:.4}])", t[0], t[1], t[2])
     }
 }
 

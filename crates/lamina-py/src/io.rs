@@ -54,10 +54,7 @@ fn write_carmen(
 
 /// Reads a `.path` → (poses P × 6 in mm/deg, segments (P−1) × 3: laser_on, steps, speed).
 #[pyfunction]
-fn read_path(
-    py: Python<'_>,
-    path: PathBuf,
-) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<f64>>)> {
+fn read_path(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<f64>>)> {
     let t = run(py, || lio::read_path(&path))?;
     traj_to_py(py, t)
 }
@@ -133,8 +130,7 @@ fn read_pcd(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyDict>, Bound
 }
 
 fn opt_rows3(a: Option<PyReadonlyArray2<'_, f64>>, what: &str) -> PyResult<Option<Vec<[f64; 3]>>> {
-    a.map(|a| rows::<3>(&a, what).map(|r| r.into_owned()))
-        .transpose()
+    a.map(|a| rows::<3>(&a, what).map(|r| r.into_owned())).transpose()
 }
 
 /// Writes a point cloud by extension; `encoding`: for PLY ascii | binary (little-endian)
@@ -196,25 +192,16 @@ fn write_cloud(
 
 /// Reads a triangle mesh (.obj, .ply, .stl) → (vertices V × 3, triangles F × 3).
 #[pyfunction]
-fn read_mesh(
-    py: Python<'_>,
-    path: PathBuf,
-) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
+fn read_mesh(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
     let m = run(py, || lio::read_mesh(&path))?;
     mesh_to_py(py, m)
 }
 
-pub fn mesh_to_py(
-    py: Python<'_>,
-    m: TriMesh,
-) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
+pub fn mesh_to_py(py: Python<'_>, m: TriMesh) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
     Ok((rows_to_py(py, m.vertices)?, rows_to_py(py, m.triangles)?))
 }
 
-pub fn mesh_from_py(
-    v: &PyReadonlyArray2<'_, f64>,
-    f: &PyReadonlyArray2<'_, u32>,
-) -> PyResult<TriMesh> {
+pub fn mesh_from_py(v: &PyReadonlyArray2<'_, f64>, f: &PyReadonlyArray2<'_, u32>) -> PyResult<TriMesh> {
     let fv = f.as_array();
     if fv.shape()[1] != 3 {
         return Err(invalid("triangles must be F × 3"));

@@ -69,16 +69,11 @@ impl PyScanner {
     }
     /// Ray angles in radians.
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vec_to_py(
-            py,
-            (0..self.inner.rays())
-                .map(|k| self.inner.angle(k))
-                .collect(),
-        )
+        vec_to_py(py, (0..self.inner.rays()).map(|k| self.inner.angle(k)).collect())
     }
     fn __repr__(&self) -> String {
         format!(
-            "Scanner(start_deg={}, end_deg={}, step_deg={}, range_min={}, range_max={}, rate_hz={}, rays={})",
+            "Scanner(start_deg={:.6}, end_deg={:.6}, step_deg={:.6}, range_min={}, range_max={}, rate_hz={}, rays={})",
             self.start_deg(),
             self.end_deg(),
             self.step_deg(),

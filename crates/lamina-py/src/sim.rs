@@ -40,10 +40,7 @@ impl PyScene {
         })
     }
     /// Every surface in base coordinates → (vertices, triangles).
-    fn ground_truth<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
+    fn ground_truth<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
         mesh_to_py(py, self.inner.ground_truth())
     }
     /// [(name, vertices, triangles)] of the objects (table excluded).
@@ -67,10 +64,7 @@ impl PyScene {
     }
     fn __repr__(&self) -> String {
         let names: Vec<&str> = self.inner.objects.iter().map(|o| o.name.as_str()).collect();
-        format!(
-            "Scene(table={}, objects={names:?})",
-            self.inner.table.is_some()
-        )
+        format!("Scene(table={}, objects={names:?})", self.inner.table.is_some())
     }
 }
 
@@ -135,10 +129,7 @@ impl PySimulation {
         let scanner = scanner.map_or_else(Scanner::default, |s| s.inner);
         let scene = &scene.inner;
         let (bvh, acq) = run(py, || {
-            Ok((
-                Bvh::build(&scene.ground_truth()),
-                s::follow(&traj, &scanner)?,
-            ))
+            Ok((Bvh::build(&scene.ground_truth()), s::follow(&traj, &scanner)?))
         })?;
         Ok(PySimulation {
             bvh,
@@ -195,9 +186,7 @@ impl PySimulation {
             seed: self.seed,
         };
         let poses = &self.acq.poses[start..stop];
-        let r = run(py, || {
-            with_threads(threads, || Ok(sim.run(poses, start as u64)))
-        })?;
+        let r = run(py, || with_threads(threads, || Ok(sim.run(poses, start as u64))))?;
         matrix_to_py(py, r, stop - start, self.scanner.rays())
     }
 }

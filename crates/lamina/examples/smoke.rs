@@ -7,11 +7,7 @@ fn main() {
     let gt = scene.ground_truth();
     println!("tris {}", gt.triangles.len());
     let traj = thesis_sweep(&scene, &HandEye::default(), &SweepParams::default()).unwrap();
-    println!(
-        "poses {} steps {}",
-        traj.poses_mm_deg.len(),
-        traj.segments[0].steps
-    );
+    println!("poses {} steps {}", traj.poses_mm_deg.len(), traj.segments[0].steps);
     let (log, w) = simulate(&scene, &traj, &SimConfig::default()).unwrap();
     println!("scans {} warn {:?} {:?}", log.len(), w.len(), w.first());
     let cloud = transform_log(

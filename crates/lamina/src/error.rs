@@ -11,27 +11,16 @@ use std::path::PathBuf;
 pub enum Error {
     /// A text or binary file does not follow its format.
     #[error("{file}:{line}: {msg}")]
-    Parse {
-        file: String,
-        line: usize,
-        msg: String,
-    },
+    Parse { file: String, line: usize, msg: String },
     /// A binary file is malformed at a byte offset.
     #[error("{file}: byte {offset}: {msg}")]
-    ParseBinary {
-        file: String,
-        offset: u64,
-        msg: String,
-    },
+    ParseBinary { file: String, offset: u64, msg: String },
     /// The file does not exist.
     #[error("{0}: no such file")]
     NotFound(PathBuf),
     /// Reading or writing failed at the operating-system level.
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     /// A parameter or an input value is out of its domain.
     #[error("{0}")]
     Invalid(String),

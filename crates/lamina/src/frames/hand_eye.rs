@@ -6,8 +6,8 @@
 //! `rotation_zyz_deg` instead. Other keys (later: calibration statistics) are kept
 //! by callers that want them and ignored here.
 
-use super::rotation::{matrix_to_rpy, matrix_to_zyz, rot_x, rot_y};
-use super::transform::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, Pose};
+use super::rotation::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
+use super::transform::pose_from_matrix4;
 use crate::error::{Error, Result};
 use nalgebra::Matrix4;
 use std::path::Path;
@@ -17,32 +17,61 @@ pub const THESIS_PHI_DEG: f64 = 1.03914;
 /// The thesis's laser origin in the tool frame (millimetres).
 pub const THESIS_TRANSLATION_MM: [f64; 3] = [12.0, -105.3, 107.6];
 
-/// Fixed transform from the laser frame to the tool (flange) frame.
+/// Fixed transform from the laser frame to the tool (flange) frame, kept as the exact
+/// 4×4 matrix it was given as (checked rigid on construction).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandEye {
-    pub tool_from_laser: Pose,
+    tool_from_laser: Matrix4<f64>,
 }
 
 impl Default for HandEye {
     /// The thesis calibration: d = (12.0, −105.3, 107.6) mm, R = Ry(φ)·Rx(+90°),
     /// φ = 1.03914°, i.e. T = [R_l·R_l^t, d].
     fn default() -> Self {
-        let r = rot_y(THESIS_PHI_DEG.to_radians()) * rot_x(90f64.to_radians());
+        // Ry(φ)·Rx(90°) written out, so that its zeros are exact
+        let (s, c) = THESIS_PHI_DEG.to_radians().sin_cos();
         let d = THESIS_TRANSLATION_MM.map(|v| v * 1e-3);
-        let tool_from_laser = super::transform::pose_from_parts(&r, d);
-        HandEye { tool_from_laser }
+        #[rustfmt::skip]
+        let m = Matrix4::new(
+            c, s, 0.0, d[0],
+            0.0, 0.0, -1.0, d[1],
+            -s, c, 0.0, d[2],
+            0.0, 0.0, 0.0, 1.0,
+        );
+        HandEye { tool_from_laser: m }
     }
 }
 
 impl HandEye {
+    /// From a 4×4 laser → tool matrix (metres), which must be rigid within 1e-6.
     pub fn from_matrix(m: &Matrix4<f64>) -> Result<Self> {
-        Ok(HandEye {
-            tool_from_laser: pose_from_matrix4(m, 1e-6)?,
-        })
+        pose_from_matrix4(m, 1e-6)?;
+        Ok(HandEye { tool_from_laser: *m })
     }
 
+    /// From a translation (metres) and ZYZ angles (radians).
+    pub fn from_translation_zyz(t: [f64; 3], zyz: [f64; 3]) -> Self {
+        let mut m = Matrix4::identity();
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&zyz_to_matrix(zyz[0], zyz[1], zyz[2]));
+        for (i, v) in t.iter().enumerate() {
+            m[(i, 3)] = *v;
+        }
+        HandEye { tool_from_laser: m }
+    }
+
+    /// The 4×4 laser → tool matrix.
     pub fn matrix(&self) -> Matrix4<f64> {
-        pose_to_matrix4(&self.tool_from_laser)
+        self.tool_from_laser
+    }
+
+    /// The laser origin in the tool frame (metres).
+    pub fn translation(&self) -> [f64; 3] {
+        [
+            self.tool_from_laser[(0, 3)],
+            self.tool_from_laser[(1, 3)],
+            self.tool_from_laser[(2, 3)],
+        ]
     }
 
     /// Parses the TOML text of a hand-eye file; `name` is used in messages.
@@ -51,9 +80,7 @@ impl HandEye {
             file: name.to_string(),
             msg,
         };
-        let v: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
         if let Some(m) = v.get("matrix") {
             let rows = m
                 .as_array()
@@ -63,15 +90,11 @@ impl HandEye {
                 match r {
                     toml::Value::Array(cols) => {
                         for c in cols {
-                            flat.push(num(c).ok_or_else(|| {
-                                cfg(format!("`matrix` entry {c} is not a number"))
-                            })?);
+                            flat.push(num(c).ok_or_else(|| cfg(format!("`matrix` entry {c} is not a number")))?);
                         }
                     }
                     other => {
-                        flat.push(num(other).ok_or_else(|| {
-                            cfg(format!("`matrix` entry {other} is not a number"))
-                        })?)
+                        flat.push(num(other).ok_or_else(|| cfg(format!("`matrix` entry {other} is not a number")))?)
                     }
                 }
             }
@@ -87,11 +110,12 @@ impl HandEye {
         let t = vec3(&v, "translation_mm").map_err(cfg)?;
         let a = vec3(&v, "rotation_zyz_deg").map_err(cfg)?;
         match (t, a) {
-            (Some(t), Some(a)) => Ok(HandEye {
-                tool_from_laser: pose_from_zyz(t.map(|x| x * 1e-3), a.map(f64::to_radians)),
-            }),
+            (Some(t), Some(a)) => Ok(HandEye::from_translation_zyz(
+                t.map(|x| x * 1e-3),
+                a.map(f64::to_radians),
+            )),
             _ => Err(cfg(
-                "no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into(),
+                "no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into()
             )),
         }
     }
@@ -104,14 +128,10 @@ impl HandEye {
     /// TOML text: the authoritative matrix plus readable fields.
     pub fn to_toml_string(&self) -> String {
         let m = self.matrix();
-        let r = self
-            .tool_from_laser
-            .rotation
-            .to_rotation_matrix()
-            .into_inner();
-        let zyz = matrix_to_zyz(&r).map(f64::to_degrees);
-        let rpy = matrix_to_rpy(&r).map(f64::to_degrees);
-        let t = self.tool_from_laser.translation.vector * 1e3;
+        let r = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let zyz = matrix_to_zyz(&r).map(readable);
+        let rpy = matrix_to_rpy(&r).map(readable);
+        let t = self.translation().map(|v| readable_mm(v * 1e3));
         let mut s = String::from(
             "# lamina hand-eye transform: laser frame -> tool (flange) frame.\n\
              # `matrix` (4x4, row-major, metres) is authoritative; the other keys are for reading.\n",
@@ -127,10 +147,7 @@ impl HandEye {
             ));
         }
         s.push_str("]\n");
-        s.push_str(&format!(
-            "translation_mm = [{:?}, {:?}, {:?}]\n",
-            t.x, t.y, t.z
-        ));
+        s.push_str(&format!("translation_mm = [{:?}, {:?}, {:?}]\n", t[0], t[1], t[2]));
         s.push_str(&format!(
             "rotation_zyz_deg = [{:?}, {:?}, {:?}]\n",
             zyz[0], zyz[1], zyz[2]
@@ -146,6 +163,15 @@ impl HandEye {
         let text = self.to_toml_string();
         crate::io::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
     }
+}
+
+/// Degrees rounded to 1e-9 for the readable fields.
+fn readable(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e9).round() / 1e9
+}
+
+fn readable_mm(mm: f64) -> f64 {
+    (mm * 1e9).round() / 1e9
 }
 
 fn num(v: &toml::Value) -> Option<f64> {

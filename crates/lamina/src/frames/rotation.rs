@@ -63,11 +63,7 @@ pub fn matrix_to_rpy(r: &Matrix3<f64>) -> [f64; 3] {
     let cp = (r[(0, 0)] * r[(0, 0)] + r[(1, 0)] * r[(1, 0)]).sqrt();
     let pitch = (-r[(2, 0)]).atan2(cp);
     if cp > 1e-12 {
-        [
-            r[(2, 1)].atan2(r[(2, 2)]),
-            pitch,
-            r[(1, 0)].atan2(r[(0, 0)]),
-        ]
+        [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
     } else {
         // pitch = ±π/2: with roll = 0, R's second column is (−sin yaw, cos yaw, 0)
         [0.0, pitch, (-r[(0, 1)]).atan2(r[(1, 1)])]

@@ -68,11 +68,7 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
                     .get(1)
                     .ok_or_else(|| Error::parse(file, ln, "FLASER without a range count"))?;
                 let n: usize = n_tok.parse().map_err(|_| {
-                    Error::parse(
-                        file,
-                        ln,
-                        format!("FLASER range count '{n_tok}' is not a whole number"),
-                    )
+                    Error::parse(file, ln, format!("FLASER range count '{n_tok}' is not a whole number"))
                 })?;
                 if n > MAX_RAYS {
                     return Err(Error::parse(
@@ -101,20 +97,14 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
                         "FLASER line carries a 2D odometry x y theta and an IPC trailer",
                     ));
                 }
-                let stamp = trailing
-                    .first()
-                    .and_then(|t| t.parse::<f64>().ok())
-                    .unwrap_or(f64::NAN);
+                let stamp = trailing.first().and_then(|t| t.parse::<f64>().ok()).unwrap_or(f64::NAN);
                 if log.is_empty() && log.rays == 0 {
                     log.rays = n;
                 } else if n != log.rays {
                     return Err(Error::parse(
                         file,
                         ln,
-                        format!(
-                            "FLASER announces {n} ranges, earlier scans have {}",
-                            log.rays
-                        ),
+                        format!("FLASER announces {n} ranges, earlier scans have {}", log.rays),
                     ));
                 }
                 pending = Some((ln, ranges, stamp));
@@ -122,18 +112,10 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
             "ODOM" => {
                 let vals = &toks[1..];
                 if vals.len() >= 7 && looks_like_2d_trailer(&vals[6..]) {
-                    return Err(plain_2d(
-                        file,
-                        ln,
-                        "ODOM x y theta tv rv accel with an IPC trailer",
-                    ));
+                    return Err(plain_2d(file, ln, "ODOM x y theta tv rv accel with an IPC trailer"));
                 }
                 let Some((_, ranges, fl_stamp)) = pending.take() else {
-                    return Err(Error::parse(
-                        file,
-                        ln,
-                        "ODOM line without a FLASER line before it",
-                    ));
+                    return Err(Error::parse(file, ln, "ODOM line without a FLASER line before it"));
                 };
                 if vals.len() < 6 {
                     return Err(if vals.len() == 3 {
@@ -142,10 +124,7 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
                         Error::parse(
                             file,
                             ln,
-                            format!(
-                                "ODOM needs 6 values 'x y z alpha beta gamma', line has {}",
-                                vals.len()
-                            ),
+                            format!("ODOM needs 6 values 'x y z alpha beta gamma', line has {}", vals.len()),
                         )
                     });
                 }
@@ -153,17 +132,12 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
                 for (k, (v, tok)) in p.iter_mut().zip(vals).enumerate() {
                     *v = parse_finite(tok, file, ln, ["x", "y", "z", "alpha", "beta", "gamma"][k])?;
                 }
-                let stamp = vals
-                    .get(6)
-                    .and_then(|t| t.parse::<f64>().ok())
-                    .unwrap_or(fl_stamp);
+                let stamp = vals.get(6).and_then(|t| t.parse::<f64>().ok()).unwrap_or(fl_stamp);
                 log.ranges.extend_from_slice(&ranges);
                 log.poses.push(p);
                 log.stamps.push(stamp);
             }
-            r if CARMEN_2D_RECORDS.contains(&r) => {
-                return Err(plain_2d(file, ln, &format!("{r} record")))
-            }
+            r if CARMEN_2D_RECORDS.contains(&r) => return Err(plain_2d(file, ln, &format!("{r} record"))),
             r => {
                 return Err(Error::parse(
                     file,
@@ -181,11 +155,7 @@ pub fn read_carmen_str(text: &str, file: &str) -> Result<ScanLog> {
         ));
     }
     if log.is_empty() {
-        return Err(Error::parse(
-            file,
-            last.max(1),
-            "no scan in the file (empty log)",
-        ));
+        return Err(Error::parse(file, last.max(1), "no scan in the file (empty log)"));
     }
     Ok(log)
 }

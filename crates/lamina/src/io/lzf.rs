@@ -5,10 +5,7 @@
 
 /// Decompresses `src` into exactly `expected` bytes; `Err` with the offset of the
 /// first inconsistency.
-pub fn lzf_decompress(
-    src: &[u8],
-    expected: usize,
-) -> std::result::Result<Vec<u8>, (usize, String)> {
+pub fn lzf_decompress(src: &[u8], expected: usize) -> std::result::Result<Vec<u8>, (usize, String)> {
     // a back-reference of 3 bytes yields at most 264: never reserve more than that ratio allows
     let mut out = Vec::with_capacity(expected.min(src.len().saturating_mul(88) + 32));
     let mut ip = 0;
@@ -18,10 +15,7 @@ pub fn lzf_decompress(
         if ctrl < 32 {
             let n = ctrl + 1;
             if ip + n > src.len() {
-                return Err((
-                    ip,
-                    "literal run goes past the end of the compressed data".into(),
-                ));
+                return Err((ip, "literal run goes past the end of the compressed data".into()));
             }
             if out.len() + n > expected {
                 return Err((ip, "decompressed data longer than declared".into()));
@@ -31,23 +25,15 @@ pub fn lzf_decompress(
         } else {
             let mut len = ctrl >> 5;
             if len == 7 {
-                let b = *src
-                    .get(ip)
-                    .ok_or((ip, "truncated back-reference length".to_string()))?;
+                let b = *src.get(ip).ok_or((ip, "truncated back-reference length".to_string()))?;
                 len += b as usize;
                 ip += 1;
             }
-            let lo = *src
-                .get(ip)
-                .ok_or((ip, "truncated back-reference offset".to_string()))?
-                as usize;
+            let lo = *src.get(ip).ok_or((ip, "truncated back-reference offset".to_string()))? as usize;
             ip += 1;
             let off = ((ctrl & 0x1f) << 8) + lo + 1;
             if off > out.len() {
-                return Err((
-                    ip,
-                    format!("back-reference {off} bytes before the start of the output"),
-                ));
+                return Err((ip, format!("back-reference {off} bytes before the start of the output")));
             }
             let n = len + 2;
             if out.len() + n > expected {
@@ -63,10 +49,7 @@ pub fn lzf_decompress(
     if out.len() != expected {
         return Err((
             src.len(),
-            format!(
-                "decompressed {} bytes, header declares {expected}",
-                out.len()
-            ),
+            format!("decompressed {} bytes, header declares {expected}", out.len()),
         ));
     }
     Ok(out)

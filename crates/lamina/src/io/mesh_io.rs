@@ -77,10 +77,9 @@ pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
         vertices: vec![],
     };
     let mut tris = Vec::new();
-    let binary_count = (data.len() >= 84)
-        .then(|| u32::from_le_bytes(data[80..84].try_into().expect("4 bytes")) as usize);
-    let is_binary = binary_count
-        .is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(data.len()));
+    let binary_count =
+        (data.len() >= 84).then(|| u32::from_le_bytes(data[80..84].try_into().expect("4 bytes")) as usize);
+    let is_binary = binary_count.is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(data.len()));
     if is_binary || !data.starts_with(b"solid") {
         let n = binary_count.ok_or_else(|| Error::ParseBinary {
             file: file.into(),

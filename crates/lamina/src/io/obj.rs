@@ -38,11 +38,7 @@ pub fn read_obj_cloud(path: &Path) -> Result<Cloud> {
         }
     }
     if pts.is_empty() {
-        return Err(Error::parse(
-            &name,
-            1,
-            "no vertex ('v x y z' line) in the file",
-        ));
+        return Err(Error::parse(&name, 1, "no vertex ('v x y z' line) in the file"));
     }
     Ok(Cloud::from_points(pts))
 }
@@ -84,9 +80,9 @@ pub fn read_obj_mesh_str(text: &str, file: &str) -> Result<TriMesh> {
                 let mut idx = Vec::with_capacity(toks.len() - 1);
                 for tok in &toks[1..] {
                     let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first.parse().map_err(|_| {
-                        Error::parse(file, ln, format!("face vertex '{tok}' is not an index"))
-                    })?;
+                    let i: i64 = first
+                        .parse()
+                        .map_err(|_| Error::parse(file, ln, format!("face vertex '{tok}' is not an index")))?;
                     let n = vs.len() as i64;
                     let k = if i > 0 { i - 1 } else { n + i };
                     if i == 0 || k < 0 || k >= n {
@@ -106,11 +102,7 @@ pub fn read_obj_mesh_str(text: &str, file: &str) -> Result<TriMesh> {
         }
     }
     if tris.is_empty() {
-        return Err(Error::parse(
-            file,
-            1,
-            "no face ('f' line) in the file: not a mesh",
-        ));
+        return Err(Error::parse(file, 1, "no face ('f' line) in the file: not a mesh"));
     }
     TriMesh::new(vs, tris)
 }

@@ -69,17 +69,9 @@ impl Trajectory {
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         for (i, p) in self.poses_mm_deg.iter().enumerate() {
-            s.push_str(&format!(
-                "{} {} {} {} {} {}\n",
-                p[0], p[1], p[2], p[3], p[4], p[5]
-            ));
+            s.push_str(&format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], p[3], p[4], p[5]));
             if let Some(seg) = self.segments.get(i) {
-                s.push_str(&format!(
-                    "{} {} {}\n",
-                    u8::from(seg.laser_on),
-                    seg.steps,
-                    seg.speed
-                ));
+                s.push_str(&format!("{} {} {}\n", u8::from(seg.laser_on), seg.steps, seg.speed));
             }
         }
         s
@@ -136,25 +128,14 @@ pub fn read_path_str(text: &str, file: &str) -> Result<Trajectory> {
                 Error::parse(
                     file,
                     ln,
-                    format!(
-                        "acquisitions k: '{}' is not a non-negative integer",
-                        toks[1]
-                    ),
+                    format!("acquisitions k: '{}' is not a non-negative integer", toks[1]),
                 )
             })?;
             let speed = parse_finite(toks[2], file, ln, "speed s")?;
             if !(0.0..=100.0).contains(&speed) {
-                return Err(Error::parse(
-                    file,
-                    ln,
-                    format!("speed s = {speed} is outside [0, 100]"),
-                ));
+                return Err(Error::parse(file, ln, format!("speed s = {speed} is outside [0, 100]")));
             }
-            t.segments.push(PathSegment {
-                laser_on,
-                steps,
-                speed,
-            });
+            t.segments.push(PathSegment { laser_on, steps, speed });
         }
         expect_pose = !expect_pose;
     }

@@ -44,11 +44,7 @@ struct Field {
 fn value(b: &[u8], ty: u8, size: usize) -> f64 {
     macro_rules! le {
         ($t:ty) => {
-            <$t>::from_le_bytes(
-                b[..std::mem::size_of::<$t>()]
-                    .try_into()
-                    .expect("size checked"),
-            ) as f64
+            <$t>::from_le_bytes(b[..std::mem::size_of::<$t>()].try_into().expect("size checked")) as f64
         };
     }
     match (ty, size) {
@@ -90,8 +86,8 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             .position(|&b| b == b'\n')
             .map_or(data.len(), |e| pos + e);
         ln += 1;
-        let line = std::str::from_utf8(&data[pos..end])
-            .map_err(|_| Error::parse(file, ln, "header line is not text"))?;
+        let line =
+            std::str::from_utf8(&data[pos..end]).map_err(|_| Error::parse(file, ln, "header line is not text"))?;
         pos = (end + 1).min(data.len());
         let line = line.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -102,9 +98,8 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         let uints = |what: &str| -> Result<Vec<usize>> {
             rest.iter()
                 .map(|s| {
-                    s.parse::<usize>().map_err(|_| {
-                        Error::parse(file, ln, format!("{what}: '{s}' is not a whole number"))
-                    })
+                    s.parse::<usize>()
+                        .map_err(|_| Error::parse(file, ln, format!("{what}: '{s}' is not a whole number")))
                 })
                 .collect()
         };
@@ -117,11 +112,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     .iter()
                     .map(|s| match *s {
                         "F" | "I" | "U" => Ok(s.as_bytes()[0]),
-                        o => Err(Error::parse(
-                            file,
-                            ln,
-                            format!("TYPE '{o}' is not F, I or U"),
-                        )),
+                        o => Err(Error::parse(file, ln, format!("TYPE '{o}' is not F, I or U"))),
                     })
                     .collect::<Result<_>>()?
             }
@@ -138,9 +129,9 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     ));
                 }
                 for (v, s) in viewpoint.iter_mut().zip(rest) {
-                    *v = s.parse().map_err(|_| {
-                        Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number"))
-                    })?;
+                    *v = s
+                        .parse()
+                        .map_err(|_| Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number")))?;
                 }
             }
             "DATA" => {
@@ -148,13 +139,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     Some("ascii") => PcdEncoding::Ascii,
                     Some("binary") => PcdEncoding::Binary,
                     Some("binary_compressed") => PcdEncoding::BinaryCompressed,
-                    o => {
-                        return Err(Error::parse(
-                            file,
-                            ln,
-                            format!("unknown DATA encoding {o:?}"),
-                        ))
-                    }
+                    o => return Err(Error::parse(file, ln, format!("unknown DATA encoding {o:?}"))),
                 };
                 break;
             }
@@ -183,10 +168,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     let mut layout = Vec::with_capacity(nf);
     let mut off = 0usize;
     for i in 0..nf {
-        let ok = matches!(
-            (types[i], sizes[i]),
-            (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8)
-        );
+        let ok = matches!((types[i], sizes[i]), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8));
         if !ok || counts[i] == 0 || counts[i] > 1 << 20 {
             return Err(Error::parse(
                 file,
@@ -228,14 +210,11 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     // per point, the first value of every field
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let mut get_rows = |rec: &dyn Fn(usize, usize) -> f64| {
-        rows = (0..n)
-            .map(|p| (0..nf).map(|f| rec(p, f)).collect())
-            .collect();
+        rows = (0..n).map(|p| (0..nf).map(|f| rec(p, f)).collect()).collect();
     };
     match encoding {
         PcdEncoding::Ascii => {
-            let text = std::str::from_utf8(body)
-                .map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
+            let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
             let per: usize = counts.iter().sum();
             if text.len() / 2 + 1 < n {
                 return Err(Error::parse(
@@ -245,10 +224,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                 ));
             }
             let mut out = Vec::with_capacity(n);
-            let mut lines = text
-                .lines()
-                .enumerate()
-                .filter(|(_, l)| !l.trim().is_empty());
+            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
             for p in 0..n {
                 let Some((i, l)) = lines.next() else {
                     return Err(Error::parse(
@@ -284,11 +260,17 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             rows = out;
         }
         PcdEncoding::Binary => {
-            let need = n.checked_mul(step).filter(|&b| b <= body.len()).ok_or_else(|| Error::ParseBinary {
-                file: file.into(),
-                offset: pos as u64,
-                msg: format!("binary body has {} bytes, {n} points of {step} bytes need more (truncated)", body.len()),
-            })?;
+            let need = n
+                .checked_mul(step)
+                .filter(|&b| b <= body.len())
+                .ok_or_else(|| Error::ParseBinary {
+                    file: file.into(),
+                    offset: pos as u64,
+                    msg: format!(
+                        "binary body has {} bytes, {n} points of {step} bytes need more (truncated)",
+                        body.len()
+                    ),
+                })?;
             let body = &body[..need];
             get_rows(&|p, f| {
                 let fl = layout[f];
@@ -302,10 +284,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                 msg: m,
             };
             if body.len() < 8 {
-                return Err(bad(
-                    0,
-                    "compressed body shorter than its 8-byte size header".into(),
-                ));
+                return Err(bad(0, "compressed body shorter than its 8-byte size header".into()));
             }
             let csize = u32::from_le_bytes(body[0..4].try_into().expect("4 bytes")) as usize;
             let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
@@ -321,8 +300,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     format!("compressed size {csize} runs past the end of the file (truncated)"),
                 ));
             }
-            let raw = lzf_decompress(&body[8..8 + csize], usize_)
-                .map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
+            let raw = lzf_decompress(&body[8..8 + csize], usize_).map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
             // field-major: field f occupies n × size·count bytes starting at n × offset
             get_rows(&|p, f| {
                 let fl = layout[f];
@@ -331,9 +309,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
             });
         }
     }
-    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> {
-        rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect()
-    };
+    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
     let cloud = Cloud {
         points: pick3([ix, iy, iz]),
         normals: inormal.map(pick3),
@@ -363,9 +339,7 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
     cloud.validate()?;
     let n = cloud.len();
     let mut names = vec!["x", "y", "z"];
-    let mut cols: Vec<Vec<f64>> = (0..3)
-        .map(|k| cloud.points.iter().map(|p| p[k]).collect())
-        .collect();
+    let mut cols: Vec<Vec<f64>> = (0..3).map(|k| cloud.points.iter().map(|p| p[k]).collect()).collect();
     if let Some(v) = &cloud.normals {
         names.extend(["normal_x", "normal_y", "normal_z"]);
         cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
@@ -384,12 +358,8 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
         names.push("ray");
         ints.push(v);
     }
-    let sizes: Vec<&str> = (0..names.len())
-        .map(|i| if i < nfloat { "8" } else { "4" })
-        .collect();
-    let types: Vec<&str> = (0..names.len())
-        .map(|i| if i < nfloat { "F" } else { "U" })
-        .collect();
+    let sizes: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "8" } else { "4" }).collect();
+    let types: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "F" } else { "U" }).collect();
     let data = match enc {
         PcdEncoding::Ascii => "ascii",
         PcdEncoding::Binary => "binary",

@@ -103,8 +103,7 @@ impl Cursor<'_> {
         self.pos += n;
         macro_rules! num {
             ($ty:ty) => {{
-                let a: [u8; std::mem::size_of::<$ty>()] =
-                    b.try_into().expect("slice length checked");
+                let a: [u8; std::mem::size_of::<$ty>()] = b.try_into().expect("slice length checked");
                 if self.big {
                     <$ty>::from_be_bytes(a) as f64
                 } else {
@@ -136,9 +135,9 @@ impl AsciiTokens<'_> {
     fn next(&mut self) -> Result<f64> {
         loop {
             if let Some(t) = self.current.next() {
-                return t.parse::<f64>().map_err(|_| {
-                    Error::parse(self.file, self.line, format!("'{t}' is not a number"))
-                });
+                return t
+                    .parse::<f64>()
+                    .map_err(|_| Error::parse(self.file, self.line, format!("'{t}' is not a number")));
             }
             match self.lines.next() {
                 Some((i, l)) => {
@@ -160,25 +159,13 @@ impl AsciiTokens<'_> {
 /// Parses PLY bytes; `file` names it in messages.
 pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     // header
-    let end = find_header_end(data).ok_or_else(|| {
-        Error::parse(
-            file,
-            1,
-            "no 'end_header' line: not a PLY file or truncated header",
-        )
-    })?;
-    let header = std::str::from_utf8(&data[..end.0])
-        .map_err(|_| Error::parse(file, 1, "PLY header is not text"))?;
+    let end = find_header_end(data)
+        .ok_or_else(|| Error::parse(file, 1, "no 'end_header' line: not a PLY file or truncated header"))?;
+    let header = std::str::from_utf8(&data[..end.0]).map_err(|_| Error::parse(file, 1, "PLY header is not text"))?;
     let mut lines = header.lines().enumerate();
     match lines.next() {
         Some((_, l)) if l.trim() == "ply" => {}
-        _ => {
-            return Err(Error::parse(
-                file,
-                1,
-                "first line is not 'ply': not a PLY file",
-            ))
-        }
+        _ => return Err(Error::parse(file, 1, "first line is not 'ply': not a PLY file")),
     }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
@@ -199,19 +186,11 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
             }
             Some("element") => {
                 if t.len() != 3 {
-                    return Err(Error::parse(
-                        file,
-                        ln,
-                        "element line must be 'element NAME COUNT'",
-                    ));
+                    return Err(Error::parse(file, ln, "element line must be 'element NAME COUNT'"));
                 }
-                let count: usize = t[2].parse().map_err(|_| {
-                    Error::parse(
-                        file,
-                        ln,
-                        format!("element count '{}' is not a whole number", t[2]),
-                    )
-                })?;
+                let count: usize = t[2]
+                    .parse()
+                    .map_err(|_| Error::parse(file, ln, format!("element count '{}' is not a whole number", t[2])))?;
                 elements.push(Element {
                     name: t[1].to_string(),
                     count,
@@ -240,23 +219,17 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
                     el.props.push(Prop::List(t[4].to_string(), c, it));
                 } else {
                     if t.len() != 3 {
-                        return Err(Error::parse(
-                            file,
-                            ln,
-                            "property must be 'property TYPE NAME'",
-                        ));
+                        return Err(Error::parse(file, ln, "property must be 'property TYPE NAME'"));
                     }
-                    let ty = Scalar::parse(t[1]).ok_or_else(|| {
-                        Error::parse(file, ln, format!("unknown property type '{}'", t[1]))
-                    })?;
+                    let ty = Scalar::parse(t[1])
+                        .ok_or_else(|| Error::parse(file, ln, format!("unknown property type '{}'", t[1])))?;
                     el.props.push(Prop::Scalar(t[2].to_string(), ty));
                 }
             }
             Some(o) => return Err(Error::parse(file, ln, format!("unknown header line '{o}'"))),
         }
     }
-    let encoding =
-        encoding.ok_or_else(|| Error::parse(file, header_lines, "header has no 'format' line"))?;
+    let encoding = encoding.ok_or_else(|| Error::parse(file, header_lines, "header has no 'format' line"))?;
     let vertex = elements
         .iter()
         .position(|e| e.name == "vertex")
@@ -308,7 +281,10 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
         return Err(Error::parse(
             file,
             header_lines,
-            format!("declared element counts need at least {min_bytes} bytes, the body has {} (truncated or wrong counts)", body.len()),
+            format!(
+                "declared element counts need at least {min_bytes} bytes, the body has {} (truncated or wrong counts)",
+                body.len()
+            ),
         ));
     }
     let mut out = PlyData::default();
@@ -361,17 +337,12 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
                                 format!("list length {n} in element '{}' is invalid", el.name),
                             ));
                         }
-                        let keep = el.name == "face"
-                            && (name == "vertex_indices" || name == "vertex_index");
+                        let keep = el.name == "face" && (name == "vertex_indices" || name == "vertex_index");
                         for _ in 0..n as usize {
                             let v = next(*it)?;
                             if keep {
                                 if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
-                                    return Err(Error::parse(
-                                        file,
-                                        header_lines,
-                                        format!("face index {v} is invalid"),
-                                    ));
+                                    return Err(Error::parse(file, header_lines, format!("face index {v} is invalid")));
                                 }
                                 face.push(v as u32);
                             }
@@ -406,12 +377,7 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     out.cloud.viewpoints = vps;
     out.cloud.scan = scans;
     out.cloud.ray = rays;
-    if let Some(i) = out
-        .cloud
-        .points
-        .iter()
-        .position(|p| p.iter().any(|c| !c.is_finite()))
-    {
+    if let Some(i) = out.cloud.points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::parse(
             file,
             header_lines,

@@ -20,11 +20,7 @@ pub(crate) fn parse_f64(tok: &str, file: &str, line: usize, what: &str) -> Resul
 pub(crate) fn parse_finite(tok: &str, file: &str, line: usize, what: &str) -> Result<f64> {
     let v = parse_f64(tok, file, line, what)?;
     if !v.is_finite() {
-        return Err(Error::parse(
-            file,
-            line,
-            format!("{what}: '{tok}' is not finite"),
-        ));
+        return Err(Error::parse(file, line, format!("{what}: '{tok}' is not finite")));
     }
     Ok(v)
 }
@@ -36,11 +32,7 @@ pub(crate) fn is_number(tok: &str) -> bool {
 /// Text of a file, with a clear error for non-UTF-8 content.
 pub(crate) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str> {
     std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
         Error::parse(file, line, "not a text file (invalid UTF-8)")
     })
 }

@@ -14,10 +14,7 @@ pub struct TriMesh {
 
 impl TriMesh {
     pub fn new(vertices: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<Self> {
-        let m = TriMesh {
-            vertices,
-            triangles,
-        };
+        let m = TriMesh { vertices, triangles };
         m.validate()?;
         Ok(m)
     }
@@ -35,14 +32,8 @@ impl TriMesh {
                 "triangle {i} {t:?} refers to a vertex beyond the {n} vertices"
             )));
         }
-        if let Some(i) = self
-            .vertices
-            .iter()
-            .position(|v| v.iter().any(|c| !c.is_finite()))
-        {
-            return Err(Error::invalid(format!(
-                "vertex {i} has a non-finite coordinate"
-            )));
+        if let Some(i) = self.vertices.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(Error::invalid(format!("vertex {i} has a non-finite coordinate")));
         }
         Ok(())
     }
@@ -51,12 +42,8 @@ impl TriMesh {
     pub fn append(&mut self, other: &TriMesh) {
         let off = self.vertices.len() as u32;
         self.vertices.extend_from_slice(&other.vertices);
-        self.triangles.extend(
-            other
-                .triangles
-                .iter()
-                .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
-        );
+        self.triangles
+            .extend(other.triangles.iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
     }
 
     /// Axis-aligned bounds `(min, max)`; `None` for a mesh without vertices.

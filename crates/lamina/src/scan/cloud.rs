@@ -37,9 +37,7 @@ impl Cloud {
     pub fn validate(&self) -> Result<()> {
         let n = self.points.len();
         let check = |name: &str, len: Option<usize>| match len {
-            Some(l) if l != n => Err(Error::invalid(format!(
-                "cloud has {n} points but {l} {name}"
-            ))),
+            Some(l) if l != n => Err(Error::invalid(format!("cloud has {n} points but {l} {name}"))),
             _ => Ok(()),
         };
         check("normals", self.normals.as_ref().map(Vec::len))?;

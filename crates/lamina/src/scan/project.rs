@@ -6,10 +6,9 @@
 //! that is what is computed, scan by scan, in parallel over scans, in log order.
 
 use super::cloud::Cloud;
-use super::log::pose_of;
 use super::scanner::Scanner;
 use crate::error::{Error, Result};
-use crate::frames::{HandEye, Pose};
+use crate::frames::{zyz_to_matrix, HandEye};
 use nalgebra::Matrix4;
 use rayon::prelude::*;
 
@@ -27,14 +26,7 @@ fn fill_scan(
     scan: &mut [u32],
     ray: &mut [u32],
 ) -> usize {
-    let (r00, r01, r10, r11, r20, r21) = (
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(1, 0)],
-        m[(1, 1)],
-        m[(2, 0)],
-        m[(2, 1)],
-    );
+    let (r00, r01, r10, r11, r20, r21) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)], m[(2, 0)], m[(2, 1)]);
     let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
     let mut j = 0;
     for (k, (&rho, &(s, c))) in ranges.iter().zip(table).enumerate() {
@@ -55,9 +47,17 @@ fn fill_scan(
     j
 }
 
-/// `base_from_laser` for a tool pose `x y z α β γ` and a hand-eye transform.
-pub fn base_from_laser(pose_zyz: &[f64; 6], hand_eye: &HandEye) -> Pose {
-    pose_of(pose_zyz) * hand_eye.tool_from_laser
+/// `base_from_laser` (4×4) for a tool pose `x y z α β γ` and a hand-eye transform:
+/// `base_from_tool · tool_from_laser`, with `base_from_tool` built straight from the
+/// ZYZ angles (no quaternion in between).
+pub fn base_from_laser(pose_zyz: &[f64; 6], hand_eye: &HandEye) -> Matrix4<f64> {
+    let r = zyz_to_matrix(pose_zyz[3], pose_zyz[4], pose_zyz[5]);
+    let mut t = Matrix4::identity();
+    t.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+    for i in 0..3 {
+        t[(i, 3)] = pose_zyz[i];
+    }
+    t * hand_eye.matrix()
 }
 
 /// Transforms a whole log (S × N ranges, S ZYZ tool poses) to a cloud in the base
@@ -119,12 +119,7 @@ pub fn transform_log(
     {
         // split the outputs into one disjoint slice per block of scans
         let mut blocks = Vec::with_capacity(poses.len().div_ceil(BLOCK));
-        let (mut p, mut v, mut s, mut r) = (
-            &mut points[..],
-            &mut viewpoints[..],
-            &mut scan[..],
-            &mut ray[..],
-        );
+        let (mut p, mut v, mut s, mut r) = (&mut points[..], &mut viewpoints[..], &mut scan[..], &mut ray[..]);
         for (b, c) in counts.chunks(BLOCK).enumerate() {
             let n: usize = c.iter().sum();
             let (p0, p1) = std::mem::take(&mut p).split_at_mut(n);
@@ -137,7 +132,7 @@ pub fn transform_log(
         blocks.into_par_iter().for_each(|(first, p, v, s, r)| {
             let mut k = 0;
             for (si, pose) in poses.iter().enumerate().skip(first).take(BLOCK) {
-                let m = base_from_laser(pose, hand_eye).to_homogeneous();
+                let m = base_from_laser(pose, hand_eye);
                 k += fill_scan(
                     &ranges[si * rays..(si + 1) * rays],
                     scanner,

@@ -57,9 +57,7 @@ impl Scanner {
             )));
         }
         if self.end_angle < self.start_angle {
-            return Err(Error::invalid(
-                "scanner end angle is before its start angle",
-            ));
+            return Err(Error::invalid("scanner end angle is before its start angle"));
         }
         if !(self.range_min >= 0.0 && self.range_max > self.range_min) {
             return Err(Error::invalid(format!(

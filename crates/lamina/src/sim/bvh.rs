@@ -211,18 +211,7 @@ impl Bvh {
         }
         if !best.0.is_finite() {
             // every centroid coincides: split by index
-            return Self::children(
-                nodes,
-                ni,
-                ids,
-                first,
-                ids.len() / 2,
-                lo,
-                hi,
-                boxes,
-                cen,
-                depth,
-            );
+            return Self::children(nodes, ni, ids, first, ids.len() / 2, lo, hi, boxes, cen, depth);
         }
         if best.0 >= bb.area() * ids.len() as f64 && ids.len() <= 2 * LEAF {
             return make_leaf(nodes);

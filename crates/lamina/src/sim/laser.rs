@@ -22,24 +22,16 @@ pub struct LaserSim<'a> {
 impl LaserSim<'_> {
     /// The N ranges of scan number `index` taken with the tool at `pose_zyz`.
     pub fn scan(&self, index: u64, pose_zyz: &[f64; 6]) -> Vec<f64> {
-        let m = base_from_laser(pose_zyz, &self.hand_eye).to_homogeneous();
+        let m = base_from_laser(pose_zyz, &self.hand_eye);
         let o = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
         let n = self.scanner.rays();
         let mut rng = scan_rng(self.seed, index);
-        let bias = self
-            .noise
-            .map_or(0.0, |nm| uniform_sym(&mut rng, nm.bias_max));
-        let reach = self.scanner.range_max
-            + self
-                .noise
-                .map_or(0.0, |nm| nm.bias_max + 6.0 * nm.sigma_far);
+        let bias = self.noise.map_or(0.0, |nm| uniform_sym(&mut rng, nm.bias_max));
+        let reach = self.scanner.range_max + self.noise.map_or(0.0, |nm| nm.bias_max + 6.0 * nm.sigma_far);
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
             let (jitter, z) = match &self.noise {
-                Some(nm) => (
-                    uniform_sym(&mut rng, nm.angular_max),
-                    gaussian(&mut rng, 1.0),
-                ),
+                Some(nm) => (uniform_sym(&mut rng, nm.angular_max), gaussian(&mut rng, 1.0)),
                 None => (0.0, 0.0),
             };
             let (s, c) = if jitter == 0.0 {

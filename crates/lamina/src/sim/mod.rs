@@ -49,11 +49,7 @@ impl Default for SimConfig {
 }
 
 /// Runs the arm along `traj` in `scene` and returns the log (and the rig's warnings).
-pub fn simulate(
-    scene: &Scene,
-    traj: &Trajectory,
-    cfg: &SimConfig,
-) -> Result<(ScanLog, Vec<String>)> {
+pub fn simulate(scene: &Scene, traj: &Trajectory, cfg: &SimConfig) -> Result<(ScanLog, Vec<String>)> {
     cfg.scanner.validate()?;
     let acq = follow(traj, &cfg.scanner)?;
     let bvh = Bvh::build(&scene.ground_truth());

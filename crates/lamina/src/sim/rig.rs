@@ -70,8 +70,7 @@ pub fn follow(traj: &Trajectory, scanner: &Scanner) -> Result<Acquisitions> {
             )));
         }
         let dur = if moves {
-            (dist / (seg.speed / 100.0 * MAX_LINEAR_SPEED))
-                .max(angle / (seg.speed / 100.0 * MAX_ANGULAR_SPEED))
+            (dist / (seg.speed / 100.0 * MAX_LINEAR_SPEED)).max(angle / (seg.speed / 100.0 * MAX_ANGULAR_SPEED))
         } else {
             0.0
         };

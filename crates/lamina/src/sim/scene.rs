@@ -56,10 +56,7 @@ impl Table {
                 ],
                 triangles: vec![[0, 1, 2], [0, 2, 3]],
             },
-            Some(t) => super::shapes::cuboid(
-                [cx - hx, cy - hy, self.height - t],
-                [cx + hx, cy + hy, self.height],
-            ),
+            Some(t) => super::shapes::cuboid([cx - hx, cy - hy, self.height - t], [cx + hx, cy + hy, self.height]),
         }
     }
 }
@@ -98,11 +95,7 @@ impl Scene {
         let (lo, hi) = mesh
             .bounds()
             .ok_or_else(|| Error::invalid(format!("object '{name}': mesh has no vertex")))?;
-        let c = Vector3::new(
-            (lo[0] + hi[0]) / 2.0,
-            (lo[1] + hi[1]) / 2.0,
-            (lo[2] + hi[2]) / 2.0,
-        );
+        let c = Vector3::new((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0);
         let r = zyz_to_matrix(p.rotation_zyz[0], p.rotation_zyz[1], p.rotation_zyz[2]);
         let rotated = TriMesh {
             vertices: mesh
@@ -129,11 +122,7 @@ impl Scene {
                 f / longest
             }
             (None, Some(s)) if s > 0.0 && s.is_finite() => s,
-            (None, Some(s)) => {
-                return Err(Error::invalid(format!(
-                    "object '{name}': scale {s} must be > 0"
-                )))
-            }
+            (None, Some(s)) => return Err(Error::invalid(format!("object '{name}': scale {s} must be > 0"))),
             (None, None) => 1.0,
         };
         let m = rotated.scaled(s);
@@ -216,21 +205,15 @@ impl Scene {
             file: file.to_string(),
             msg,
         };
-        let v: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
         for k in v.keys() {
             if k != "table" && k != "object" {
-                return Err(cfg(format!(
-                    "unknown key '{k}' (expected [table] and [[object]])"
-                )));
+                return Err(cfg(format!("unknown key '{k}' (expected [table] and [[object]])")));
             }
         }
         let mut s = Scene::default();
         if let Some(t) = v.get("table") {
-            let t = t
-                .as_table()
-                .ok_or_else(|| cfg("`table` must be a table".into()))?;
+            let t = t.as_table().ok_or_else(|| cfg("`table` must be a table".into()))?;
             let d = Table::default();
             let kind = t.get("kind").map_or(Ok("plane"), |k| {
                 k.as_str().ok_or(cfg("table.kind must be a string".into()))
@@ -254,17 +237,11 @@ impl Scene {
         let objs = match v.get("object") {
             None => vec![],
             Some(toml::Value::Array(a)) => a.clone(),
-            Some(_) => {
-                return Err(cfg(
-                    "`object` must be an array of tables ([[object]])".into()
-                ))
-            }
+            Some(_) => return Err(cfg("`object` must be an array of tables ([[object]])".into())),
         };
         for (i, o) in objs.iter().enumerate() {
             let ctx = format!("object {}", i + 1);
-            let o = o
-                .as_table()
-                .ok_or_else(|| cfg(format!("{ctx} is not a table")))?;
+            let o = o.as_table().ok_or_else(|| cfg(format!("{ctx} is not a table")))?;
             for k in o.keys() {
                 if ![
                     "mesh",
@@ -300,16 +277,9 @@ impl Scene {
                     })?;
                     (b.to_string(), m)
                 }
-                _ => {
-                    return Err(cfg(format!(
-                        "{ctx}: give exactly one of `mesh` or `builtin`"
-                    )))
-                }
+                _ => return Err(cfg(format!("{ctx}: give exactly one of `mesh` or `builtin`"))),
             };
-            let name = o
-                .get("name")
-                .and_then(|n| n.as_str())
-                .map_or(name, str::to_string);
+            let name = o.get("name").and_then(|n| n.as_str()).map_or(name, str::to_string);
             let pos = get_arr::<2>(o, "position", &ctx, file)?
                 .or_else(|| s.table.as_ref().map(|t| t.center))
                 .unwrap_or([0.0, 0.0]);
@@ -323,9 +293,7 @@ impl Scene {
             s.place(&name, &mesh, &p).map_err(|e| cfg(e.to_string()))?;
         }
         if s.table.is_none() && s.objects.is_empty() {
-            return Err(cfg(
-                "the scene has neither a [table] nor any [[object]]".into()
-            ));
+            return Err(cfg("the scene has neither a [table] nor any [[object]]".into()));
         }
         Ok(s)
     }
@@ -358,12 +326,7 @@ fn get_f(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<f64
     }
 }
 
-fn get_arr<const N: usize>(
-    t: &toml::Table,
-    key: &str,
-    ctx: &str,
-    file: &str,
-) -> Result<Option<[f64; N]>> {
+fn get_arr<const N: usize>(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<[f64; N]>> {
     let bad = || Error::Config {
         file: file.into(),
         msg: format!("{ctx}: `{key}` must be {N} numbers"),

@@ -18,10 +18,7 @@ pub const BUILTIN_OBJECTS: [&str; 5] = ["doll", "jug", "horse", "table", "t"];
 /// from the bottom pole (r = 0) to the top pole (r = 0), counter-clockwise seen with
 /// the solid on the left; `seg` segments around.
 pub fn revolve(profile: &[(f64, f64)], seg: usize) -> TriMesh {
-    debug_assert!(
-        profile.len() >= 3 && seg >= 3,
-        "profile needs ≥ 3 points, ≥ 3 segments"
-    );
+    debug_assert!(profile.len() >= 3 && seg >= 3, "profile needs ≥ 3 points, ≥ 3 segments");
     let inner = &profile[1..profile.len() - 1];
     let mut v = vec![[0.0, 0.0, profile[0].1]];
     for &(r, z) in inner {
@@ -39,12 +36,7 @@ pub fn revolve(profile: &[(f64, f64)], seg: usize) -> TriMesh {
     }
     for i in 0..inner.len() - 1 {
         for j in 0..seg {
-            let (a, b, c, d) = (
-                ring(i, j),
-                ring(i, j + 1),
-                ring(i + 1, j + 1),
-                ring(i + 1, j),
-            );
+            let (a, b, c, d) = (ring(i, j), ring(i, j + 1), ring(i + 1, j + 1), ring(i + 1, j));
             t.push([a, b, c]);
             t.push([a, c, d]);
         }
@@ -87,11 +79,7 @@ pub fn sphere(center: [f64; 3], r: f64, detail: f64) -> TriMesh {
 /// Rotation taking +z to the unit vector `d`.
 fn frame_z_to(d: Vector3<f64>) -> Matrix3<f64> {
     let z = d.normalize();
-    let helper = if z.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
+    let helper = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
     let x = helper.cross(&z).normalize();
     let y = z.cross(&x);
     Matrix3::from_columns(&[x, y, z])
@@ -260,12 +248,7 @@ pub fn horse(detail: f64) -> TriMesh {
         capsule([0.1, 0.0, 0.195], [0.135, 0.0, 0.175], 0.018, detail),
         capsule([-0.085, 0.0, 0.135], [-0.11, 0.0, 0.08], 0.008, detail),
     ];
-    for (x, y) in [
-        (0.055, 0.025),
-        (0.055, -0.025),
-        (-0.055, 0.025),
-        (-0.055, -0.025),
-    ] {
+    for (x, y) in [(0.055, 0.025), (0.055, -0.025), (-0.055, 0.025), (-0.055, -0.025)] {
         parts.push(capsule([x, y, 0.11], [x, y, 0.012], 0.012, detail));
     }
     union(parts)
@@ -275,10 +258,7 @@ pub fn horse(detail: f64) -> TriMesh {
 pub fn small_table(_detail: f64) -> TriMesh {
     let mut parts = vec![cuboid([-0.1, -0.07, 0.12], [0.1, 0.07, 0.135])];
     for (x, y) in [(-0.08, -0.05), (-0.08, 0.05), (0.08, -0.05), (0.08, 0.05)] {
-        parts.push(cuboid(
-            [x - 0.0075, y - 0.0075, 0.0],
-            [x + 0.0075, y + 0.0075, 0.1205],
-        ));
+        parts.push(cuboid([x - 0.0075, y - 0.0075, 0.0], [x + 0.0075, y + 0.0075, 0.1205]));
     }
     union(parts)
 }
@@ -310,11 +290,7 @@ pub fn builtin(name: &str, detail: f64) -> Option<TriMesh> {
 pub fn yawed(m: &TriMesh, yaw: f64) -> TriMesh {
     let r = rot_z(yaw);
     TriMesh {
-        vertices: m
-            .vertices
-            .iter()
-            .map(|v| (r * Vector3::from(*v)).into())
-            .collect(),
+        vertices: m.vertices.iter().map(|v| (r * Vector3::from(*v)).into()).collect(),
         triangles: m.triangles.clone(),
     }
 }

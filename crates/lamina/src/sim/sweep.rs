@@ -57,10 +57,7 @@ impl Default for SweepParams {
 /// put the laser of `hand_eye` on the sweep line.
 pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Result<Trajectory> {
     if !(1..=4).contains(&p.passes) {
-        return Err(Error::invalid(format!(
-            "passes must be 1–4, got {}",
-            p.passes
-        )));
+        return Err(Error::invalid(format!("passes must be 1–4, got {}", p.passes)));
     }
     let positive = [
         p.spacing,
@@ -69,10 +66,7 @@ pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Resul
         p.height.unwrap_or(1.0),
         p.half_length.unwrap_or(1.0),
     ];
-    if positive.iter().any(|v| !(v.is_finite() && *v > 0.0))
-        || p.speed > 100.0
-        || !(0.0..1.0).contains(&p.aim_ratio)
-    {
+    if positive.iter().any(|v| !(v.is_finite() && *v > 0.0)) || p.speed > 100.0 || !(0.0..1.0).contains(&p.aim_ratio) {
         return Err(Error::invalid(
             "sweep height, length and spacing must be > 0, speed in (0, 100], aim_ratio in [0, 1)",
         ));
@@ -86,7 +80,7 @@ pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Resul
     let height = p.height.unwrap_or(((hi[2] - table_z) + 0.8).max(1.0));
     let half = p.half_length.unwrap_or(reach / p.aim_ratio.max(0.05));
     let aim_z = (hi[2] - table_z) / 2.0;
-    let d = hand_eye.tool_from_laser.translation.vector;
+    let d = Vector3::from(hand_eye.translation());
     let segs = ((2.0 * half / p.waypoint_step).ceil() as usize).max(1);
     let steps = ((2.0 * half / segs as f64) / p.spacing).ceil() as u32;
     let mut t = Trajectory::default();
@@ -100,10 +94,7 @@ pub fn thesis_sweep(scene: &Scene, hand_eye: &HandEye, p: &SweepParams) -> Resul
             let o = centre + rz * Vector3::new(x, 0.0, height);
             // line of sight from the laser to (aim_ratio·x, aim_z): γ = atan2(Δx, Δz)
             let gamma = ((1.0 - p.aim_ratio) * x).atan2(height - aim_z);
-            let (alpha, beta) = (
-                std::f64::consts::FRAC_PI_2 + psi,
-                std::f64::consts::FRAC_PI_2,
-            );
+            let (alpha, beta) = (std::f64::consts::FRAC_PI_2 + psi, std::f64::consts::FRAC_PI_2);
             let r = zyz_to_matrix(alpha, beta, gamma);
             let pos = o - r * d;
             t.poses_mm_deg.push([

@@ -28,10 +28,7 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
         return Some(p);
     }
     if std::env::var("LAMINA_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
-        panic!(
-            "{} is required (LAMINA_REQUIRE_SHARED=1) but absent",
-            p.display()
-        );
+        panic!("{} is required (LAMINA_REQUIRE_SHARED=1) but absent", p.display());
     }
     eprintln!(
         "skipped: {} is absent (the shared data set lives beside the repository)",

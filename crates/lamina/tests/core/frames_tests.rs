@@ -14,11 +14,7 @@ fn ry(a: f64) -> Matrix3<f64> {
 fn zyz_matches_the_product_of_elementary_rotations() {
     let mut g = Rng(7);
     for _ in 0..1000 {
-        let (a, b, c) = (
-            g.uniform(-3.1, 3.1),
-            g.uniform(0.0, 3.14),
-            g.uniform(-3.1, 3.1),
-        );
+        let (a, b, c) = (g.uniform(-3.1, 3.1), g.uniform(0.0, 3.14), g.uniform(-3.1, 3.1));
         let want = rz(a) * ry(b) * rz(c);
         assert!((zyz_to_matrix(a, b, c) - want).abs().max() < 1e-15);
     }
@@ -28,13 +24,7 @@ fn zyz_matches_the_product_of_elementary_rotations() {
 fn zyz_round_trips_including_the_singularities() {
     let mut g = Rng(11);
     let mut cases: Vec<[f64; 3]> = (0..2000)
-        .map(|_| {
-            [
-                g.uniform(-3.14, 3.14),
-                g.uniform(1e-6, 3.1415),
-                g.uniform(-3.14, 3.14),
-            ]
-        })
+        .map(|_| [g.uniform(-3.14, 3.14), g.uniform(1e-6, 3.1415), g.uniform(-3.14, 3.14)])
         .collect();
     cases.extend([
         [0.3, 0.0, 0.4],
@@ -58,11 +48,7 @@ fn zyz_round_trips_including_the_singularities() {
 fn rpy_and_quaternions_round_trip() {
     let mut g = Rng(3);
     for _ in 0..1000 {
-        let (r, p, y) = (
-            g.uniform(-3.1, 3.1),
-            g.uniform(-1.5, 1.5),
-            g.uniform(-3.1, 3.1),
-        );
+        let (r, p, y) = (g.uniform(-3.1, 3.1), g.uniform(-1.5, 1.5), g.uniform(-3.1, 3.1));
         let m = rpy_to_matrix(r, p, y);
         // ROS: R = Rz(yaw) Ry(pitch) Rx(roll)
         let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, r.cos(), -r.sin(), 0.0, r.sin(), r.cos());
@@ -125,10 +111,7 @@ fn a_reading_of_one_metre_at_ninety_degrees_lands_at_d_plus_r_x() {
         assert!((cloud.points[0][k] - want[k]).abs() < 1e-12);
     }
     assert_eq!(cloud.ray.as_ref().expect("rays")[0], 70);
-    assert_eq!(
-        cloud.viewpoints.as_ref().expect("vps")[0],
-        [0.012, -0.1053, 0.1076]
-    );
+    assert_eq!(cloud.viewpoints.as_ref().expect("vps")[0], [0.012, -0.1053, 0.1076]);
 }
 
 #[test]
@@ -174,7 +157,7 @@ fn hand_eye_toml_round_trips_and_rejects_bad_matrices() {
     let he = HandEye::default();
     let text = he.to_toml_string();
     let back = HandEye::from_toml_str(&text, "x.toml").expect("parses");
-    assert!((back.matrix() - he.matrix()).abs().max() < 1e-15);
+    assert_eq!(back.matrix(), he.matrix(), "the matrix key round-trips to the bit");
     assert!(text.contains("translation_mm = [12.0"));
     // readable fields alone are accepted
     let alt = HandEye::from_toml_str(
@@ -182,7 +165,7 @@ fn hand_eye_toml_round_trips_and_rejects_bad_matrices() {
         "y.toml",
     )
     .expect("ok");
-    assert!((alt.tool_from_laser.translation.vector.x - 0.012).abs() < 1e-15);
+    assert!((alt.translation()[0] - 0.012).abs() < 1e-15);
     for bad in [
         "matrix = [[1,0,0,0],[0,1,0,0],[0,0,1,0]]",
         "matrix = [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]",

@@ -11,13 +11,7 @@ fn sample_log(g: &mut Rng, scans: usize) -> ScanLog {
     let mut log = ScanLog::new(141);
     for s in 0..scans {
         let r: Vec<f64> = (0..141)
-            .map(|k| {
-                if k % 17 == 0 {
-                    0.0
-                } else {
-                    g.uniform(0.7, 3.0)
-                }
-            })
+            .map(|k| if k % 17 == 0 { 0.0 } else { g.uniform(0.7, 3.0) })
             .collect();
         let pose = [
             g.uniform(-1.0, 1.0),
@@ -92,10 +86,7 @@ fn carmen_errors_name_file_line_and_problem() {
             "FLASER 99999999999 1\n".into(),
             "t.carmen:1: FLASER announces 99999999999 ranges (more than 1000000)",
         ),
-        (
-            "ODOM 0 0 0 0 0 0\n".into(),
-            "t.carmen:1: ODOM line without a FLASER",
-        ),
+        ("ODOM 0 0 0 0 0 0\n".into(), "t.carmen:1: ODOM line without a FLASER"),
         (
             "FLASER 2 1 1\nFLASER 2 1 1\n".into(),
             "t.carmen:2: FLASER at line 1 has no ODOM",
@@ -104,19 +95,13 @@ fn carmen_errors_name_file_line_and_problem() {
             "FLASER 2 1 1\nODOM 0 0 0 0 0 0\nFLASER 3 1 1 1\nODOM 0 0 0 0 0 0\n".into(),
             "t.carmen:3: FLASER announces 3 ranges, earlier scans have 2",
         ),
-        (
-            "FLASER -3 1\n".into(),
-            "t.carmen:1: FLASER range count '-3'",
-        ),
+        ("FLASER -3 1\n".into(), "t.carmen:1: FLASER range count '-3'"),
         ("HELLO 1 2\n".into(), "t.carmen:1: unknown record 'HELLO'"),
         (
             "ODOM 1.0 2.0 0.5 0.0 0.0 0.0 1234.5 localhost 1234.6\n".into(),
             "plain 2D CARMEN log",
         ),
-        (
-            "PARAM robot_length 0.5 nohost 0\n".into(),
-            "plain 2D CARMEN log",
-        ),
+        ("PARAM robot_length 0.5 nohost 0\n".into(), "plain 2D CARMEN log"),
         (
             "FLASER 2 1 1 0.5 0.5 0.1 0.5 0.5 0.1 1234.5 host 1234.6\n".into(),
             "plain 2D CARMEN log",
@@ -170,20 +155,11 @@ fn path_round_trips_and_rejects_bad_files() {
             "0 0 0 0 0 0\n1 10\n",
             "p.path:2: expected segment parameters 'e k s' (3 fields), found 2",
         ),
-        (
-            "0 0 0 0 0 0\n1 10 50\n",
-            "p.path:2: file ends after segment parameters",
-        ),
+        ("0 0 0 0 0 0\n1 10 50\n", "p.path:2: file ends after segment parameters"),
         ("0 0 0 0 0\n", "p.path:1: expected a pose"),
         ("0 0 0 0 0 a\n", "p.path:1: gamma: 'a' is not a number"),
-        (
-            "0 0 0 0 0 0\n2 10 50\n0 0 0 0 0 0\n",
-            "p.path:2: laser flag e: '2'",
-        ),
-        (
-            "0 0 0 0 0 0\n1 -4 50\n0 0 0 0 0 0\n",
-            "p.path:2: acquisitions k: '-4'",
-        ),
+        ("0 0 0 0 0 0\n2 10 50\n0 0 0 0 0 0\n", "p.path:2: laser flag e: '2'"),
+        ("0 0 0 0 0 0\n1 -4 50\n0 0 0 0 0 0\n", "p.path:2: acquisitions k: '-4'"),
         (
             "0 0 0 0 0 0\n1 4 150\n0 0 0 0 0 0\n",
             "p.path:2: speed s = 150 is outside [0, 100]",
@@ -198,13 +174,7 @@ fn path_round_trips_and_rejects_bad_files() {
 
 fn sample_cloud(g: &mut Rng, n: usize) -> Cloud {
     let pts: Vec<[f64; 3]> = (0..n)
-        .map(|_| {
-            [
-                g.uniform(-1.0, 1.0),
-                g.uniform(-1.0, 1.0),
-                g.uniform(-1.0, 1.0),
-            ]
-        })
+        .map(|_| [g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0)])
         .collect();
     Cloud {
         normals: Some(pts.iter().map(|p| [p[1], p[2], p[0]]).collect()),
@@ -229,11 +199,7 @@ fn ply_and_pcd_round_trip_every_encoding_exactly() {
         write_ply_cloud(&p, &c, enc).expect("write");
         assert_eq!(read_ply(&p).expect("read").cloud, c, "{enc:?}");
     }
-    for enc in [
-        PcdEncoding::Ascii,
-        PcdEncoding::Binary,
-        PcdEncoding::BinaryCompressed,
-    ] {
+    for enc in [PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
         let p = d.path().join(format!("{enc:?}.pcd"));
         write_pcd(&p, &c, enc).expect("write");
         let (back, h) = read_pcd(&p).expect("read");
@@ -275,16 +241,14 @@ fn lzf_round_trips_and_refuses_corrupt_streams() {
         lzf_decompress(&[0b001_00000, 5], 5).is_err(),
         "reference before the start"
     );
-    assert!(
-        lzf_decompress(&[5, b'a'], 6).is_err(),
-        "literal past the end"
-    );
+    assert!(lzf_decompress(&[5, b'a'], 6).is_err(), "literal past the end");
     assert!(lzf_decompress(&[0, b'a'], 2).is_err(), "too short");
 }
 
 #[test]
 fn ply_bad_inputs_are_clear_errors() {
-    let ok_head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    let ok_head =
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
     let cases: Vec<(Vec<u8>, &str)> = vec![
         (b"".to_vec(), "no 'end_header'"),
         (b"hello\nend_header\n".to_vec(), "first line is not 'ply'"),
@@ -299,10 +263,7 @@ fn ply_bad_inputs_are_clear_errors() {
     ];
     for (bytes, want) in cases {
         let e = err_text(read_ply_bytes(&bytes, "t.ply"));
-        assert!(
-            e.starts_with("t.ply:") && e.contains(want),
-            "got «{e}», want «{want}»"
-        );
+        assert!(e.starts_with("t.ply:") && e.contains(want), "got «{e}», want «{want}»");
     }
 }
 
@@ -317,24 +278,42 @@ fn pcd_bad_inputs_are_clear_errors() {
     compressed.extend_from_slice(&[0u8; 10]);
     let cases: Vec<(Vec<u8>, &str)> = vec![
         (b"".to_vec(), "header ends without a DATA line"),
-        (format!("{}1 2 3\n", head("ascii", 2)).into_bytes(), "file ends after 1 of 2 points"),
-        (format!("{}1 2 3\n1 2\n", head("ascii", 2)).into_bytes(), "point has 2 values, the header declares 3"),
-        (format!("{}1 2 3\n1 2 q\n", head("ascii", 2)).into_bytes(), "'q' is not a number"),
+        (
+            format!("{}1 2 3\n", head("ascii", 2)).into_bytes(),
+            "file ends after 1 of 2 points",
+        ),
+        (
+            format!("{}1 2 3\n1 2\n", head("ascii", 2)).into_bytes(),
+            "point has 2 values, the header declares 3",
+        ),
+        (
+            format!("{}1 2 3\n1 2 q\n", head("ascii", 2)).into_bytes(),
+            "'q' is not a number",
+        ),
         (format!("{}\0\0\0\0", head("binary", 2)).into_bytes(), "truncated"),
         (head("binary", 1 << 40).into_bytes(), "truncated"),
         (head("ascii", 1 << 40).into_bytes(), "too short"),
         (compressed, "runs past the end"),
-        (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n".to_vec(), "FIELDS has 3 entries but SIZE 2"),
-        (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n".to_vec(), "differs from WIDTH"),
-        (b"VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n".to_vec(), "lacks x, y and z"),
-        (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA zip\n".to_vec(), "unknown DATA encoding"),
+        (
+            b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n".to_vec(),
+            "FIELDS has 3 entries but SIZE 2",
+        ),
+        (
+            b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n".to_vec(),
+            "differs from WIDTH",
+        ),
+        (
+            b"VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n".to_vec(),
+            "lacks x, y and z",
+        ),
+        (
+            b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA zip\n".to_vec(),
+            "unknown DATA encoding",
+        ),
     ];
     for (bytes, want) in cases {
         let e = err_text(read_pcd_bytes(&bytes, "t.pcd"));
-        assert!(
-            e.starts_with("t.pcd:") && e.contains(want),
-            "got «{e}», want «{want}»"
-        );
+        assert!(e.starts_with("t.pcd:") && e.contains(want), "got «{e}», want «{want}»");
     }
 }
 
@@ -369,11 +348,7 @@ fn meshes_read_from_obj_ply_and_stl_agree() {
     assert!(err_text(read_stl_bytes(&stl[..200], "c.stl")).contains("truncated"));
     assert!(err_text(read_obj_mesh_str("v 0 0 0\nf 1 2 3\n", "m.obj"))
         .contains("m.obj:2: face vertex index 2 out of range"));
-    let m = read_obj_mesh_str(
-        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 -2 -1\n",
-        "q.obj",
-    )
-    .expect("quad");
+    let m = read_obj_mesh_str("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 -2 -1\n", "q.obj").expect("quad");
     assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
 }
 
@@ -393,22 +368,14 @@ fn pcl_sample_clouds_read_with_the_documented_counts() {
         };
         let (c, h) = read_pcd(&p).expect(name);
         assert_eq!(c.len(), n, "{name}");
-        let fin = c
-            .points
-            .iter()
-            .filter(|p| p.iter().all(|v| v.is_finite()))
-            .count();
+        let fin = c.points.iter().filter(|p| p.iter().all(|v| v.is_finite())).count();
         assert_eq!(fin, finite, "{name}");
         if name == "bun0.pcd" {
             assert!(c.normals.is_some());
             // first line of the file: 0.0054215998 0.11349 0.040748999
             assert_eq!(
                 c.points[0],
-                [
-                    0.0054215998f32 as f64,
-                    0.11349f32 as f64,
-                    0.040748999f32 as f64
-                ]
+                [0.0054215998f32 as f64, 0.11349f32 as f64, 0.040748999f32 as f64]
             );
         }
         if n == 307200 {
@@ -443,12 +410,7 @@ fn shared_meshes_read_with_their_documented_sizes() {
 fn failed_writes_leave_no_file() {
     let d = tmpdir();
     let target = d.path().join("no_such_dir").join("x.ply");
-    assert!(write_ply_cloud(
-        &target,
-        &Cloud::from_points(vec![[0.0; 3]]),
-        PlyEncoding::Ascii
-    )
-    .is_err());
+    assert!(write_ply_cloud(&target, &Cloud::from_points(vec![[0.0; 3]]), PlyEncoding::Ascii).is_err());
     // an inconsistent cloud is refused before anything is written
     let bad = Cloud {
         points: vec![[0.0; 3]; 2],

@@ -37,25 +37,12 @@ fn bvh_finds_the_same_nearest_hits_as_brute_force() {
     let mut g = Rng(42);
     let mut m = shapes::sphere([0.0, 0.0, 0.0], 0.3, 0.6);
     m.append(&shapes::cuboid([0.2, -0.1, -0.1], [0.6, 0.1, 0.5]));
-    m.append(&shapes::capsule(
-        [-0.5, 0.0, 0.0],
-        [-0.2, 0.3, 0.4],
-        0.05,
-        0.5,
-    ));
+    m.append(&shapes::capsule([-0.5, 0.0, 0.0], [-0.2, 0.3, 0.4], 0.05, 0.5));
     let bvh = Bvh::build(&m);
     let mut hits = 0;
     for _ in 0..3000 {
-        let o = [
-            g.uniform(-2.0, 2.0),
-            g.uniform(-2.0, 2.0),
-            g.uniform(-2.0, 2.0),
-        ];
-        let target = [
-            g.uniform(-0.5, 0.6),
-            g.uniform(-0.3, 0.3),
-            g.uniform(-0.3, 0.5),
-        ];
+        let o = [g.uniform(-2.0, 2.0), g.uniform(-2.0, 2.0), g.uniform(-2.0, 2.0)];
+        let target = [g.uniform(-0.5, 0.6), g.uniform(-0.3, 0.3), g.uniform(-0.3, 0.5)];
         let d = [target[0] - o[0], target[1] - o[1], target[2] - o[2]];
         let want = brute(&m, o, d);
         let got = bvh.cast(o, d, 0.0, f64::INFINITY).map(|h| h.t);
@@ -72,9 +59,7 @@ fn bvh_finds_the_same_nearest_hits_as_brute_force() {
     // the closed primitives are oriented outward: positive volume
     assert!(shapes::sphere([0.0; 3], 1.0, 1.0).signed_volume() > 4.0);
     assert!(shapes::capsule([0.0; 3], [0.0, 0.0, 1.0], 0.1, 1.0).signed_volume() > 0.0);
-    assert!(
-        shapes::tube(&[[0.0; 3], [0.0, 0.0, 1.0], [0.0, 1.0, 1.0]], 0.1, 1.0).signed_volume() > 0.0
-    );
+    assert!(shapes::tube(&[[0.0; 3], [0.0, 0.0, 1.0], [0.0, 1.0, 1.0]], 0.1, 1.0).signed_volume() > 0.0);
     for name in shapes::BUILTIN_OBJECTS {
         let o = shapes::builtin(name, 1.0).expect("builtin");
         let (lo, hi) = o.bounds().expect("non-empty");
@@ -123,10 +108,7 @@ fn the_arm_interpolates_linearly_and_stamps_by_speed() {
         .contains("speed 0"));
     let fast = straight([0.0; 6], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 10_000, 100.0);
     assert_eq!(
-        follow(&fast, &Scanner::default())
-            .expect("ok")
-            .warnings
-            .len(),
+        follow(&fast, &Scanner::default()).expect("ok").warnings.len(),
         1,
         "20 kHz is beyond the scanner"
     );
@@ -158,14 +140,7 @@ fn a_table_at_known_height_comes_back_at_that_height() {
         ..Default::default()
     };
     let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
-    let c = transform_log(
-        &log.ranges,
-        log.rays,
-        &log.poses,
-        &cfg.scanner,
-        &cfg.hand_eye,
-    )
-    .expect("tf");
+    let c = transform_log(&log.ranges, log.rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf");
     assert_eq!(c.len(), 50 * 141, "every ray sees the plane");
     assert!(c.points.iter().all(|p| (p[2] - 0.1).abs() < 1e-9));
 }
@@ -207,13 +182,9 @@ fn range_noise_matches_the_model() {
     let scene = plane_scene(0.0);
     let he = HandEye::default();
     let h = 1.2;
-    let d = he.tool_from_laser.translation.vector;
+    let d = nalgebra::Vector3::from(he.translation());
     // α = 90°, β = 90°, γ = 0 points the optical axis down; place the laser at z = h
-    let r = lamina::frames::zyz_to_matrix(
-        std::f64::consts::FRAC_PI_2,
-        std::f64::consts::FRAC_PI_2,
-        0.0,
-    );
+    let r = lamina::frames::zyz_to_matrix(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0);
     let pos = nalgebra::Vector3::new(0.0, 0.9, h) - r * d;
     let p = [pos.x * 1e3, pos.y * 1e3, pos.z * 1e3, 90.0, 90.0, 0.0];
     let mut q = p;
@@ -236,9 +207,7 @@ fn range_noise_matches_the_model() {
     let model = NoiseModel::lms400();
     // centre ray only (jitter changes its true range by < 2e-9 m at 0.1°)
     let k = 70;
-    let res: Vec<f64> = (0..noisy.len())
-        .map(|s| noisy.scan(s)[k] - exact.scan(s)[k])
-        .collect();
+    let res: Vec<f64> = (0..noisy.len()).map(|s| noisy.scan(s)[k] - exact.scan(s)[k]).collect();
     let mean = res.iter().sum::<f64>() / res.len() as f64;
     assert!(mean.abs() < 0.0004, "bias is zero-mean over scans: {mean}");
     // per-scan bias is common to all rays of a scan: remove it with the scan's mean over
@@ -246,37 +215,24 @@ fn range_noise_matches_the_model() {
     let mut ss = 0.0;
     let mut n = 0.0;
     for s in 0..noisy.len() {
-        let rr: Vec<f64> = (60..81)
-            .map(|k| noisy.scan(s)[k] - exact.scan(s)[k])
-            .collect();
+        let rr: Vec<f64> = (60..81).map(|k| noisy.scan(s)[k] - exact.scan(s)[k]).collect();
         let m = rr.iter().sum::<f64>() / rr.len() as f64;
         ss += rr.iter().map(|v| (v - m).powi(2)).sum::<f64>();
         n += (rr.len() - 1) as f64;
     }
     let sigma = (ss / n).sqrt();
     let want = model.sigma(h); // the ranges of rays 60…80 differ from h by < 1.6%
-    assert!(
-        (sigma / want - 1.0).abs() < 0.05,
-        "σ = {sigma}, model {want}"
-    );
+    assert!((sigma / want - 1.0).abs() < 0.05, "σ = {sigma}, model {want}");
     assert!(((0.003 + 0.007 * 0.5 / 2.3) - want).abs() < 1e-15);
     // bias spread: uniform ±4 mm has std 4/√3 mm
     let biases: Vec<f64> = (0..noisy.len())
-        .map(|s| {
-            (60..81)
-                .map(|k| noisy.scan(s)[k] - exact.scan(s)[k])
-                .sum::<f64>()
-                / 21.0
-        })
+        .map(|s| (60..81).map(|k| noisy.scan(s)[k] - exact.scan(s)[k]).sum::<f64>() / 21.0)
         .collect();
     let bm = biases.iter().sum::<f64>() / biases.len() as f64;
-    let bs =
-        (biases.iter().map(|b| (b - bm).powi(2)).sum::<f64>() / (biases.len() - 1) as f64).sqrt();
+    let bs = (biases.iter().map(|b| (b - bm).powi(2)).sum::<f64>() / (biases.len() - 1) as f64).sqrt();
     let want_b = (0.004f64.powi(2) / 3.0 + want * want / 21.0).sqrt();
     assert!((bs / want_b - 1.0).abs() < 0.1, "bias std {bs} vs {want_b}");
-    assert!(biases
-        .iter()
-        .all(|b| b.abs() < 0.004 + 5.0 * want / 21f64.sqrt()));
+    assert!(biases.iter().all(|b| b.abs() < 0.004 + 5.0 * want / 21f64.sqrt()));
 }
 
 #[test]
@@ -314,16 +270,11 @@ fn scene_toml_places_objects_on_the_table() {
         longest <= 0.3 + 1e-9 && longest > 0.25,
         "fit before rotation: {longest}"
     );
-    assert!(
-        ((lo[0] + hi[0]) / 2.0 - 0.1).abs() < 1e-12 && ((lo[1] + hi[1]) / 2.0 - 0.95).abs() < 1e-12
-    );
+    assert!(((lo[0] + hi[0]) / 2.0 - 0.1).abs() < 1e-12 && ((lo[1] + hi[1]) / 2.0 - 0.95).abs() < 1e-12);
     for (bad, want) in [
         ("[[object]]\nbuiltin = \"cat\"\n", "unknown builtin 'cat'"),
         ("[[object]]\nmesh = \"none.obj\"\n", "no such file"),
-        (
-            "[[object]]\nbuiltin = \"t\"\nfit = 0.1\nscale = 2\n",
-            "not both",
-        ),
+        ("[[object]]\nbuiltin = \"t\"\nfit = 0.1\nscale = 2\n", "not both"),
         (
             "[[object]]\nbuiltin = \"t\"\nposition = [1]\n",
             "`position` must be 2 numbers",
@@ -358,11 +309,7 @@ fn sweeps_vary_only_x_z_and_gamma() {
         },
     )
     .expect("sweep");
-    let alphas: std::collections::BTreeSet<i64> = multi
-        .poses_mm_deg
-        .iter()
-        .map(|p| p[3].round() as i64)
-        .collect();
+    let alphas: std::collections::BTreeSet<i64> = multi.poses_mm_deg.iter().map(|p| p[3].round() as i64).collect();
     assert_eq!(alphas.into_iter().collect::<Vec<_>>(), vec![90, 150, 210]);
     assert_eq!(multi.segments.iter().filter(|s| !s.laser_on).count(), 2);
     assert!(thesis_sweep(
