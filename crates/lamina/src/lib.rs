@@ -9,10 +9,13 @@
 //! - [`sim`]: the simulated rig (arm following a `.path`, LMS400 ray casting with noise, scenes).
 
 pub mod error;
+pub mod filter;
 pub mod frames;
 pub mod io;
 pub mod mesh;
+pub mod neighbors;
 pub mod scan;
+pub mod segment;
 pub mod sim;
 
 pub use error::{Error, Result};

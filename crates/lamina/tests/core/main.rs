@@ -4,4 +4,5 @@
 mod common;
 mod frames_tests;
 mod io_tests;
+mod pcl_tests;
 mod sim_tests;

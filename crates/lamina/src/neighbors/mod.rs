@@ -1,0 +1,82 @@
+//! Neighbour search: the interface every point-processing step uses, and its
+//! implementations (a kd-tree now; the proximity graph of the thesis later).
+//!
+//! Distances are Euclidean in metres; results that carry squared distances say so.
+//! Non-finite points are never indexed (they have no neighbours and are nobody's
+//! neighbour). This module must not filter or modify clouds.
+
+mod kdtree;
+
+pub use kdtree::KdTree;
+
+use rayon::prelude::*;
+
+/// One neighbour: its index in the cloud and its squared distance to the query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbor {
+    pub index: u32,
+    pub dist_squared: f64,
+}
+
+/// A neighbour-search structure over a fixed set of points.
+pub trait NeighborSearch: Sync {
+    /// Number of points the structure was built over (finite or not).
+    fn len(&self) -> usize;
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The `k` nearest indexed points to `query`, nearest first (fewer if the structure
+    /// holds fewer). A query at an indexed point finds that point first (distance 0).
+    fn knn(&self, query: &[f64; 3], k: usize, out: &mut Vec<Neighbor>);
+
+    /// Every indexed point within distance `r` of `query` (inclusive), in no order.
+    fn within_unsorted(&self, query: &[f64; 3], r: f64, out: &mut Vec<Neighbor>);
+}
+
+/// kNN of every point of `points` (queried at the points themselves, so each point's
+/// own index usually comes first), in parallel: `n × k` indices and squared distances,
+/// row-major, ascending per row; rows of non-finite points, and rows short of `k`
+/// neighbours, are padded with `u32::MAX` / infinity.
+pub fn knn_all(search: &dyn NeighborSearch, points: &[[f64; 3]], k: usize) -> (Vec<u32>, Vec<f64>) {
+    let mut idx = vec![u32::MAX; points.len() * k];
+    let mut d2 = vec![f64::INFINITY; points.len() * k];
+    if k == 0 {
+        return (idx, d2);
+    }
+    idx.par_chunks_mut(k).zip(d2.par_chunks_mut(k)).zip(points.par_iter()).for_each_init(
+        Vec::new,
+        |buf, ((ri, rd), p)| {
+            if p.iter().all(|v| v.is_finite()) {
+                search.knn(p, k, buf);
+                for (j, nb) in buf.iter().enumerate() {
+                    ri[j] = nb.index;
+                    rd[j] = nb.dist_squared;
+                }
+            }
+        },
+    );
+    (idx, d2)
+}
+
+/// Radius neighbours of every point (unsorted), in parallel.
+pub fn within_all(search: &dyn NeighborSearch, points: &[[f64; 3]], r: f64) -> Vec<Vec<Neighbor>> {
+    points
+        .par_iter()
+        .map(|p| {
+            let mut v = Vec::new();
+            if p.iter().all(|c| c.is_finite()) {
+                search.within_unsorted(p, r, &mut v);
+            }
+            v
+        })
+        .collect()
+}
+
+/// Squared Euclidean distance.
+#[inline]
+pub fn dist_squared(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    x * x + y * y + z * z
+}
