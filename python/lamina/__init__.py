@@ -30,7 +30,10 @@ from ._lamina import (
 )
 from .cloud import Cloud, read_pcd
 from .log import ScanLog, Trajectory, transform
+from .segmentation import Segmentation, segment
 from .sim import SimResult, load_scene, simulate, sweep
+from . import filter  # noqa: E402  (lamina.filter.*: PCL-style filters)
+from . import segmentation  # noqa: E402  (step functions)
 
 __all__ = [
     "LaminaError",
@@ -45,6 +48,8 @@ __all__ = [
     "ScanLog",
     "Trajectory",
     "SimResult",
+    "Segmentation",
+    "segment",
     "transform",
     "simulate",
     "sweep",

@@ -134,6 +134,63 @@ def transform(
     out.print(f"{len(lg)} scans → {len(cloud)} points → {out_file}", highlight=False)
 
 
+def _read_input(path: Path, hand_eye: Optional[Path]):
+    from .cloud import Cloud
+
+    if path.suffix.lower() == ".carmen":
+        return ScanLog.read(path).to_cloud(None, _hand_eye(hand_eye))
+    if path.suffix.lower() in (".ply", ".pcd", ".obj"):
+        if hand_eye is not None:
+            _fail("--hand-eye applies to .carmen logs only")
+        return Cloud.read(path)
+    _fail(f"{path}: input must be a .carmen log or a .ply, .pcd or .obj cloud")
+
+
+def _print_segmentation(seg) -> None:
+    from rich.table import Table
+
+    t = Table(title="stages", title_justify="left")
+    for c in ("stage", "points in", "points out", "seconds"):
+        t.add_column(c, justify="right" if c != "stage" else "left")
+    for s in seg.stages:
+        t.add_row(s["name"], str(s["points_in"]), str(s["points_out"]), f"{s['seconds']:.3f}")
+    out.print(t)
+    for i, p in enumerate(seg.planes):
+        a, b, c, d = p["coefficients"]
+        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p['inliers']} inliers, rms {p['rms'] * 1000:.2f} mm")
+    summ = seg.summary()
+    t = Table(title=f"{len(seg.clusters)} objects", title_justify="left")
+    for c in ("file", "points", "centroid (m)", "size (m)"):
+        t.add_column(c)
+    for c in summ["clusters"]:
+        ext = [hi - lo for lo, hi in zip(c["bbox_min"], c["bbox_max"])]
+        t.add_row(c["file"], str(c["size"]), " ".join(f"{v:+.3f}" for v in c["centroid"]), " × ".join(f"{v:.3f}" for v in ext))
+    out.print(t)
+
+
+@app.command()
+@_guard
+def segment(
+    input: Path = typer.Argument(..., help="scan log (.carmen) or cloud (.ply, .pcd, .obj)"),
+    out_dir: Path = typer.Option(..., "--out", help="output directory"),
+    config: Optional[Path] = typer.Option(None, "--config", help="pipeline TOML (default: lamina's thesis chain; see --print-config)"),
+    set_: list[str] = typer.Option([], "--set", help="override one parameter: STAGE.PARAM=VALUE (repeatable)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    print_config: bool = typer.Option(False, "--print-config", help="print the effective configuration and exit"),
+) -> None:
+    """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
+    from .segmentation import default_config, segment as run
+
+    if print_config:
+        out.print(default_config() if config is None else config.read_text(), highlight=False)
+        return
+    cloud = _read_input(input, hand_eye)
+    seg = run(cloud, config, set_, input_name=str(input))
+    seg.write(out_dir)
+    _print_segmentation(seg)
+    out.print(f"wrote {out_dir}/table.ply, {len(seg.clusters)} object_NN.ply, summary.json", highlight=False)
+
+
 @app.command()
 @_guard
 def demo(
@@ -141,7 +198,9 @@ def demo(
     seed: int = typer.Option(0, help="noise seed"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
 ) -> None:
-    """Simulate the built-in tabletop scene (five objects on a table) with LMS400 noise; write the log, the cloud and the ground truth."""
+    """Simulate the built-in tabletop (five objects on a table) with LMS400 noise, then segment it: one cloud per object."""
+    from .segmentation import segment as run
+
     t0 = time.perf_counter()
     res = _simulate("builtin:tabletop", None, Noise.lms400, seed, hand_eye, 1, 0.002, 1.0)
     files = res.write(out_dir)
@@ -149,6 +208,10 @@ def demo(
               f"{len(res.cloud)} points, {time.perf_counter() - t0:.2f} s")
     for k, p in files.items():
         out.print(f"  {k:13s} {p}", highlight=False)
+    seg = run(res.cloud, input_name=str(files["log"]))
+    seg.write(Path(out_dir) / "segment")
+    _print_segmentation(seg)
+    out.print(f"segmentation written to {Path(out_dir) / 'segment'}", highlight=False)
 
 
 def main() -> None:

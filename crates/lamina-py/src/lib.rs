@@ -9,6 +9,7 @@ mod errors;
 mod frames;
 mod io;
 mod scan;
+mod segment;
 mod sim;
 
 use pyo3::prelude::*;
@@ -18,6 +19,7 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     frames::register(m)?;
     scan::register(m)?;
+    segment::register(m)?;
     io::register(m)?;
     sim::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -30,7 +30,11 @@ pub struct MlsParams {
 
 impl Default for MlsParams {
     fn default() -> Self {
-        MlsParams { search_radius: 0.01, polynomial_order: 2, upsampling: Upsampling::None }
+        MlsParams {
+            search_radius: 0.01,
+            polynomial_order: 2,
+            upsampling: Upsampling::None,
+        }
     }
 }
 
@@ -133,7 +137,15 @@ fn fit(points: &[[f64; 3]], q: &[f64; 3], nb: &[Neighbor], p: &MlsParams) -> Opt
             }
         }
     }
-    Some(Surface { mean, n, u, v, c: coef, order, curvature })
+    Some(Surface {
+        mean,
+        n,
+        u,
+        v,
+        c: coef,
+        order,
+        curvature,
+    })
 }
 
 /// Runs MLS over `points` with neighbours from `search` (built over `points`).
@@ -143,16 +155,24 @@ fn fit(points: &[[f64; 3]], q: &[f64; 3], nb: &[Neighbor], p: &MlsParams) -> Opt
 /// upsampling grid of more than 10⁴ points per input point.
 pub fn moving_least_squares(points: &[[f64; 3]], search: &dyn NeighborSearch, p: &MlsParams) -> Result<MlsResult> {
     if !(p.search_radius > 0.0 && p.search_radius.is_finite()) {
-        return Err(Error::invalid(format!("MLS search radius {} must be > 0", p.search_radius)));
+        return Err(Error::invalid(format!(
+            "MLS search radius {} must be > 0",
+            p.search_radius
+        )));
     }
     if !(1..=3).contains(&p.polynomial_order) {
-        return Err(Error::invalid(format!("MLS polynomial order {} must be 1, 2 or 3", p.polynomial_order)));
+        return Err(Error::invalid(format!(
+            "MLS polynomial order {} must be 1, 2 or 3",
+            p.polynomial_order
+        )));
     }
     let offsets: Vec<(f64, f64)> = match p.upsampling {
         Upsampling::None => vec![(0.0, 0.0)],
         Upsampling::SampleLocalPlane { radius, step } => {
             if !(radius > 0.0 && step > 0.0 && (radius / step) < 50.0) {
-                return Err(Error::invalid("MLS upsampling needs radius > 0, step > 0 and radius/step < 50"));
+                return Err(Error::invalid(
+                    "MLS upsampling needs radius > 0, step > 0 and radius/step < 50",
+                ));
             }
             let mut o = vec![];
             let mut u = -radius;

@@ -28,23 +28,27 @@ pub struct Normals {
     pub curvature: Vec<f64>,
 }
 
-/// Centroid, normal and curvature of a set of points by PCA, or `None` for fewer than
-/// 3 points. The covariance is accumulated about the first point (for precision).
-pub fn pca_normal(points: &[[f64; 3]], idx: impl Iterator<Item = usize> + Clone) -> Option<([f64; 3], [f64; 3], f64, Matrix3<f64>)> {
-    let mut it = idx.clone();
-    let first = points[it.next()?];
-    let (mut n, mut s, mut ss) = (0.0, Vector3::zeros(), Matrix3::zeros());
-    for i in idx {
-        let d = Vector3::from(points[i]) - Vector3::from(first);
+/// Centroid, normal, curvature and covariance of a set of points by PCA, or `None` for
+/// fewer than 3 points. Two passes (centroid, then deviations) for precision.
+pub fn pca_normal(
+    points: &[[f64; 3]],
+    idx: impl Iterator<Item = usize> + Clone,
+) -> Option<([f64; 3], [f64; 3], f64, Matrix3<f64>)> {
+    let (mut n, mut s) = (0.0, Vector3::zeros());
+    for i in idx.clone() {
         n += 1.0;
-        s += d;
-        ss += d * d.transpose();
+        s += Vector3::from(points[i]);
     }
     if n < 3.0 {
         return None;
     }
-    let mean = s / n;
-    let cov = ss / n - mean * mean.transpose();
+    let c = s / n;
+    let mut cov = Matrix3::zeros();
+    for i in idx {
+        let d = Vector3::from(points[i]) - c;
+        cov += d * d.transpose();
+    }
+    cov /= n;
     let eig = cov.symmetric_eigen();
     let mut order = [0, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
@@ -52,7 +56,6 @@ pub fn pca_normal(points: &[[f64; 3]], idx: impl Iterator<Item = usize> + Clone)
     let normal = eig.eigenvectors.column(order[0]).normalize();
     let sum = l[0] + l[1] + l[2];
     let curvature = if sum > 0.0 { l[0] / sum } else { 0.0 };
-    let c = Vector3::from(first) + mean;
     Some(([c.x, c.y, c.z], [normal.x, normal.y, normal.z], curvature, cov))
 }
 

@@ -37,7 +37,12 @@ pub struct PassThroughParams {
 
 impl Default for PassThroughParams {
     fn default() -> Self {
-        PassThroughParams { axis: Axis::Z, min: f64::MIN, max: f64::MAX, negative: false }
+        PassThroughParams {
+            axis: Axis::Z,
+            min: f64::MIN,
+            max: f64::MAX,
+            negative: false,
+        }
     }
 }
 
@@ -47,7 +52,10 @@ impl Default for PassThroughParams {
 /// `Error::Invalid` if a limit is NaN or `min > max`.
 pub fn pass_through(points: &[[f64; 3]], p: &PassThroughParams) -> Result<Vec<usize>> {
     if p.min.is_nan() || p.max.is_nan() || p.min > p.max {
-        return Err(Error::invalid(format!("pass-through limits [{}, {}] are not an interval", p.min, p.max)));
+        return Err(Error::invalid(format!(
+            "pass-through limits [{}, {}] are not an interval",
+            p.min, p.max
+        )));
     }
     let a = p.axis.index();
     Ok((0..points.len())
@@ -69,7 +77,11 @@ pub struct CropBoxParams {
 
 impl Default for CropBoxParams {
     fn default() -> Self {
-        CropBoxParams { min: [-1.0; 3], max: [1.0; 3], negative: false }
+        CropBoxParams {
+            min: [-1.0; 3],
+            max: [1.0; 3],
+            negative: false,
+        }
     }
 }
 

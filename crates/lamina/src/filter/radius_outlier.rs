@@ -17,13 +17,20 @@ pub struct RadiusOutlierParams {
 
 impl Default for RadiusOutlierParams {
     fn default() -> Self {
-        RadiusOutlierParams { radius: 0.01, min_neighbors: 5, negative: false }
+        RadiusOutlierParams {
+            radius: 0.01,
+            min_neighbors: 5,
+            negative: false,
+        }
     }
 }
 
 pub fn radius_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: &RadiusOutlierParams) -> Result<Vec<usize>> {
     if !(p.radius > 0.0 && p.radius.is_finite()) {
-        return Err(Error::invalid(format!("radius outlier removal: radius {} must be > 0", p.radius)));
+        return Err(Error::invalid(format!(
+            "radius outlier removal: radius {} must be > 0",
+            p.radius
+        )));
     }
     let keep: Vec<bool> = points
         .par_iter()

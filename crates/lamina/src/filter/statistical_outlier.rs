@@ -19,7 +19,11 @@ pub struct SorParams {
 
 impl Default for SorParams {
     fn default() -> Self {
-        SorParams { mean_k: 50, stddev_mul: 1.0, negative: false }
+        SorParams {
+            mean_k: 50,
+            stddev_mul: 1.0,
+            negative: false,
+        }
     }
 }
 
@@ -66,8 +70,18 @@ pub fn statistical_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: 
         n += 1.0;
     }
     let mean = sum / n;
-    let var = if n > 1.0 { ((sq - sum * sum / n) / (n - 1.0)).max(0.0) } else { 0.0 };
+    let var = if n > 1.0 {
+        ((sq - sum * sum / n) / (n - 1.0)).max(0.0)
+    } else {
+        0.0
+    };
     let threshold = mean + p.stddev_mul * var.sqrt();
-    let kept = (0..points.len()).filter(|&i| means[i].is_finite() && ((means[i] <= threshold) != p.negative)).collect();
-    Ok(SorResult { kept, mean_distances: means, threshold })
+    let kept = (0..points.len())
+        .filter(|&i| means[i].is_finite() && ((means[i] <= threshold) != p.negative))
+        .collect();
+    Ok(SorResult {
+        kept,
+        mean_distances: means,
+        threshold,
+    })
 }

@@ -34,7 +34,12 @@ pub struct VoxelGridParams {
 
 impl Default for VoxelGridParams {
     fn default() -> Self {
-        VoxelGridParams { leaf: [0.01; 3], mode: VoxelMode::Centroid, min_points_per_voxel: 0, filter: None }
+        VoxelGridParams {
+            leaf: [0.01; 3],
+            mode: VoxelMode::Centroid,
+            min_points_per_voxel: 0,
+            filter: None,
+        }
     }
 }
 
@@ -78,7 +83,10 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
     }
     let div: [u128; 3] = [0, 1, 2].map(|k| (hi[k] - lo[k] + 1) as u128);
     if div[0] * div[1] * div[2] > (1u128 << 63) {
-        return Err(Error::invalid(format!("voxel grid leaf {:?} is too small for the cloud's extent", p.leaf)));
+        return Err(Error::invalid(format!(
+            "voxel grid leaf {:?} is too small for the cloud's extent",
+            p.leaf
+        )));
     }
     let (m1, m2) = (div[0] as u64, (div[0] * div[1]) as u64);
     let mut keyed: Vec<(u64, u32)> = cand

@@ -19,12 +19,23 @@ impl KdTree {
     pub fn build(points: &[[f64; 3]]) -> KdTree {
         let finite = points.iter().all(|p| p.iter().all(|v| v.is_finite()));
         if finite {
-            return KdTree { tree: ImmutableKdTree::new_from_slice(points), ids: None, n: points.len(), indexed: points.len() };
+            return KdTree {
+                tree: ImmutableKdTree::new_from_slice(points),
+                ids: None,
+                n: points.len(),
+                indexed: points.len(),
+            };
         }
-        let ids: Vec<u32> =
-            (0..points.len() as u32).filter(|&i| points[i as usize].iter().all(|v| v.is_finite())).collect();
+        let ids: Vec<u32> = (0..points.len() as u32)
+            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
+            .collect();
         let sub: Vec<[f64; 3]> = ids.iter().map(|&i| points[i as usize]).collect();
-        KdTree { tree: ImmutableKdTree::new_from_slice(&sub), indexed: sub.len(), ids: Some(ids), n: points.len() }
+        KdTree {
+            tree: ImmutableKdTree::new_from_slice(&sub),
+            indexed: sub.len(),
+            ids: Some(ids),
+            n: points.len(),
+        }
     }
 
     #[inline]
@@ -46,7 +57,10 @@ impl NeighborSearch for KdTree {
         let k = k.min(self.indexed);
         let Some(k) = NonZero::new(k) else { return };
         for nb in self.tree.nearest_n::<SquaredEuclidean>(query, k) {
-            out.push(Neighbor { index: self.map(nb.item), dist_squared: nb.distance });
+            out.push(Neighbor {
+                index: self.map(nb.item),
+                dist_squared: nb.distance,
+            });
         }
     }
 
@@ -56,7 +70,10 @@ impl NeighborSearch for KdTree {
             return;
         }
         for nb in self.tree.within_unsorted::<SquaredEuclidean>(query, r * r) {
-            out.push(Neighbor { index: self.map(nb.item), dist_squared: nb.distance });
+            out.push(Neighbor {
+                index: self.map(nb.item),
+                dist_squared: nb.distance,
+            });
         }
     }
 }

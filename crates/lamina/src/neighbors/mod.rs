@@ -45,9 +45,10 @@ pub fn knn_all(search: &dyn NeighborSearch, points: &[[f64; 3]], k: usize) -> (V
     if k == 0 {
         return (idx, d2);
     }
-    idx.par_chunks_mut(k).zip(d2.par_chunks_mut(k)).zip(points.par_iter()).for_each_init(
-        Vec::new,
-        |buf, ((ri, rd), p)| {
+    idx.par_chunks_mut(k)
+        .zip(d2.par_chunks_mut(k))
+        .zip(points.par_iter())
+        .for_each_init(Vec::new, |buf, ((ri, rd), p)| {
             if p.iter().all(|v| v.is_finite()) {
                 search.knn(p, k, buf);
                 for (j, nb) in buf.iter().enumerate() {
@@ -55,8 +56,7 @@ pub fn knn_all(search: &dyn NeighborSearch, points: &[[f64; 3]], k: usize) -> (V
                     rd[j] = nb.dist_squared;
                 }
             }
-        },
-    );
+        });
     (idx, d2)
 }
 

@@ -15,21 +15,35 @@ pub struct ClusterParams {
 
 impl Default for ClusterParams {
     fn default() -> Self {
-        ClusterParams { tolerance: 0.01, min_size: 50, max_size: usize::MAX }
+        ClusterParams {
+            tolerance: 0.01,
+            min_size: 50,
+            max_size: usize::MAX,
+        }
     }
 }
 
 /// Clusters of the finite points among `cand`; `search` must be built over exactly the
 /// points `points[cand]` in that order (its indices are positions in `cand`).
-pub fn euclidean_clusters(points: &[[f64; 3]], cand: &[usize], search: &dyn NeighborSearch, p: &ClusterParams) -> Result<Vec<Vec<usize>>> {
+pub fn euclidean_clusters(
+    points: &[[f64; 3]],
+    cand: &[usize],
+    search: &dyn NeighborSearch,
+    p: &ClusterParams,
+) -> Result<Vec<Vec<usize>>> {
     if !(p.tolerance > 0.0 && p.tolerance.is_finite()) {
         return Err(Error::invalid(format!("cluster tolerance {} must be > 0", p.tolerance)));
     }
     if p.min_size > p.max_size {
-        return Err(Error::invalid(format!("cluster sizes [{}, {}] are not an interval", p.min_size, p.max_size)));
+        return Err(Error::invalid(format!(
+            "cluster sizes [{}, {}] are not an interval",
+            p.min_size, p.max_size
+        )));
     }
     if search.len() != cand.len() {
-        return Err(Error::invalid("cluster search structure does not match the candidate points"));
+        return Err(Error::invalid(
+            "cluster search structure does not match the candidate points",
+        ));
     }
     let mut seen = vec![false; cand.len()];
     let mut clusters = vec![];

@@ -7,7 +7,9 @@ use nalgebra::Point3;
 /// Indices of the 2D convex hull of `pts`, counter-clockwise, without collinear points
 /// on its edges. Fewer than 3 distinct points give what there is.
 pub fn convex_hull_2d(pts: &[[f64; 2]]) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..pts.len()).filter(|&i| pts[i][0].is_finite() && pts[i][1].is_finite()).collect();
+    let mut idx: Vec<usize> = (0..pts.len())
+        .filter(|&i| pts[i][0].is_finite() && pts[i][1].is_finite())
+        .collect();
     idx.sort_by(|&a, &b| pts[a][0].total_cmp(&pts[b][0]).then(pts[a][1].total_cmp(&pts[b][1])));
     idx.dedup_by(|a, b| pts[*a] == pts[*b]);
     if idx.len() < 3 {
@@ -32,10 +34,16 @@ pub fn convex_hull_2d(pts: &[[f64; 2]]) -> Vec<usize> {
 /// # Errors
 /// `Error::Invalid` for fewer than 4 finite points or a flat (coplanar) set.
 pub fn convex_hull_3d(points: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
-    let pts: Vec<Point3<f64>> =
-        points.iter().filter(|p| p.iter().all(|v| v.is_finite())).map(|p| Point3::new(p[0], p[1], p[2])).collect();
+    let pts: Vec<Point3<f64>> = points
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .map(|p| Point3::new(p[0], p[1], p[2]))
+        .collect();
     if pts.len() < 4 {
-        return Err(Error::invalid(format!("a 3D convex hull needs ≥ 4 points, got {}", pts.len())));
+        return Err(Error::invalid(format!(
+            "a 3D convex hull needs ≥ 4 points, got {}",
+            pts.len()
+        )));
     }
     let (v, f) = parry3d_f64::transformation::try_convex_hull(&pts)
         .map_err(|e| Error::invalid(format!("convex hull failed: {e:?}")))?;

@@ -13,9 +13,9 @@ use super::prism::{plane_basis, polygonal_prism, project_on_plane, PrismParams};
 use super::ransac_plane::{ransac_plane, Plane, PlaneParams};
 use crate::error::{Error, Result};
 use crate::filter::{
-    crop_box, estimate_normals, moving_least_squares, pass_through, radius_outlier, statistical_outlier, voxel_grid, Axis,
-    CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling, VoxelGridParams,
-    VoxelMode,
+    crop_box, estimate_normals, moving_least_squares, pass_through, radius_outlier, statistical_outlier, voxel_grid,
+    Axis, CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling,
+    VoxelGridParams, VoxelMode,
 };
 use crate::neighbors::{KdTree, NeighborSearch};
 use crate::scan::Cloud;
@@ -27,8 +27,11 @@ pub enum NeighborMethod {
     KdTree,
 }
 
-/// Every stage's switch and parameters. `Default` is the thesis's chain for LMS400 scans
-/// of table-top objects.
+/// Every stage's switch and parameters. `Default` is the thesis's chain, tuned for LMS400
+/// sweeps of table-top objects (0.5° rays, ~1 cm apart across the fan at 1.1 m): SOR only
+/// removes clear outliers (k = 20, 3σ), MLS spans two rays (1.5 cm), the plane threshold
+/// covers the sensor's noise and per-scan bias (12 mm), clusters bridge occlusion gaps up
+/// to 3 cm (objects stand ≥ 5 cm apart). docs/pipeline.md gives the reasons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PipelineConfig {
     pub passthrough: Option<PassThroughParams>,
@@ -48,8 +51,18 @@ pub struct PipelineConfig {
     raw: toml::Table,
 }
 
-const STAGES: [&str; 10] =
-    ["passthrough", "crop_box", "sor", "radius_outlier", "mls", "voxel_grid", "normals", "plane", "prism", "cluster"];
+const STAGES: [&str; 10] = [
+    "passthrough",
+    "crop_box",
+    "sor",
+    "radius_outlier",
+    "mls",
+    "voxel_grid",
+    "normals",
+    "plane",
+    "prism",
+    "cluster",
+];
 
 const DEFAULT_TOML: &str = r#"
 [passthrough]
@@ -66,8 +79,8 @@ negative = false
 
 [sor]
 enabled = true
-mean_k = 50
-stddev_mul = 1.0
+mean_k = 20
+stddev_mul = 3.0
 negative = false
 
 [radius_outlier]
@@ -78,7 +91,7 @@ negative = false
 
 [mls]
 enabled = true
-search_radius = 0.01
+search_radius = 0.015
 polynomial_order = 2
 upsampling = "none"
 upsampling_radius = 0.005
@@ -97,7 +110,7 @@ radius_search = 0.0
 
 [plane]
 enabled = true
-threshold = 0.01
+threshold = 0.012
 iterations = 1000
 probability = 0.99
 count = 1
@@ -108,12 +121,12 @@ seed = 0
 
 [prism]
 enabled = true
-height_min = 0.005
+height_min = 0.01
 height_max = 0.5
 
 [cluster]
 enabled = true
-tolerance = 0.01
+tolerance = 0.03
 min_size = 100
 max_size = 10000000
 "#;
@@ -141,13 +154,18 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn err(&self, key: &str, what: &str) -> Error {
-        Error::Config { file: self.file.into(), msg: format!("{}.{key}: {what}", self.stage) }
+        Error::Config {
+            file: self.file.into(),
+            msg: format!("{}.{key}: {what}", self.stage),
+        }
     }
     fn get(&self, key: &str) -> Result<&toml::Value> {
         self.t.get(key).ok_or_else(|| self.err(key, "missing"))
     }
     fn f(&self, key: &str) -> Result<f64> {
-        num(self.get(key)?).filter(|x| !x.is_nan()).ok_or_else(|| self.err(key, "must be a number"))
+        num(self.get(key)?)
+            .filter(|x| !x.is_nan())
+            .ok_or_else(|| self.err(key, "must be a number"))
     }
     fn u(&self, key: &str) -> Result<usize> {
         match self.get(key)? {
@@ -156,7 +174,9 @@ impl Reader<'_> {
         }
     }
     fn b(&self, key: &str) -> Result<bool> {
-        self.get(key)?.as_bool().ok_or_else(|| self.err(key, "must be true or false"))
+        self.get(key)?
+            .as_bool()
+            .ok_or_else(|| self.err(key, "must be true or false"))
     }
     fn s(&self, key: &str) -> Result<&str> {
         self.get(key)?.as_str().ok_or_else(|| self.err(key, "must be a string"))
@@ -177,7 +197,9 @@ impl Reader<'_> {
     fn v3_or_f(&self, key: &str) -> Result<[f64; 3]> {
         match self.get(key)? {
             toml::Value::Array(_) => self.v::<3>(key),
-            v => num(v).map(|x| [x; 3]).ok_or_else(|| self.err(key, "must be a number or 3 numbers")),
+            v => num(v)
+                .map(|x| [x; 3])
+                .ok_or_else(|| self.err(key, "must be a number or 3 numbers")),
         }
     }
 }
@@ -186,7 +208,10 @@ impl PipelineConfig {
     /// Parses a configuration; stages and keys not given keep their defaults, unknown
     /// ones are errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self> {
-        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Config { file: file.into(), msg: e.to_string() })?;
+        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Config {
+            file: file.into(),
+            msg: e.to_string(),
+        })?;
         let mut raw: toml::Table = DEFAULT_TOML.parse().expect("defaults parse");
         for (stage, v) in user {
             let Some(toml::Value::Table(dst)) = raw.get_mut(&stage) else {
@@ -196,12 +221,18 @@ impl PipelineConfig {
                 });
             };
             let toml::Value::Table(src) = v else {
-                return Err(Error::Config { file: file.into(), msg: format!("[{stage}] must be a table") });
+                return Err(Error::Config {
+                    file: file.into(),
+                    msg: format!("[{stage}] must be a table"),
+                });
             };
             for (k, x) in src {
                 if !dst.contains_key(&k) {
                     let known: Vec<&String> = dst.keys().collect();
-                    return Err(Error::Config { file: file.into(), msg: format!("{stage}.{k}: unknown parameter (known: {known:?})") });
+                    return Err(Error::Config {
+                        file: file.into(),
+                        msg: format!("{stage}.{k}: unknown parameter (known: {known:?})"),
+                    });
                 }
                 dst.insert(k, x);
             }
@@ -212,8 +243,13 @@ impl PipelineConfig {
     /// Sets one parameter, `STAGE.PARAM=VALUE` style (`VALUE` in TOML syntax; bare words
     /// are taken as strings).
     pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        let bad = |m: String| Error::Config { file: "--set".into(), msg: m };
-        let (stage, param) = key.split_once('.').ok_or_else(|| bad(format!("'{key}' is not STAGE.PARAM")))?;
+        let bad = |m: String| Error::Config {
+            file: "--set".into(),
+            msg: m,
+        };
+        let (stage, param) = key
+            .split_once('.')
+            .ok_or_else(|| bad(format!("'{key}' is not STAGE.PARAM")))?;
         let parsed: toml::Value = match format!("x = {value}").parse::<toml::Table>() {
             Ok(mut t) => t.remove("x").expect("just parsed"),
             Err(_) => toml::Value::String(value.to_string()),
@@ -237,7 +273,10 @@ impl PipelineConfig {
 
     fn from_table(raw: toml::Table, file: &str) -> Result<Self> {
         let stage = |name: &'static str| -> Result<Option<Reader>> {
-            let t = raw.get(name).and_then(|v| v.as_table()).expect("every stage has defaults");
+            let t = raw
+                .get(name)
+                .and_then(|v| v.as_table())
+                .expect("every stage has defaults");
             let r = Reader { t, stage: name, file };
             Ok(if r.b("enabled")? { Some(r) } else { None })
         };
@@ -255,11 +294,19 @@ impl PipelineConfig {
         };
         let crop_box = match stage("crop_box")? {
             None => None,
-            Some(r) => Some(CropBoxParams { min: r.v::<3>("min")?, max: r.v::<3>("max")?, negative: r.b("negative")? }),
+            Some(r) => Some(CropBoxParams {
+                min: r.v::<3>("min")?,
+                max: r.v::<3>("max")?,
+                negative: r.b("negative")?,
+            }),
         };
         let sor = match stage("sor")? {
             None => None,
-            Some(r) => Some(SorParams { mean_k: r.u("mean_k")?, stddev_mul: r.f("stddev_mul")?, negative: r.b("negative")? }),
+            Some(r) => Some(SorParams {
+                mean_k: r.u("mean_k")?,
+                stddev_mul: r.f("stddev_mul")?,
+                negative: r.b("negative")?,
+            }),
         };
         let radius_outlier = match stage("radius_outlier")? {
             None => None,
@@ -276,9 +323,10 @@ impl PipelineConfig {
                 polynomial_order: r.u("polynomial_order")?,
                 upsampling: match r.s("upsampling")? {
                     "none" => Upsampling::None,
-                    "sample_local_plane" => {
-                        Upsampling::SampleLocalPlane { radius: r.f("upsampling_radius")?, step: r.f("upsampling_step")? }
-                    }
+                    "sample_local_plane" => Upsampling::SampleLocalPlane {
+                        radius: r.f("upsampling_radius")?,
+                        step: r.f("upsampling_step")?,
+                    },
                     o => return Err(r.err("upsampling", &format!("'{o}' is not none or sample_local_plane"))),
                 },
             }),
@@ -300,7 +348,11 @@ impl PipelineConfig {
             None => None,
             Some(r) => {
                 let rad = r.f("radius_search")?;
-                Some(if rad > 0.0 { NormalParams::Radius(rad) } else { NormalParams::K(r.u("k_search")?) })
+                Some(if rad > 0.0 {
+                    NormalParams::Radius(rad)
+                } else {
+                    NormalParams::K(r.u("k_search")?)
+                })
             }
         };
         let (plane, plane_count) = match stage("plane")? {
@@ -323,11 +375,18 @@ impl PipelineConfig {
         };
         let prism = match stage("prism")? {
             None => None,
-            Some(r) => Some(PrismParams { height_min: r.f("height_min")?, height_max: r.f("height_max")? }),
+            Some(r) => Some(PrismParams {
+                height_min: r.f("height_min")?,
+                height_max: r.f("height_max")?,
+            }),
         };
         let cluster = match stage("cluster")? {
             None => None,
-            Some(r) => Some(ClusterParams { tolerance: r.f("tolerance")?, min_size: r.u("min_size")?, max_size: r.u("max_size")? }),
+            Some(r) => Some(ClusterParams {
+                tolerance: r.f("tolerance")?,
+                min_size: r.u("min_size")?,
+                max_size: r.u("max_size")?,
+            }),
         };
         Ok(PipelineConfig {
             passthrough,
@@ -386,10 +445,20 @@ pub struct PipelineResult {
     pub stages: Vec<StageReport>,
 }
 
-fn stage<T>(report: &mut Vec<StageReport>, name: &str, n_in: usize, f: impl FnOnce() -> Result<(T, usize)>) -> Result<T> {
+fn stage<T>(
+    report: &mut Vec<StageReport>,
+    name: &str,
+    n_in: usize,
+    f: impl FnOnce() -> Result<(T, usize)>,
+) -> Result<T> {
     let t0 = Instant::now();
     let (v, n_out) = f()?;
-    report.push(StageReport { name: name.into(), points_in: n_in, points_out: n_out, seconds: t0.elapsed().as_secs_f64() });
+    report.push(StageReport {
+        name: name.into(),
+        points_in: n_in,
+        points_out: n_out,
+        seconds: t0.elapsed().as_secs_f64(),
+    });
     Ok(v)
 }
 
@@ -402,11 +471,17 @@ fn stage<T>(report: &mut Vec<StageReport>, name: &str, n_in: usize, f: impl FnOn
 pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResult> {
     cloud.validate()?;
     let mut rep = vec![];
-    let finite: Vec<usize> = (0..cloud.len()).filter(|&i| crate::filter::finite(&cloud.points[i])).collect();
+    let finite: Vec<usize> = (0..cloud.len())
+        .filter(|&i| crate::filter::finite(&cloud.points[i]))
+        .collect();
     if finite.is_empty() {
         return Err(Error::invalid("the cloud has no finite point"));
     }
-    let mut c = if finite.len() == cloud.len() { cloud.clone() } else { cloud.select(&finite) };
+    let mut c = if finite.len() == cloud.len() {
+        cloud.clone()
+    } else {
+        cloud.select(&finite)
+    };
     if let Some(p) = &cfg.passthrough {
         let n = c.len();
         c = stage(&mut rep, "passthrough", n, || {
@@ -471,14 +546,20 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
             Ok(((), n))
         })?;
     }
-    let mut res = PipelineResult { filtered: c.clone(), ..Default::default() };
+    let mut res = PipelineResult {
+        filtered: c.clone(),
+        ..Default::default()
+    };
     // planes
     let mut rest: Vec<usize> = (0..c.len()).collect();
     if let Some(p) = &cfg.plane {
         for k in 0..cfg.plane_count {
             let n = rest.len();
             let found = stage(&mut rep, &format!("plane_{k}"), n, || {
-                let pp = PlaneParams { seed: p.seed.wrapping_add(k as u64), ..*p };
+                let pp = PlaneParams {
+                    seed: p.seed.wrapping_add(k as u64),
+                    ..*p
+                };
                 let r = ransac_plane(&c.points, &rest, &pp)?;
                 let left = n - r.as_ref().map_or(0, |(_, i)| i.len());
                 Ok((r, left))
@@ -497,14 +578,20 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
             if plane.distance(&vp) < 0.0 {
                 plane = plane.flipped();
             }
-            let rms = (inl.iter().map(|&i| plane.distance(&c.points[i]).powi(2)).sum::<f64>() / inl.len() as f64).sqrt();
+            let rms =
+                (inl.iter().map(|&i| plane.distance(&c.points[i]).powi(2)).sum::<f64>() / inl.len() as f64).sqrt();
             if k == 0 {
                 res.table = Some(c.select(&inl));
                 let proj = project_on_plane(&inl.iter().map(|&i| c.points[i]).collect::<Vec<_>>(), &plane);
                 let (u, v) = plane_basis(&plane);
                 let uv: Vec<[f64; 2]> = proj
                     .iter()
-                    .map(|q| [q[0] * u[0] + q[1] * u[1] + q[2] * u[2], q[0] * v[0] + q[1] * v[1] + q[2] * v[2]])
+                    .map(|q| {
+                        [
+                            q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
+                            q[0] * v[0] + q[1] * v[1] + q[2] * v[2],
+                        ]
+                    })
                     .collect();
                 res.table_hull = convex_hull_2d(&uv).into_iter().map(|i| proj[i]).collect();
             }
@@ -513,7 +600,11 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
                 is_in[i] = true;
             }
             rest.retain(|&i| !is_in[i]);
-            res.planes.push(PlaneReport { plane, inliers: inl.len(), rms });
+            res.planes.push(PlaneReport {
+                plane,
+                inliers: inl.len(),
+                rms,
+            });
         }
     }
     if let (Some(p), Some(first)) = (&cfg.prism, res.planes.first()) {

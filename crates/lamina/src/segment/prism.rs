@@ -15,7 +15,10 @@ pub struct PrismParams {
 
 impl Default for PrismParams {
     fn default() -> Self {
-        PrismParams { height_min: 0.005, height_max: 0.5 }
+        PrismParams {
+            height_min: 0.005,
+            height_max: 0.5,
+        }
     }
 }
 
@@ -34,13 +37,20 @@ pub fn project_on_plane(points: &[[f64; 3]], pl: &Plane) -> Vec<[f64; 3]> {
         .iter()
         .map(|p| {
             let d = pl.distance(p);
-            [p[0] - d * pl.normal[0], p[1] - d * pl.normal[1], p[2] - d * pl.normal[2]]
+            [
+                p[0] - d * pl.normal[0],
+                p[1] - d * pl.normal[1],
+                p[2] - d * pl.normal[2],
+            ]
         })
         .collect()
 }
 
 fn uv(p: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> [f64; 2] {
-    [p[0] * u[0] + p[1] * u[1] + p[2] * u[2], p[0] * v[0] + p[1] * v[1] + p[2] * v[2]]
+    [
+        p[0] * u[0] + p[1] * u[1] + p[2] * u[2],
+        p[0] * v[0] + p[1] * v[1] + p[2] * v[2],
+    ]
 }
 
 /// Crossing-number point-in-polygon test (boundary counts as inside on lower/left edges).
@@ -61,12 +71,24 @@ fn inside(poly: &[[f64; 2]], q: [f64; 2]) -> bool {
 ///
 /// # Errors
 /// `Error::Invalid` for a hull of fewer than 3 points or `height_min > height_max`.
-pub fn polygonal_prism(points: &[[f64; 3]], cand: &[usize], pl: &Plane, hull: &[[f64; 3]], p: &PrismParams) -> Result<Vec<usize>> {
+pub fn polygonal_prism(
+    points: &[[f64; 3]],
+    cand: &[usize],
+    pl: &Plane,
+    hull: &[[f64; 3]],
+    p: &PrismParams,
+) -> Result<Vec<usize>> {
     if hull.len() < 3 {
-        return Err(Error::invalid(format!("the prism needs a hull of ≥ 3 points, got {}", hull.len())));
+        return Err(Error::invalid(format!(
+            "the prism needs a hull of ≥ 3 points, got {}",
+            hull.len()
+        )));
     }
     if !(p.height_min <= p.height_max) {
-        return Err(Error::invalid(format!("prism heights [{}, {}] are not an interval", p.height_min, p.height_max)));
+        return Err(Error::invalid(format!(
+            "prism heights [{}, {}] are not an interval",
+            p.height_min, p.height_max
+        )));
     }
     let (u, v) = plane_basis(pl);
     let poly: Vec<[f64; 2]> = hull.iter().map(|h| uv(h, &u, &v)).collect();

@@ -9,8 +9,8 @@
 //! `optimize` (PCL's default) the winner is refitted by least squares to its inliers and
 //! the inliers are selected again.
 
-use crate::filter::pca_normal;
 use crate::error::{Error, Result};
+use crate::filter::pca_normal;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -34,19 +34,29 @@ impl Plane {
     }
     /// The same plane with the normal reversed.
     pub fn flipped(&self) -> Plane {
-        Plane { normal: self.normal.map(|x| -x), d: -self.d }
+        Plane {
+            normal: self.normal.map(|x| -x),
+            d: -self.d,
+        }
     }
     fn through(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> Option<Plane> {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         let scale = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         if !(l > 1e-12 * scale.sqrt()) || !l.is_finite() {
             return None; // collinear sample
         }
         let n = n.map(|x| x / l);
-        Some(Plane { normal: n, d: -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]) })
+        Some(Plane {
+            normal: n,
+            d: -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]),
+        })
     }
 }
 
@@ -68,18 +78,31 @@ pub struct PlaneParams {
 
 impl Default for PlaneParams {
     fn default() -> Self {
-        PlaneParams { threshold: 0.01, iterations: 1000, probability: 0.99, optimize: true, axis: None, seed: 0 }
+        PlaneParams {
+            threshold: 0.01,
+            iterations: 1000,
+            probability: 0.99,
+            optimize: true,
+            axis: None,
+            seed: 0,
+        }
     }
 }
 
 /// Least-squares plane through points (PCA): the normal is the direction of least variance.
 pub fn fit_plane_least_squares(points: &[[f64; 3]], idx: &[usize]) -> Option<Plane> {
     let (c, n, _, _) = pca_normal(points, idx.iter().copied())?;
-    Some(Plane { normal: n, d: -(n[0] * c[0] + n[1] * c[1] + n[2] * c[2]) })
+    Some(Plane {
+        normal: n,
+        d: -(n[0] * c[0] + n[1] * c[1] + n[2] * c[2]),
+    })
 }
 
 fn inliers(points: &[[f64; 3]], cand: &[usize], pl: &Plane, t: f64) -> Vec<usize> {
-    cand.iter().copied().filter(|&i| pl.distance(&points[i]).abs() <= t).collect()
+    cand.iter()
+        .copied()
+        .filter(|&i| pl.distance(&points[i]).abs() <= t)
+        .collect()
 }
 
 fn axis_ok(pl: &Plane, axis: &Option<([f64; 3], f64)>) -> bool {
@@ -87,7 +110,9 @@ fn axis_ok(pl: &Plane, axis: &Option<([f64; 3], f64)>) -> bool {
         None => true,
         Some((a, eps)) => {
             let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            let c = ((pl.normal[0] * a[0] + pl.normal[1] * a[1] + pl.normal[2] * a[2]) / l).abs().min(1.0);
+            let c = ((pl.normal[0] * a[0] + pl.normal[1] * a[1] + pl.normal[2] * a[2]) / l)
+                .abs()
+                .min(1.0);
             c.acos() <= *eps
         }
     }
@@ -105,14 +130,21 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
         return Err(Error::invalid(format!("plane threshold {} must be > 0", p.threshold)));
     }
     if !(p.probability > 0.0 && p.probability < 1.0) {
-        return Err(Error::invalid(format!("plane probability {} must be in (0, 1)", p.probability)));
+        return Err(Error::invalid(format!(
+            "plane probability {} must be in (0, 1)",
+            p.probability
+        )));
     }
     if let Some((a, eps)) = p.axis {
         if !(a.iter().all(|v| v.is_finite()) && a.iter().any(|v| *v != 0.0) && eps >= 0.0) {
             return Err(Error::invalid("plane axis must be a non-zero vector and eps_angle ≥ 0"));
         }
     }
-    let cand: Vec<usize> = cand.iter().copied().filter(|&i| crate::filter::finite(&points[i])).collect();
+    let cand: Vec<usize> = cand
+        .iter()
+        .copied()
+        .filter(|&i| crate::filter::finite(&points[i]))
+        .collect();
     let n = cand.len();
     if n < 3 || p.iterations == 0 {
         return Ok(None);
@@ -143,7 +175,11 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
         }
         let scores: Vec<usize> = hyps
             .par_iter()
-            .map(|pl| cand.iter().filter(|&&i| pl.distance(&points[i]).abs() <= p.threshold).count())
+            .map(|pl| {
+                cand.iter()
+                    .filter(|&&i| pl.distance(&points[i]).abs() <= p.threshold)
+                    .count()
+            })
             .collect();
         for (pl, s) in hyps.iter().zip(scores) {
             done += 1;
@@ -151,11 +187,17 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
                 best = Some((s, *pl));
                 let w = s as f64 / n as f64;
                 let denom = (1.0 - w * w * w).max(f64::MIN_POSITIVE).ln();
-                needed = if denom < 0.0 { ((1.0 - p.probability).ln() / denom).ceil() } else { 1.0 };
+                needed = if denom < 0.0 {
+                    ((1.0 - p.probability).ln() / denom).ceil()
+                } else {
+                    1.0
+                };
             }
         }
     }
-    let Some((score, mut plane)) = best else { return Ok(None) };
+    let Some((score, mut plane)) = best else {
+        return Ok(None);
+    };
     if score < 3 {
         return Ok(None);
     }
@@ -163,7 +205,13 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
     if p.optimize {
         if let Some(refined) = fit_plane_least_squares(points, &inl) {
             // keep the hypothesis's orientation
-            let same = refined.normal.iter().zip(&plane.normal).map(|(a, b)| a * b).sum::<f64>() >= 0.0;
+            let same = refined
+                .normal
+                .iter()
+                .zip(&plane.normal)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                >= 0.0;
             plane = if same { refined } else { refined.flipped() };
             inl = inliers(points, &cand, &plane, p.threshold);
         }

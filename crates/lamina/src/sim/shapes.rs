@@ -203,24 +203,24 @@ fn union(parts: Vec<TriMesh>) -> TriMesh {
 /// A doll ≈ 26 cm tall: head, body, two arms, two legs.
 pub fn doll(detail: f64) -> TriMesh {
     union(vec![
-        sphere([0.0, 0.0, 0.225], 0.035, detail),
+        sphere([0.0, 0.0, 0.218], 0.035, detail),
         ellipsoid([0.0, 0.0, 0.14], [0.045, 0.03, 0.06], detail),
-        capsule([-0.05, 0.0, 0.18], [-0.10, 0.0, 0.115], 0.012, detail),
-        capsule([0.05, 0.0, 0.18], [0.10, 0.0, 0.115], 0.012, detail),
+        capsule([-0.032, 0.0, 0.18], [-0.085, 0.0, 0.11], 0.013, detail),
+        capsule([0.032, 0.0, 0.18], [0.085, 0.0, 0.11], 0.013, detail),
         capsule([-0.025, 0.0, 0.1], [-0.03, 0.0, 0.015], 0.015, detail),
         capsule([0.025, 0.0, 0.1], [0.03, 0.0, 0.015], 0.015, detail),
     ])
 }
 
-/// A jug ≈ 20 cm tall: a closed body of revolution (belly, neck, flared lip) with a
-/// handle whose ends sink into the body.
+/// A jug ≈ 20 cm tall: a closed body of revolution (a belly narrowing to a straight
+/// neck, so nothing overhangs) with a handle whose ends sink into the body.
 pub fn jug(detail: f64) -> TriMesh {
     let n = ((40.0 * detail) as usize).max(8);
     let radius = |z: f64| {
         if z <= 0.16 {
             0.04 + 0.025 * (PI * z / 0.16).sin()
         } else {
-            0.04 + 0.005 * (z - 0.16) / 0.04
+            0.04
         }
     };
     let mut profile = vec![(0.0, 0.0)];

@@ -15,19 +15,38 @@ fn load(name: &str) -> Option<Cloud> {
 #[test]
 fn passthrough_on_bun0() {
     let Some(c) = load("bun0.pcd") else { return };
-    let p = PassThroughParams { axis: Axis::Z, min: 0.05, max: 0.1, negative: false };
+    let p = PassThroughParams {
+        axis: Axis::Z,
+        min: 0.05,
+        max: 0.1,
+        negative: false,
+    };
     assert_eq!(pass_through(&c.points, &p).expect("ok").len(), 42);
-    assert_eq!(pass_through(&c.points, &PassThroughParams { negative: true, ..p }).expect("ok").len(), 355);
+    assert_eq!(
+        pass_through(&c.points, &PassThroughParams { negative: true, ..p })
+            .expect("ok")
+            .len(),
+        355
+    );
 }
 
 #[test]
 fn voxel_grid_on_bun0() {
     let Some(c) = load("bun0.pcd") else { return };
-    let p = VoxelGridParams { leaf: [0.02; 3], ..Default::default() };
+    let p = VoxelGridParams {
+        leaf: [0.02; 3],
+        ..Default::default()
+    };
     assert_eq!(voxel_grid(&c, &p).expect("ok").len(), 103);
-    let f = VoxelGridParams { filter: Some((Axis::Z, 0.05, 0.1, false)), ..p };
+    let f = VoxelGridParams {
+        filter: Some((Axis::Z, 0.05, 0.1, false)),
+        ..p
+    };
     assert_eq!(voxel_grid(&c, &f).expect("ok").len(), 14);
-    let g = VoxelGridParams { filter: Some((Axis::Z, 0.05, 0.1, true)), ..p };
+    let g = VoxelGridParams {
+        filter: Some((Axis::Z, 0.05, 0.1, true)),
+        ..p
+    };
     assert_eq!(voxel_grid(&c, &g).expect("ok").len(), 100);
 }
 
@@ -35,16 +54,35 @@ fn voxel_grid_on_bun0() {
 fn statistical_outlier_removal_on_bun0() {
     let Some(c) = load("bun0.pcd") else { return };
     let kd = KdTree::build(&c.points);
-    let p = SorParams { mean_k: 50, stddev_mul: 1.0, negative: false };
+    let p = SorParams {
+        mean_k: 50,
+        stddev_mul: 1.0,
+        negative: false,
+    };
     assert_eq!(statistical_outlier(&c.points, &kd, &p).expect("ok").kept.len(), 352);
-    assert_eq!(statistical_outlier(&c.points, &kd, &SorParams { negative: true, ..p }).expect("ok").kept.len(), 45);
+    assert_eq!(
+        statistical_outlier(&c.points, &kd, &SorParams { negative: true, ..p })
+            .expect("ok")
+            .kept
+            .len(),
+        45
+    );
 }
 
 #[test]
 fn mls_normal_and_curvature_of_bun0_point_0() {
     let Some(c) = load("bun0.pcd") else { return };
     let kd = KdTree::build(&c.points);
-    let m = moving_least_squares(&c.points, &kd, &MlsParams { search_radius: 0.03, polynomial_order: 2, upsampling: Upsampling::None }).expect("ok");
+    let m = moving_least_squares(
+        &c.points,
+        &kd,
+        &MlsParams {
+            search_radius: 0.03,
+            polynomial_order: 2,
+            upsampling: Upsampling::None,
+        },
+    )
+    .expect("ok");
     assert_eq!(m.source[0], 0);
     let n = m.normals[0];
     for (got, want) in n.iter().zip([0.111894, 0.594906, 0.795969]) {
@@ -68,26 +106,46 @@ fn convex_hull_of_bun0_has_206_facets() {
 fn ransac_plane_on_sac_plane_test() {
     let Some(c) = load("sac_plane_test.pcd") else { return };
     let all: Vec<usize> = (0..c.len()).collect();
-    let p = PlaneParams { threshold: 0.03, ..Default::default() };
+    let p = PlaneParams {
+        threshold: 0.03,
+        ..Default::default()
+    };
     let (pl, inl) = ransac_plane(&c.points, &all, &p).expect("ok").expect("a plane");
     assert!(inl.len() > 2000, "{} inliers", inl.len());
     let k = pl.coefficients();
-    for (got, want) in [k[0] / k[3], k[1] / k[3], k[2] / k[3]].iter().zip([-0.8964, -0.5868, -1.208]) {
+    for (got, want) in [k[0] / k[3], k[1] / k[3], k[2] / k[3]]
+        .iter()
+        .zip([-0.8964, -0.5868, -1.208])
+    {
         assert!((got - want).abs() < 0.1, "{k:?}");
     }
 }
 
 #[test]
 fn passthrough_on_the_mug_stereo_frame() {
-    let Some(c) = load("table_scene_mug_stereo_textured.pcd") else { return };
-    let p = PassThroughParams { axis: Axis::Z, min: 0.0, max: 1.1, negative: false };
+    let Some(c) = load("table_scene_mug_stereo_textured.pcd") else {
+        return;
+    };
+    let p = PassThroughParams {
+        axis: Axis::Z,
+        min: 0.0,
+        max: 1.1,
+        negative: false,
+    };
     assert_eq!(pass_through(&c.points, &p).expect("ok").len(), 139656);
-    assert_eq!(pass_through(&c.points, &PassThroughParams { max: 1.5, ..p }).expect("ok").len(), 139897);
+    assert_eq!(
+        pass_through(&c.points, &PassThroughParams { max: 1.5, ..p })
+            .expect("ok")
+            .len(),
+        139897
+    );
 }
 
 #[test]
 fn cluster_extraction_tutorial_on_real_lms400_data() {
-    let Some(c) = load("table_scene_lms400_downsampled.pcd") else { return };
+    let Some(c) = load("table_scene_lms400_downsampled.pcd") else {
+        return;
+    };
     assert_eq!(c.len(), 41049);
     let mut cfg = PipelineConfig::default();
     for (k, v) in [
@@ -107,7 +165,10 @@ fn cluster_extraction_tutorial_on_real_lms400_data() {
     let r = run_pipeline(&c, &cfg).expect("pipeline");
     let sizes: Vec<usize> = r.clusters.iter().map(Cloud::len).collect();
     let want = [4883, 1386, 320, 290, 120];
-    eprintln!("clusters {sizes:?}, planes {:?}", r.planes.iter().map(|p| p.inliers).collect::<Vec<_>>());
+    eprintln!(
+        "clusters {sizes:?}, planes {:?}",
+        r.planes.iter().map(|p| p.inliers).collect::<Vec<_>>()
+    );
     assert_eq!(sizes.len(), 5, "{sizes:?}");
     for (g, w) in sizes.iter().zip(want) {
         assert!((*g as f64 - w as f64).abs() <= 0.03 * w as f64, "{sizes:?} vs {want:?}");

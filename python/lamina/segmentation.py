@@ -1,0 +1,172 @@
+"""Segmentation with PCL's semantics, and the thesis's whole chain as a configurable
+pipeline (``lamina segment``).
+
+Step functions (numpy in, numpy out): ``ransac_plane``, ``project_on_plane``,
+``convex_hull_2d``, ``convex_hull_3d``, ``polygonal_prism``, ``euclidean_clusters``.
+The pipeline: :func:`segment` → :class:`Segmentation`, configured by a TOML file whose
+stage tables are ``passthrough``, ``crop_box``, ``sor``, ``radius_outlier``, ``mls``,
+``voxel_grid``, ``normals``, ``plane``, ``prism``, ``cluster`` (see
+:func:`default_config` and docs/pipeline.md).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _lamina
+from ._lamina import (
+    convex_hull_2d,
+    convex_hull_3d,
+    euclidean_clusters,
+    polygonal_prism,
+    project_on_plane,
+    ransac_plane,
+)
+from .cloud import Cloud
+
+__all__ = [
+    "ransac_plane",
+    "project_on_plane",
+    "convex_hull_2d",
+    "convex_hull_3d",
+    "polygonal_prism",
+    "euclidean_clusters",
+    "segment",
+    "Segmentation",
+    "default_config",
+]
+
+
+def default_config() -> str:
+    """The default pipeline configuration (TOML): the thesis's chain for LMS400 sweeps."""
+    return _lamina.pipeline_defaults()
+
+
+def _cloud_dict(c: Cloud) -> dict:
+    return {
+        "points": np.ascontiguousarray(c.points, dtype=np.float64),
+        "normals": None if c.normals is None else np.ascontiguousarray(c.normals, dtype=np.float64),
+        "viewpoints": None if c.viewpoints is None else np.ascontiguousarray(c.viewpoints, dtype=np.float64),
+        "scan": None if c.scan is None else np.ascontiguousarray(c.scan, dtype=np.uint32),
+        "ray": None if c.ray is None else np.ascontiguousarray(c.ray, dtype=np.uint32),
+    }
+
+
+@dataclass
+class Segmentation:
+    """What the pipeline produced: the filtered cloud, the planes taken out (the first
+    is the table), the table's inliers and hull, the clusters (largest first), and
+    per-stage counts and timings."""
+
+    filtered: Cloud
+    planes: list[dict]
+    table: Cloud | None
+    table_hull: np.ndarray
+    clusters: list[Cloud]
+    stages: list[dict]
+    config: str
+    input: str = ""
+    points_in: int = 0
+    files: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """The ``summary.json`` content."""
+        clusters = []
+        for i, c in enumerate(self.clusters):
+            p = c.points
+            clusters.append(
+                {
+                    "file": f"object_{i:02d}.ply",
+                    "size": len(c),
+                    "centroid": p.mean(0).tolist(),
+                    "bbox_min": p.min(0).tolist(),
+                    "bbox_max": p.max(0).tolist(),
+                }
+            )
+        return {
+            "input": self.input,
+            "points": self.points_in,
+            "stages": self.stages,
+            "planes": self.planes,
+            "clusters": clusters,
+        }
+
+    def write(self, out_dir: str | os.PathLike) -> dict[str, Path]:
+        """Writes ``table.ply``, ``object_NN.ply``, ``summary.json`` and ``config.toml``
+        (the effective configuration) into ``out_dir``, all or nothing."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
+        files: dict[str, Path] = {}
+        try:
+            if self.table is not None:
+                self.table.write(stage / "table.ply")
+                files["table"] = out / "table.ply"
+            for i, c in enumerate(self.clusters):
+                c.write(stage / f"object_{i:02d}.ply")
+                files[f"object_{i:02d}"] = out / f"object_{i:02d}.ply"
+            (stage / "summary.json").write_text(json.dumps(self.summary(), indent=2))
+            (stage / "config.toml").write_text(self.config)
+            files["summary"] = out / "summary.json"
+            files["config"] = out / "config.toml"
+            for p in stage.iterdir():
+                os.replace(p, out / p.name)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+        self.files = files
+        return files
+
+
+def segment(
+    cloud: Cloud,
+    config: str | os.PathLike | None = None,
+    set: list[str] | tuple[str, ...] = (),
+    threads: int = 0,
+    input_name: str = "",
+) -> Segmentation:
+    """Runs the pipeline on ``cloud``.
+
+    Parameters
+    ----------
+    cloud : Cloud
+    config : path to a TOML file, or None for :func:`default_config`
+    set : ``["STAGE.PARAM=VALUE", …]`` overrides, e.g. ``"voxel_grid.leaf=0.02"``
+    threads : 0 = all cores
+
+    Examples
+    --------
+    >>> import lamina
+    >>> res = lamina.simulate(lamina.load_scene("builtin:t"), noise=False, spacing=0.004)
+    >>> seg = segment(res.cloud)
+    >>> len(seg.clusters)
+    1
+    """
+    text, name = None, "config"
+    if config is not None:
+        name = os.fspath(config)
+        text = Path(config).read_text()
+    pairs = []
+    for s in set:
+        if "=" not in s:
+            raise ValueError(f"--set {s!r}: expected STAGE.PARAM=VALUE")
+        k, v = s.split("=", 1)
+        pairs.append((k.strip(), v.strip()))
+    d = _lamina.run_pipeline(_cloud_dict(cloud), text, name, pairs, threads)
+    return Segmentation(
+        filtered=Cloud._from_dict(d["filtered"]),
+        planes=d["planes"],
+        table=None if d["table"] is None else Cloud._from_dict(d["table"]),
+        table_hull=d["table_hull"],
+        clusters=[Cloud._from_dict(c) for c in d["clusters"]],
+        stages=d["stages"],
+        config=d["config"],
+        input=input_name,
+        points_in=len(cloud),
+    )
