@@ -6,12 +6,10 @@
 //! order 1 is the plane. Upsampling `SampleLocalPlane` adds, around every point, the
 //! points of a grid of `step` within `radius` on the local plane, lifted to the polynomial.
 
-use super::finite;
 use super::normals::pca_normal;
 use crate::error::{Error, Result};
-use crate::neighbors::{Neighbor, NeighborSearch};
+use crate::neighbors::{par_map_points, Neighbor, NeighborSearch};
 use nalgebra::{DMatrix, DVector, Vector3};
-use rayon::prelude::*;
 
 /// PCL's upsampling methods (the ones implemented).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -189,26 +187,20 @@ pub fn moving_least_squares(points: &[[f64; 3]], search: &dyn NeighborSearch, p:
             o
         }
     };
-    let per: Vec<Vec<([f64; 3], [f64; 3], f64)>> = points
-        .par_iter()
-        .map_init(Vec::new, |buf, q| {
-            if !finite(q) {
-                return vec![];
-            }
-            search.within_unsorted(q, p.search_radius, buf);
-            if buf.len() < 3 {
-                return vec![];
-            }
-            let Some(s) = fit(points, q, buf, p) else { return vec![] };
-            offsets
-                .iter()
-                .map(|&(u, v)| {
-                    let (x, n) = s.project(u, v);
-                    ([x.x, x.y, x.z], [n.x, n.y, n.z], s.curvature)
-                })
-                .collect()
-        })
-        .collect();
+    let per: Vec<Vec<([f64; 3], [f64; 3], f64)>> = par_map_points(search, points, vec![], |_, q, buf| {
+        search.within_unsorted(q, p.search_radius, buf);
+        if buf.len() < 3 {
+            return vec![];
+        }
+        let Some(s) = fit(points, q, buf, p) else { return vec![] };
+        offsets
+            .iter()
+            .map(|&(u, v)| {
+                let (x, n) = s.project(u, v);
+                ([x.x, x.y, x.z], [n.x, n.y, n.z], s.curvature)
+            })
+            .collect()
+    });
     let mut out = MlsResult::default();
     for (i, v) in per.into_iter().enumerate() {
         for (x, n, c) in v {

@@ -2,11 +2,9 @@
 //! the smallest eigenvalue of its neighbourhood's covariance, its curvature (surface
 //! variation) λ0 / (λ0 + λ1 + λ2); normals are turned toward the point's viewpoint.
 
-use super::finite;
 use crate::error::{Error, Result};
-use crate::neighbors::{Neighbor, NeighborSearch};
+use crate::neighbors::{par_map_points, NeighborSearch};
 use nalgebra::{Matrix3, Vector3};
-use rayon::prelude::*;
 
 /// Neighbourhood of a normal: `k` nearest or all within `radius`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,27 +77,20 @@ pub fn estimate_normals(
     if viewpoints.is_some_and(|v| v.len() != points.len()) {
         return Err(Error::invalid("one viewpoint per point is needed"));
     }
-    let res: Vec<([f64; 3], f64)> = (0..points.len())
-        .into_par_iter()
-        .map_init(Vec::<Neighbor>::new, |buf, i| {
-            let q = &points[i];
-            if !finite(q) {
-                return ([f64::NAN; 3], f64::NAN);
+    let res: Vec<([f64; 3], f64)> = par_map_points(search, points, ([f64::NAN; 3], f64::NAN), |i, q, buf| {
+        match *p {
+            NormalParams::K(k) => search.knn(q, k, buf),
+            NormalParams::Radius(r) => search.within_unsorted(q, r, buf),
+        }
+        match pca_normal(points, buf.iter().map(|nb| nb.index as usize)) {
+            None => ([f64::NAN; 3], f64::NAN),
+            Some((_, n, c, _)) => {
+                let vp = viewpoints.map_or(fixed_viewpoint, |v| v[i]);
+                let toward = (vp[0] - q[0]) * n[0] + (vp[1] - q[1]) * n[1] + (vp[2] - q[2]) * n[2];
+                (if toward < 0.0 { n.map(|x| -x) } else { n }, c)
             }
-            match *p {
-                NormalParams::K(k) => search.knn(q, k, buf),
-                NormalParams::Radius(r) => search.within_unsorted(q, r, buf),
-            }
-            match pca_normal(points, buf.iter().map(|nb| nb.index as usize)) {
-                None => ([f64::NAN; 3], f64::NAN),
-                Some((_, n, c, _)) => {
-                    let vp = viewpoints.map_or(fixed_viewpoint, |v| v[i]);
-                    let toward = (vp[0] - q[0]) * n[0] + (vp[1] - q[1]) * n[1] + (vp[2] - q[2]) * n[2];
-                    (if toward < 0.0 { n.map(|x| -x) } else { n }, c)
-                }
-            }
-        })
-        .collect();
+        }
+    });
     let (normals, curvature) = res.into_iter().unzip();
     Ok(Normals { normals, curvature })
 }

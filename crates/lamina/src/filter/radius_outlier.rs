@@ -3,8 +3,7 @@
 
 use super::finite;
 use crate::error::{Error, Result};
-use crate::neighbors::NeighborSearch;
-use rayon::prelude::*;
+use crate::neighbors::{par_map_points, NeighborSearch};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiusOutlierParams {
@@ -32,16 +31,10 @@ pub fn radius_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: &Radi
             p.radius
         )));
     }
-    let keep: Vec<bool> = points
-        .par_iter()
-        .map_init(Vec::new, |buf, q| {
-            if !finite(q) {
-                return false;
-            }
-            search.within_unsorted(q, p.radius, buf);
-            // the count includes the point itself, as PCL's does
-            (buf.len() > p.min_neighbors) != p.negative
-        })
-        .collect();
+    let keep: Vec<bool> = par_map_points(search, points, false, |_, q, buf| {
+        search.within_unsorted(q, p.radius, buf);
+        // the count includes the point itself, as PCL's does
+        finite(q) && (buf.len() > p.min_neighbors) != p.negative
+    });
     Ok((0..points.len()).filter(|&i| keep[i]).collect())
 }

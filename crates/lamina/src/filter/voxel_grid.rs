@@ -11,6 +11,7 @@ use super::finite;
 use super::pass_through::Axis;
 use crate::error::{Error, Result};
 use crate::scan::Cloud;
+use rayon::prelude::*;
 
 /// What a voxel becomes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,14 +91,14 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
     }
     let (m1, m2) = (div[0] as u64, (div[0] * div[1]) as u64);
     let mut keyed: Vec<(u64, u32)> = cand
-        .iter()
+        .par_iter()
         .map(|&i| {
             let c = cell(&pts[i]);
             let key = (c[0] - lo[0]) as u64 + (c[1] - lo[1]) as u64 * m1 + (c[2] - lo[2]) as u64 * m2;
             (key, i as u32)
         })
         .collect();
-    keyed.sort_unstable();
+    keyed.par_sort_unstable();
     let mut s = 0;
     while s < keyed.len() {
         let mut e = s + 1;

@@ -33,6 +33,39 @@ pub trait NeighborSearch: Sync {
 
     /// Every indexed point within distance `r` of `query` (inclusive), in no order.
     fn within_unsorted(&self, query: &[f64; 3], r: f64, out: &mut Vec<Neighbor>);
+
+    /// A cache-friendly order in which to query the indexed points (each once), if the
+    /// structure has one.
+    fn query_order(&self) -> Option<&[u32]> {
+        None
+    }
+}
+
+/// `f(i, point_i, buffer)` for every point, in parallel, visiting points in the search
+/// structure's cache-friendly order; results in the points' order. Non-finite points get
+/// `default`.
+pub fn par_map_points<T: Send + Clone>(
+    search: &dyn NeighborSearch,
+    points: &[[f64; 3]],
+    default: T,
+    f: impl Fn(usize, &[f64; 3], &mut Vec<Neighbor>) -> T + Sync,
+) -> Vec<T> {
+    let order: Vec<u32> = match search.query_order() {
+        Some(o) if search.len() == points.len() => o.to_vec(),
+        _ => (0..points.len() as u32)
+            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
+            .collect(),
+    };
+    let vals: Vec<T> = order
+        .par_iter()
+        .with_min_len(256)
+        .map_init(Vec::new, |buf, &i| f(i as usize, &points[i as usize], buf))
+        .collect();
+    let mut out = vec![default; points.len()];
+    for (&i, v) in order.iter().zip(vals) {
+        out[i as usize] = v;
+    }
+    out
 }
 
 /// kNN of every point of `points` (queried at the points themselves, so each point's

@@ -4,5 +4,6 @@
 mod common;
 mod frames_tests;
 mod io_tests;
+mod neighbors_tests;
 mod pcl_tests;
 mod sim_tests;
