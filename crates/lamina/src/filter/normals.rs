@@ -3,7 +3,7 @@
 //! variation) λ0 / (λ0 + λ1 + λ2); normals are turned toward the point's viewpoint.
 
 use crate::error::{Error, Result};
-use crate::neighbors::{par_map_points, NeighborSearch};
+use crate::neighbors::{par_map_knn, par_map_points, NeighborSearch};
 use nalgebra::{Matrix3, Vector3};
 
 /// Neighbourhood of a normal: `k` nearest or all within `radius`.
@@ -77,20 +77,25 @@ pub fn estimate_normals(
     if viewpoints.is_some_and(|v| v.len() != points.len()) {
         return Err(Error::invalid("one viewpoint per point is needed"));
     }
-    let res: Vec<([f64; 3], f64)> = par_map_points(search, points, ([f64::NAN; 3], f64::NAN), |i, q, buf| {
-        match *p {
-            NormalParams::K(k) => search.knn(q, k, buf),
-            NormalParams::Radius(r) => search.within_unsorted(q, r, buf),
+    let nan = ([f64::NAN; 3], f64::NAN);
+    let orient = |i: usize, q: &[f64; 3], nb: &[crate::neighbors::Neighbor]| match pca_normal(
+        points,
+        nb.iter().map(|x| x.index as usize),
+    ) {
+        None => nan,
+        Some((_, n, c, _)) => {
+            let vp = viewpoints.map_or(fixed_viewpoint, |v| v[i]);
+            let toward = (vp[0] - q[0]) * n[0] + (vp[1] - q[1]) * n[1] + (vp[2] - q[2]) * n[2];
+            (if toward < 0.0 { n.map(|x| -x) } else { n }, c)
         }
-        match pca_normal(points, buf.iter().map(|nb| nb.index as usize)) {
-            None => ([f64::NAN; 3], f64::NAN),
-            Some((_, n, c, _)) => {
-                let vp = viewpoints.map_or(fixed_viewpoint, |v| v[i]);
-                let toward = (vp[0] - q[0]) * n[0] + (vp[1] - q[1]) * n[1] + (vp[2] - q[2]) * n[2];
-                (if toward < 0.0 { n.map(|x| -x) } else { n }, c)
-            }
-        }
-    });
+    };
+    let res: Vec<([f64; 3], f64)> = match *p {
+        NormalParams::K(k) => par_map_knn(search, points, k, nan, orient),
+        NormalParams::Radius(r) => par_map_points(search, points, nan, |i, q, buf| {
+            search.within_unsorted(q, r, buf);
+            orient(i, q, buf)
+        }),
+    };
     let (normals, curvature) = res.into_iter().unzip();
     Ok(Normals { normals, curvature })
 }

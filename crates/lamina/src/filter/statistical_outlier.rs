@@ -4,7 +4,7 @@
 
 use super::finite;
 use crate::error::{Error, Result};
-use crate::neighbors::{par_map_points, NeighborSearch};
+use crate::neighbors::{par_map_knn, NeighborSearch};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SorParams {
@@ -51,10 +51,9 @@ pub fn statistical_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: 
     if !p.stddev_mul.is_finite() {
         return Err(Error::invalid("statistical outlier removal: stddev_mul must be finite"));
     }
-    let means: Vec<f64> = par_map_points(search, points, f64::NAN, |_, q, buf| {
-        search.knn(q, p.mean_k + 1, buf);
+    let means: Vec<f64> = par_map_knn(search, points, p.mean_k + 1, f64::NAN, |_, _, nb| {
         // the first neighbour is the point itself (or a duplicate at distance 0)
-        buf.iter().skip(1).map(|nb| nb.dist_squared.sqrt()).sum::<f64>() / p.mean_k as f64
+        nb.iter().skip(1).map(|nb| nb.dist_squared.sqrt()).sum::<f64>() / p.mean_k as f64
     });
     let (mut sum, mut sq, mut n) = (0.0, 0.0, 0.0);
     for &m in means.iter().filter(|m| m.is_finite()) {

@@ -12,6 +12,26 @@ use super::pass_through::Axis;
 use crate::error::{Error, Result};
 use crate::scan::Cloud;
 use rayon::prelude::*;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A multiplicative hash for voxel keys (they are already well spread integers).
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100000001b3);
+        }
+    }
+    fn write_u64(&mut self, k: u64) {
+        self.0 = (k ^ (k >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
 
 /// What a voxel becomes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,51 +110,74 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         )));
     }
     let (m1, m2) = (div[0] as u64, (div[0] * div[1]) as u64);
-    let mut keyed: Vec<(u64, u32)> = cand
+    let keys: Vec<u64> = cand
         .par_iter()
         .map(|&i| {
             let c = cell(&pts[i]);
-            let key = (c[0] - lo[0]) as u64 + (c[1] - lo[1]) as u64 * m1 + (c[2] - lo[2]) as u64 * m2;
-            (key, i as u32)
+            (c[0] - lo[0]) as u64 + (c[1] - lo[1]) as u64 * m1 + (c[2] - lo[2]) as u64 * m2
         })
         .collect();
-    keyed.par_sort_unstable();
-    let mut s = 0;
-    while s < keyed.len() {
-        let mut e = s + 1;
-        while e < keyed.len() && keyed[e].0 == keyed[s].0 {
-            e += 1;
+    // voxel of every point through a hash map (O(n)); only the occupied voxels are sorted
+    let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> = HashMap::default();
+    let mut slot = Vec::with_capacity(keys.len());
+    let mut slot_keys: Vec<u64> = vec![];
+    for &k in &keys {
+        let next = slot_keys.len() as u32;
+        let s = *slot_of.entry(k).or_insert_with(|| {
+            slot_keys.push(k);
+            next
+        });
+        slot.push(s);
+    }
+    let m = slot_keys.len();
+    let mut count = vec![0usize; m];
+    let mut sum = vec![[0.0f64; 3]; m];
+    let mut nsum = cloud.normals.as_ref().map(|_| vec![[0.0f64; 3]; m]);
+    let mut vsum = cloud.viewpoints.as_ref().map(|_| vec![[0.0f64; 3]; m]);
+    let mut first = vec![u32::MAX; m];
+    for (j, &i) in cand.iter().enumerate() {
+        let s = slot[j] as usize;
+        count[s] += 1;
+        if first[s] == u32::MAX {
+            first[s] = i as u32;
         }
-        let members = &keyed[s..e];
-        if members.len() >= p.min_points_per_voxel.max(1) {
-            let n = members.len() as f64;
-            let mean = |v: &Vec<[f64; 3]>| -> [f64; 3] {
-                let mut a = [0.0; 3];
-                for &(_, i) in members {
-                    for k in 0..3 {
-                        a[k] += v[i as usize][k];
-                    }
-                }
-                a.map(|x| x / n)
-            };
-            let point = match p.mode {
-                VoxelMode::Centroid => mean(pts),
-                VoxelMode::Center => {
-                    let c = cell(&pts[members[0].1 as usize]);
-                    [0, 1, 2].map(|k| (c[k] as f64 + 0.5) * p.leaf[k])
-                }
-            };
-            out.points.push(point);
-            if let (Some(o), Some(v)) = (out.normals.as_mut(), cloud.normals.as_ref()) {
-                let m = mean(v);
-                let l = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-                o.push(if l > 0.0 { m.map(|x| x / l) } else { m });
+        let add = |acc: &mut [f64; 3], v: &[f64; 3]| {
+            for k in 0..3 {
+                acc[k] += v[k];
             }
-            if let (Some(o), Some(v)) = (out.viewpoints.as_mut(), cloud.viewpoints.as_ref()) {
-                o.push(mean(v));
-            }
+        };
+        add(&mut sum[s], &pts[i]);
+        if let (Some(a), Some(v)) = (nsum.as_mut(), cloud.normals.as_ref()) {
+            add(&mut a[s], &v[i]);
         }
-        s = e;
+        if let (Some(a), Some(v)) = (vsum.as_mut(), cloud.viewpoints.as_ref()) {
+            add(&mut a[s], &v[i]);
+        }
+    }
+    let mut by_key: Vec<u32> = (0..m as u32).collect();
+    by_key.sort_unstable_by_key(|&s| slot_keys[s as usize]);
+    for s in by_key {
+        let s = s as usize;
+        if count[s] < p.min_points_per_voxel.max(1) {
+            continue;
+        }
+        let n = count[s] as f64;
+        let point = match p.mode {
+            VoxelMode::Centroid => sum[s].map(|x| x / n),
+            VoxelMode::Center => {
+                let c = cell(&pts[first[s] as usize]);
+                [0, 1, 2].map(|k| (c[k] as f64 + 0.5) * p.leaf[k])
+            }
+        };
+        out.points.push(point);
+        if let (Some(o), Some(a)) = (out.normals.as_mut(), nsum.as_ref()) {
+            let v = a[s];
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            o.push(if l > 0.0 { v.map(|x| x / l) } else { v });
+        }
+        if let (Some(o), Some(a)) = (out.viewpoints.as_mut(), vsum.as_ref()) {
+            o.push(a[s].map(|x| x / n));
+        }
     }
     Ok(out)
 }

@@ -234,13 +234,16 @@ fn build_rec(
 
 /// Candidates for the k best, kept in the caller's buffer (no allocation per query):
 /// unsorted, compacted to the k nearest — and the bound tightened to the k-th distance —
-/// whenever it reaches 3k; O(1) amortised per candidate. `index` holds the leaf-order
-/// position until [`Best::finish`] maps it back.
+/// whenever it reaches `SLACK`·k; O(1) amortised per candidate (measured faster than a
+/// heap or a sorted array on scan data). `index` holds the leaf-order position until
+/// [`Best::finish`] maps it back.
 struct Best<'a> {
     k: usize,
     buf: &'a mut Vec<Neighbor>,
     bound: f64,
 }
+
+const SLACK: usize = 2;
 
 impl Best<'_> {
     #[inline]
@@ -253,7 +256,7 @@ impl Best<'_> {
             index: j,
             dist_squared: d,
         });
-        if self.buf.len() >= 3 * self.k {
+        if self.buf.len() >= SLACK * self.k {
             self.compact();
         }
     }
@@ -293,7 +296,7 @@ impl NeighborSearch for KdTree {
         if k == 0 || !query.iter().all(|v| v.is_finite()) {
             return;
         }
-        out.reserve(3 * k);
+        out.reserve(SLACK * k);
         let mut best = Best {
             k,
             buf: out,

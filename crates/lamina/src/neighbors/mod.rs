@@ -39,6 +39,59 @@ pub trait NeighborSearch: Sync {
     fn query_order(&self) -> Option<&[u32]> {
         None
     }
+
+    /// As [`knn`](Self::knn), given that the k-th nearest neighbour is known to lie within
+    /// squared distance `bound_sq` (structures may use it to prune; the result is the same).
+    fn knn_bounded(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
+        let _ = bound_sq;
+        self.knn(query, k, out)
+    }
+}
+
+/// `f(i, point_i, its k nearest)` for every point, in parallel, in the structure's cache
+/// order. Consecutive queries chain a bound: if point a's k-th neighbour is at distance
+/// r, point b's is within r + |a − b| (those k points are), which lets the search prune
+/// from the start; results are exactly those of `knn`.
+pub fn par_map_knn<T: Send + Clone>(
+    search: &dyn NeighborSearch,
+    points: &[[f64; 3]],
+    k: usize,
+    default: T,
+    f: impl Fn(usize, &[f64; 3], &[Neighbor]) -> T + Sync,
+) -> Vec<T> {
+    let order: Vec<u32> = match search.query_order() {
+        Some(o) if search.len() == points.len() => o.to_vec(),
+        _ => (0..points.len() as u32)
+            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
+            .collect(),
+    };
+    let vals: Vec<Vec<T>> = order
+        .par_chunks(512)
+        .map(|chunk| {
+            let mut buf = Vec::new();
+            let mut prev: Option<([f64; 3], f64)> = None;
+            chunk
+                .iter()
+                .map(|&i| {
+                    let q = &points[i as usize];
+                    match prev {
+                        Some((p, r)) if k > 0 => {
+                            let b = r + dist_squared(&p, q).sqrt();
+                            search.knn_bounded(q, k, b * b * (1.0 + 1e-9) + 1e-300, &mut buf);
+                        }
+                        _ => search.knn(q, k, &mut buf),
+                    }
+                    prev = (buf.len() == k).then(|| (*q, buf[k - 1].dist_squared.sqrt()));
+                    f(i as usize, q, &buf)
+                })
+                .collect()
+        })
+        .collect();
+    let mut out = vec![default; points.len()];
+    for (&i, v) in order.iter().zip(vals.into_iter().flatten()) {
+        out[i as usize] = v;
+    }
+    out
 }
 
 /// `f(i, point_i, buffer)` for every point, in parallel, visiting points in the search

@@ -4,14 +4,20 @@ use crate::common::Rng;
 use lamina::neighbors::{dist_squared, knn_all, KdTree, NeighborSearch};
 
 fn brute(points: &[[f64; 3]], q: &[f64; 3]) -> Vec<f64> {
-    let mut d: Vec<f64> = points.iter().filter(|p| p.iter().all(|v| v.is_finite())).map(|p| dist_squared(p, q)).collect();
+    let mut d: Vec<f64> = points
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .map(|p| dist_squared(p, q))
+        .collect();
     d.sort_by(f64::total_cmp);
     d
 }
 
 fn clouds() -> Vec<Vec<[f64; 3]>> {
     let mut g = Rng(99);
-    let uniform: Vec<[f64; 3]> = (0..3000).map(|_| [g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0)]).collect();
+    let uniform: Vec<[f64; 3]> = (0..3000)
+        .map(|_| [g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0)])
+        .collect();
     // a scanned plane: a grid with duplicates and one coordinate constant
     let mut plane = vec![];
     for i in 0..60 {
