@@ -70,14 +70,26 @@ fn kdtree_knn_and_radius_equal_brute_force() {
         }
         // the batched query equals the single one
         let (idx, d2) = knn_all(&kd, &pts, 4);
+        let (idx9, d9) = knn_all(&kd, &pts, 9);
+        for (i, p) in pts.iter().enumerate() {
+            if p.iter().all(|v| v.is_finite()) {
+                let want = brute(&pts, p);
+                for j in 0..9.min(want.len()) {
+                    assert!((d9[i * 9 + j] - want[j]).abs() <= 1e-12, "batched rank {j} of point {i}");
+                    assert_eq!(dist_squared(&pts[idx9[i * 9 + j] as usize], p), d9[i * 9 + j]);
+                }
+            }
+        }
         for (i, p) in pts.iter().enumerate().step_by(37) {
             if !p.iter().all(|v| v.is_finite()) {
                 assert!(idx[i * 4..i * 4 + 4].iter().all(|&x| x == u32::MAX));
                 continue;
             }
             kd.knn(p, 4, &mut out);
+            // same distances; tied neighbours may come in another order, each at its distance
             for j in 0..out.len() {
-                assert_eq!((idx[i * 4 + j], d2[i * 4 + j]), (out[j].index, out[j].dist_squared));
+                assert_eq!(d2[i * 4 + j], out[j].dist_squared);
+                assert_eq!(dist_squared(&pts[idx[i * 4 + j] as usize], p), d2[i * 4 + j]);
             }
         }
     }
