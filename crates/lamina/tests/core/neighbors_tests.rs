@@ -75,7 +75,10 @@ fn kdtree_knn_and_radius_equal_brute_force() {
             if p.iter().all(|v| v.is_finite()) {
                 let want = brute(&pts, p);
                 for j in 0..9.min(want.len()) {
-                    assert!((d9[i * 9 + j] - want[j]).abs() <= 1e-12, "batched rank {j} of point {i}");
+                    assert!(
+                        (d9[i * 9 + j] - want[j]).abs() <= 1e-12,
+                        "batched rank {j} of point {i}"
+                    );
                     assert_eq!(dist_squared(&pts[idx9[i * 9 + j] as usize], p), d9[i * 9 + j]);
                 }
             }
