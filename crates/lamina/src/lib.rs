@@ -17,5 +17,6 @@ pub mod neighbors;
 pub mod scan;
 pub mod segment;
 pub mod sim;
+mod toml_value;
 
 pub use error::{Error, Result};

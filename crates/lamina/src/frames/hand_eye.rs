@@ -9,6 +9,7 @@
 use super::rotation::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
 use super::transform::pose_from_matrix4;
 use crate::error::{Error, Result};
+use crate::toml_value::num;
 use nalgebra::Matrix4;
 use std::path::Path;
 
@@ -172,14 +173,6 @@ fn readable(rad: f64) -> f64 {
 
 fn readable_mm(mm: f64) -> f64 {
     (mm * 1e9).round() / 1e9
-}
-
-fn num(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
 }
 
 fn vec3(t: &toml::Table, key: &str) -> std::result::Result<Option<[f64; 3]>, String> {

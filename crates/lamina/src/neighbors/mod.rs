@@ -59,12 +59,7 @@ pub fn par_map_knn<T: Send + Clone>(
     default: T,
     f: impl Fn(usize, &[f64; 3], &[Neighbor]) -> T + Sync,
 ) -> Vec<T> {
-    let order: Vec<u32> = match search.query_order() {
-        Some(o) if search.len() == points.len() => o.to_vec(),
-        _ => (0..points.len() as u32)
-            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
-            .collect(),
-    };
+    let order = query_order(search, points);
     let vals: Vec<Vec<T>> = order
         .par_chunks(512)
         .map(|chunk| {
@@ -94,6 +89,16 @@ pub fn par_map_knn<T: Send + Clone>(
     out
 }
 
+/// The finite points' indices in the structure's cache order (or in index order).
+fn query_order(search: &dyn NeighborSearch, points: &[[f64; 3]]) -> Vec<u32> {
+    match search.query_order() {
+        Some(o) if search.len() == points.len() => o.to_vec(),
+        _ => (0..points.len() as u32)
+            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
+            .collect(),
+    }
+}
+
 /// `f(i, point_i, buffer)` for every point, in parallel, visiting points in the search
 /// structure's cache-friendly order; results in the points' order. Non-finite points get
 /// `default`.
@@ -103,12 +108,7 @@ pub fn par_map_points<T: Send + Clone>(
     default: T,
     f: impl Fn(usize, &[f64; 3], &mut Vec<Neighbor>) -> T + Sync,
 ) -> Vec<T> {
-    let order: Vec<u32> = match search.query_order() {
-        Some(o) if search.len() == points.len() => o.to_vec(),
-        _ => (0..points.len() as u32)
-            .filter(|&i| points[i as usize].iter().all(|v| v.is_finite()))
-            .collect(),
-    };
+    let order = query_order(search, points);
     let vals: Vec<T> = order
         .par_iter()
         .with_min_len(256)

@@ -19,6 +19,7 @@ use crate::filter::{
 };
 use crate::neighbors::{KdTree, NeighborSearch};
 use crate::scan::Cloud;
+use crate::toml_value::num;
 use std::time::Instant;
 
 /// Which neighbour structure the stages use.
@@ -135,14 +136,6 @@ impl Default for PipelineConfig {
     fn default() -> Self {
         let raw: toml::Table = DEFAULT_TOML.parse().expect("the built-in defaults parse");
         PipelineConfig::from_table(raw, "defaults").expect("the built-in defaults are valid")
-    }
-}
-
-fn num(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
     }
 }
 

@@ -18,6 +18,7 @@ use super::shapes::{builtin, BUILTIN_OBJECTS};
 use crate::error::{Error, Result};
 use crate::frames::zyz_to_matrix;
 use crate::mesh::TriMesh;
+use crate::toml_value::num;
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -302,14 +303,6 @@ impl Scene {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Scene::from_toml_str(&text, &path.display().to_string(), &dir)
-    }
-}
-
-fn num(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
     }
 }
 
