@@ -170,6 +170,18 @@ def test_segment_cli_bad_parameters(cli, tmp_path, args, match):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
+def test_print_config_is_the_default_toml(cli, tmp_path):
+    r = cli("segment", "--print-config")
+    assert r.returncode == 0 and r.stdout == lamina.segmentation.default_config()
+    (tmp_path / "my.toml").write_text(r.stdout)
+    c = lamina.Cloud(np.random.default_rng(0).uniform(0, 1, (300, 3)))
+    c.write(tmp_path / "c.ply")
+    r = cli("segment", str(tmp_path / "c.ply"), "--out", str(tmp_path / "o"), "--config", str(tmp_path / "my.toml"))
+    assert r.returncode == 0, r.stderr
+    r = cli("segment", str(tmp_path / "c.ply"))
+    assert r.returncode == 1 and "--out" in r.stderr
+
+
 def test_segment_on_degenerate_clouds():
     with pytest.raises(lamina.InvalidInputError, match="no finite point"):
         lamina.segment(lamina.Cloud(np.full((10, 3), np.nan)))

@@ -157,7 +157,7 @@ def _print_segmentation(seg) -> None:
     out.print(t)
     for i, p in enumerate(seg.planes):
         a, b, c, d = p["coefficients"]
-        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p['inliers']} inliers, rms {p['rms'] * 1000:.2f} mm")
+        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p['inliers']} inliers, rms {p['rms'] * 1000:.2f} mm", soft_wrap=True)
     summ = seg.summary()
     t = Table(title=f"{len(seg.clusters)} objects", title_justify="left")
     for c in ("file", "points", "centroid (m)", "size (m)"):
@@ -171,8 +171,8 @@ def _print_segmentation(seg) -> None:
 @app.command()
 @_guard
 def segment(
-    input: Path = typer.Argument(..., help="scan log (.carmen) or cloud (.ply, .pcd, .obj)"),
-    out_dir: Path = typer.Option(..., "--out", help="output directory"),
+    input: Optional[Path] = typer.Argument(None, help="scan log (.carmen) or cloud (.ply, .pcd, .obj)"),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="output directory"),
     config: Optional[Path] = typer.Option(None, "--config", help="pipeline TOML (default: lamina's thesis chain; see --print-config)"),
     set_: list[str] = typer.Option([], "--set", help="override one parameter: STAGE.PARAM=VALUE (repeatable)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
@@ -182,8 +182,10 @@ def segment(
     from .segmentation import default_config, segment as run
 
     if print_config:
-        out.print(default_config() if config is None else config.read_text(), highlight=False)
+        print(default_config() if config is None else config.read_text(), end="")
         return
+    if input is None or out_dir is None:
+        _fail("segment needs an INPUT and --out DIR (or --print-config)")
     cloud = _read_input(input, hand_eye)
     seg = run(cloud, config, set_, input_name=str(input))
     seg.write(out_dir)
