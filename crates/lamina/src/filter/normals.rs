@@ -90,7 +90,7 @@ pub fn estimate_normals(
         }
     };
     let res: Vec<([f64; 3], f64)> = match *p {
-        NormalParams::K(k) => par_map_knn(search, points, k, nan, orient),
+        NormalParams::K(k) => par_map_knn(search, points, k, false, nan, orient),
         NormalParams::Radius(r) => par_map_points(search, points, nan, |i, q, buf| {
             search.within_unsorted(q, r, buf);
             orient(i, q, buf)

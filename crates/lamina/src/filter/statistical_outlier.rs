@@ -51,9 +51,13 @@ pub fn statistical_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: 
     if !p.stddev_mul.is_finite() {
         return Err(Error::invalid("statistical outlier removal: stddev_mul must be finite"));
     }
-    let means: Vec<f64> = par_map_knn(search, points, p.mean_k + 1, f64::NAN, |_, _, nb| {
-        // the first neighbour is the point itself (or a duplicate at distance 0)
-        nb.iter().skip(1).map(|nb| nb.dist_squared.sqrt()).sum::<f64>() / p.mean_k as f64
+    let means: Vec<f64> = par_map_knn(search, points, p.mean_k + 1, false, f64::NAN, |_, _, nb| {
+        // the nearest is the point itself (or a duplicate at distance 0): leave it out
+        let (sum, min) = nb.iter().fold((0.0, f64::INFINITY), |(s, m), nb| {
+            let d = nb.dist_squared.sqrt();
+            (s + d, f64::min(m, d))
+        });
+        (sum - min) / p.mean_k as f64
     });
     let (mut sum, mut sq, mut n) = (0.0, 0.0, 0.0);
     for &m in means.iter().filter(|m| m.is_finite()) {

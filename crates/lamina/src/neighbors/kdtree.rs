@@ -152,6 +152,29 @@ impl KdTree {
         }
     }
 
+    /// The k nearest (in no order) into `out`, with original indices; `bound_sq` must be
+    /// ≥ the k-th squared distance (∞ when unknown).
+    fn search_k(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
+        out.clear();
+        let k = k.min(self.pts.len());
+        if k == 0 || !query.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        out.reserve(SLACK * k);
+        let mut best = Best {
+            k,
+            buf: out,
+            bound: bound_sq,
+        };
+        let (mut off, d) = self.root_offsets(query);
+        self.knn_rec(self.root, query, &mut off, d, &mut best);
+        if best.buf.len() < k && bound_sq.is_finite() {
+            // the bound was wrong (cannot happen for a valid one): search again without it
+            return self.search_k(query, k, f64::INFINITY, out);
+        }
+        best.finish(&self.ids);
+    }
+
     fn root_offsets(&self, q: &[f64; 3]) -> ([f64; 3], f64) {
         let mut off = [0.0; 3];
         let mut d = 0.0;
@@ -263,17 +286,17 @@ impl Best<'_> {
     fn compact(&mut self) {
         let k = self.k;
         if self.buf.len() > k {
-            self.buf.select_nth_unstable_by(k - 1, cmp);
+            self.buf
+                .select_nth_unstable_by(k - 1, |a, b| a.dist_squared.total_cmp(&b.dist_squared));
             self.buf.truncate(k);
         }
         if self.buf.len() == k {
             self.bound = self.buf.iter().fold(0.0f64, |m, x| m.max(x.dist_squared));
         }
     }
-    /// The k best, nearest first (ties by leaf order), with original indices.
+    /// The k best (in no order), with original indices.
     fn finish(mut self, ids: &[u32]) {
         self.compact();
-        self.buf.sort_unstable_by(cmp);
         for nb in self.buf.iter_mut() {
             nb.index = ids[nb.index as usize];
         }
@@ -291,20 +314,16 @@ impl NeighborSearch for KdTree {
     }
 
     fn knn(&self, query: &[f64; 3], k: usize, out: &mut Vec<Neighbor>) {
-        out.clear();
-        let k = k.min(self.pts.len());
-        if k == 0 || !query.iter().all(|v| v.is_finite()) {
-            return;
-        }
-        out.reserve(SLACK * k);
-        let mut best = Best {
-            k,
-            buf: out,
-            bound: f64::INFINITY,
-        };
-        let (mut off, d) = self.root_offsets(query);
-        self.knn_rec(self.root, query, &mut off, d, &mut best);
-        best.finish(&self.ids);
+        self.knn_bounded(query, k, f64::INFINITY, out)
+    }
+
+    fn knn_bounded(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
+        self.search_k(query, k, bound_sq, out);
+        out.sort_unstable_by(cmp);
+    }
+
+    fn knn_bounded_unsorted(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
+        self.search_k(query, k, bound_sq, out);
     }
 
     fn within_unsorted(&self, query: &[f64; 3], r: f64, out: &mut Vec<Neighbor>) {

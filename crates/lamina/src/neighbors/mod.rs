@@ -46,6 +46,12 @@ pub trait NeighborSearch: Sync {
         let _ = bound_sq;
         self.knn(query, k, out)
     }
+
+    /// The same k nearest as [`knn_bounded`](Self::knn_bounded), in no order (cheaper for
+    /// callers that only sum or average over them).
+    fn knn_bounded_unsorted(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
+        self.knn_bounded(query, k, bound_sq, out)
+    }
 }
 
 /// `f(i, point_i, its k nearest)` for every point, in parallel, in the structure's cache
@@ -56,6 +62,7 @@ pub fn par_map_knn<T: Send + Clone>(
     search: &dyn NeighborSearch,
     points: &[[f64; 3]],
     k: usize,
+    sorted: bool,
     default: T,
     f: impl Fn(usize, &[f64; 3], &[Neighbor]) -> T + Sync,
 ) -> Vec<T> {
@@ -69,14 +76,20 @@ pub fn par_map_knn<T: Send + Clone>(
                 .iter()
                 .map(|&i| {
                     let q = &points[i as usize];
-                    match prev {
-                        Some((p, r)) if k > 0 => {
+                    let bound = match prev {
+                        Some((p, r)) => {
                             let b = r + dist_squared(&p, q).sqrt();
-                            search.knn_bounded(q, k, b * b * (1.0 + 1e-9) + 1e-300, &mut buf);
+                            b * b * (1.0 + 1e-9) + 1e-300
                         }
-                        _ => search.knn(q, k, &mut buf),
+                        None => f64::INFINITY,
+                    };
+                    if sorted {
+                        search.knn_bounded(q, k, bound, &mut buf);
+                    } else {
+                        search.knn_bounded_unsorted(q, k, bound, &mut buf);
                     }
-                    prev = (buf.len() == k).then(|| (*q, buf[k - 1].dist_squared.sqrt()));
+                    prev = (k > 0 && buf.len() == k)
+                        .then(|| (*q, buf.iter().fold(0.0f64, |m, nb| m.max(nb.dist_squared)).sqrt()));
                     f(i as usize, q, &buf)
                 })
                 .collect()
