@@ -4,8 +4,9 @@
 //! Hypotheses from 3 distinct random points (seeded ChaCha8, so results are
 //! reproducible); inliers are points within `threshold`; the number of iterations adapts
 //! as PCL's: k = log(1 − p) / log(1 − w³) with w the best inlier ratio so far, capped at
-//! `iterations`. Hypotheses are drawn sequentially and scored in parallel batches, the
-//! earliest best one winning, so the result does not depend on the thread count. With
+//! `iterations`. Hypotheses are drawn sequentially and scored in batches (4 first, then as
+//! many as k still asks, ≤ 32) — in parallel over hypotheses, or over the points for large
+//! clouds — the earliest best one winning, so the result does not depend on the thread count. With
 //! `optimize` (PCL's default) the winner is refitted by least squares to its inliers and
 //! the inliers are selected again.
 
@@ -154,10 +155,16 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
     let mut needed = p.iterations as f64;
     let mut done = 0usize;
     let mut skipped = 0usize;
-    const BATCH: usize = 32;
     while (done as f64) < needed && done < p.iterations && skipped < 10 * p.iterations + 1000 {
-        let mut hyps = Vec::with_capacity(BATCH);
-        while hyps.len() < BATCH && done + hyps.len() < p.iterations && skipped < 10 * p.iterations + 1000 {
+        // batches of hypotheses: 4 at first, then as many as the adaptive count still asks
+        // (≤ 32), so that an easy plane stops after a few
+        let batch = if best.is_none() {
+            4
+        } else {
+            ((needed - done as f64).ceil() as usize).clamp(1, 32)
+        };
+        let mut hyps = Vec::with_capacity(batch);
+        while hyps.len() < batch && done + hyps.len() < p.iterations && skipped < 10 * p.iterations + 1000 {
             let a = rng.random_range(0..n);
             let b = rng.random_range(0..n);
             let c = rng.random_range(0..n);
@@ -173,14 +180,19 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
         if hyps.is_empty() {
             break;
         }
-        let scores: Vec<usize> = hyps
-            .par_iter()
-            .map(|pl| {
-                cand.iter()
-                    .filter(|&&i| pl.distance(&points[i]).abs() <= p.threshold)
-                    .count()
-            })
-            .collect();
+        let count = |pl: &Plane, idx: &[usize]| {
+            idx.iter()
+                .filter(|&&i| pl.distance(&points[i]).abs() <= p.threshold)
+                .count()
+        };
+        // exact integer counts, so the parallel split does not change the result
+        let scores: Vec<usize> = if n >= 50_000 {
+            hyps.iter()
+                .map(|pl| cand.par_chunks(16_384).map(|c| count(pl, c)).sum())
+                .collect()
+        } else {
+            hyps.par_iter().map(|pl| count(pl, &cand)).collect()
+        };
         for (pl, s) in hyps.iter().zip(scores) {
             done += 1;
             if best.is_none_or(|(bs, _)| s > bs) {
