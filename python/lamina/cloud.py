@@ -62,21 +62,30 @@ class Cloud:
         ``binary`` | ``binary_compressed``; ignored for OBJ.
         """
 
-        def u32(a):
-            return None if a is None else np.ascontiguousarray(a, dtype=np.uint32)
-
-        def f64(a):
-            return None if a is None else np.ascontiguousarray(a, dtype=np.float64)
-
+        d = self._arrays()
         _lamina.write_cloud(
             os.fspath(path),
-            f64(self.points),
-            normals=f64(self.normals),
-            viewpoints=f64(self.viewpoints),
-            scan=u32(self.scan),
-            ray=u32(self.ray),
+            d["points"],
+            normals=d["normals"],
+            viewpoints=d["viewpoints"],
+            scan=d["scan"],
+            ray=d["ray"],
             encoding=encoding,
         )
+
+    def _arrays(self) -> dict:
+        """The attributes as C-contiguous float64 / uint32 arrays (None where absent)."""
+
+        def cast(a, dtype):
+            return None if a is None else np.ascontiguousarray(a, dtype=dtype)
+
+        return {
+            "points": cast(self.points, np.float64),
+            "normals": cast(self.normals, np.float64),
+            "viewpoints": cast(self.viewpoints, np.float64),
+            "scan": cast(self.scan, np.uint32),
+            "ray": cast(self.ray, np.uint32),
+        }
 
     def select(self, mask_or_index) -> "Cloud":
         """The sub-cloud of a boolean mask or an index array (attributes follow)."""

@@ -49,16 +49,6 @@ def default_config() -> str:
     return _lamina.pipeline_defaults()
 
 
-def _cloud_dict(c: Cloud) -> dict:
-    return {
-        "points": np.ascontiguousarray(c.points, dtype=np.float64),
-        "normals": None if c.normals is None else np.ascontiguousarray(c.normals, dtype=np.float64),
-        "viewpoints": None if c.viewpoints is None else np.ascontiguousarray(c.viewpoints, dtype=np.float64),
-        "scan": None if c.scan is None else np.ascontiguousarray(c.scan, dtype=np.uint32),
-        "ray": None if c.ray is None else np.ascontiguousarray(c.ray, dtype=np.uint32),
-    }
-
-
 @dataclass
 class Segmentation:
     """What the pipeline produced: the filtered cloud, the planes taken out (the first
@@ -158,7 +148,7 @@ def segment(
             raise ValueError(f"--set {s!r}: expected STAGE.PARAM=VALUE")
         k, v = s.split("=", 1)
         pairs.append((k.strip(), v.strip()))
-    d = _lamina.run_pipeline(_cloud_dict(cloud), text, name, pairs, threads)
+    d = _lamina.run_pipeline(cloud._arrays(), text, name, pairs, threads)
     return Segmentation(
         filtered=Cloud._from_dict(d["filtered"]),
         planes=d["planes"],

@@ -97,3 +97,8 @@ pub fn mat3_from(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<nalgebra
     }
     Ok(nalgebra::Matrix3::from_fn(|i, j| v[[i, j]]))
 }
+
+/// An optional n × 3 array as owned rows.
+pub fn opt_rows3(a: Option<PyReadonlyArray2<'_, f64>>, what: &str) -> PyResult<Option<Vec<[f64; 3]>>> {
+    a.map(|a| rows::<3>(&a, what).map(|r| r.into_owned())).transpose()
+}

@@ -1,6 +1,6 @@
 //! Bindings of `lamina::io`.
 
-use crate::convert::{flat, flat1, matrix_to_py, rows, rows_to_py, vec_to_py};
+use crate::convert::{flat, flat1, matrix_to_py, opt_rows3, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run};
 use crate::scan::cloud_to_dict;
 use lamina::io as lio;
@@ -127,10 +127,6 @@ fn read_pcd(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyDict>, Bound
     d.set_item("fields", h.fields)?;
     d.set_item("encoding", format!("{:?}", h.encoding).to_lowercase())?;
     Ok((cloud_to_dict(py, c)?, d))
-}
-
-fn opt_rows3(a: Option<PyReadonlyArray2<'_, f64>>, what: &str) -> PyResult<Option<Vec<[f64; 3]>>> {
-    a.map(|a| rows::<3>(&a, what).map(|r| r.into_owned())).transpose()
 }
 
 /// Writes a point cloud by extension; `encoding`: for PLY ascii | binary (little-endian)

@@ -1,7 +1,7 @@
 //! Bindings of `lamina::neighbors`, `lamina::filter` and `lamina::segment`: numpy in,
 //! numpy out; index results are int64 arrays into the input.
 
-use crate::convert::{flat1, rows, rows_to_py, vec_to_py};
+use crate::convert::{flat1, opt_rows3, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run, to_py, with_threads};
 use crate::scan::cloud_to_dict;
 use lamina::filter as f;
@@ -193,12 +193,8 @@ fn voxel_grid<'py>(
     };
     let cloud = Cloud {
         points: pts(&points)?,
-        normals: normals
-            .map(|a| rows::<3>(&a, "normals").map(|r| r.into_owned()))
-            .transpose()?,
-        viewpoints: viewpoints
-            .map(|a| rows::<3>(&a, "viewpoints").map(|r| r.into_owned()))
-            .transpose()?,
+        normals: opt_rows3(normals, "normals")?,
+        viewpoints: opt_rows3(viewpoints, "viewpoints")?,
         ..Default::default()
     };
     let prm = f::VoxelGridParams {
@@ -234,9 +230,7 @@ fn estimate_normals<'py>(
         (None, None) => f::NormalParams::default(),
         _ => return Err(invalid("give k or radius, not both")),
     };
-    let vps = viewpoints
-        .map(|a| rows::<3>(&a, "viewpoints").map(|r| r.into_owned()))
-        .transpose()?;
+    let vps = opt_rows3(viewpoints, "viewpoints")?;
     let r = run(py, || {
         with_threads(threads, || {
             f::estimate_normals(&p, &KdTree::build(&p), &prm, vps.as_deref(), viewpoint)

@@ -9,7 +9,7 @@
 use super::rotation::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
 use super::transform::pose_from_matrix4;
 use crate::error::{Error, Result};
-use crate::toml_value::num;
+use crate::toml_value::{array, num};
 use nalgebra::Matrix4;
 use std::path::Path;
 
@@ -108,8 +108,8 @@ impl HandEye {
             let m = Matrix4::from_row_slice(&flat);
             return HandEye::from_matrix(&m).map_err(|e| cfg(format!("`matrix`: {e}")));
         }
-        let t = vec3(&v, "translation_mm").map_err(cfg)?;
-        let a = vec3(&v, "rotation_zyz_deg").map_err(cfg)?;
+        let t = array::<3>(&v, "translation_mm").map_err(cfg)?;
+        let a = array::<3>(&v, "rotation_zyz_deg").map_err(cfg)?;
         match (t, a) {
             (Some(t), Some(a)) => Ok(HandEye::from_translation_zyz(
                 t.map(|x| x * 1e-3),
@@ -173,18 +173,4 @@ fn readable(rad: f64) -> f64 {
 
 fn readable_mm(mm: f64) -> f64 {
     (mm * 1e9).round() / 1e9
-}
-
-fn vec3(t: &toml::Table, key: &str) -> std::result::Result<Option<[f64; 3]>, String> {
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::Array(a)) if a.len() == 3 => {
-            let mut out = [0.0; 3];
-            for (o, v) in out.iter_mut().zip(a) {
-                *o = num(v).ok_or_else(|| format!("`{key}` entry {v} is not a number"))?;
-            }
-            Ok(Some(out))
-        }
-        Some(v) => Err(format!("`{key}` must be 3 numbers, found {v}")),
-    }
 }

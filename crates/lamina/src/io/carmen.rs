@@ -8,7 +8,7 @@
 //! Readings are kept as written; 0, NaN and out-of-range values stay in the log and
 //! are marked invalid by the scanner model, never turned into points.
 
-use super::text::{content_lines, is_number, parse_f64, parse_finite, utf8};
+use super::text::{content_lines, is_number, parse_f64, parse_finite, push_f64, utf8};
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
 use crate::scan::ScanLog;
@@ -195,16 +195,4 @@ pub fn write_carmen(path: &Path, log: &ScanLog) -> Result<()> {
         }
         Ok(())
     })
-}
-
-/// Shortest round-trip decimal form (`0` for zero, `nan` for NaN).
-pub(crate) fn push_f64(s: &mut String, v: f64) {
-    use std::fmt::Write as _;
-    if v == 0.0 {
-        s.push('0');
-    } else if v.is_nan() {
-        s.push_str("nan");
-    } else {
-        let _ = write!(s, "{v}");
-    }
 }

@@ -1,7 +1,7 @@
 //! Wavefront OBJ: point clouds as `v x y z` lines (thesis File 3) and triangle meshes
 //! (`v`, `f` with `i`, `i/t`, `i//n`, `i/t/n` and negative indices; polygons are fanned).
 
-use super::carmen::push_f64;
+use super::text::push_f64;
 use super::text::{content_lines, parse_finite, utf8};
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};

@@ -6,8 +6,8 @@
 //! as they are: filters drop them, as PCL's do. Written: `x y z` and the attributes the
 //! cloud has, as doubles (so values round-trip exactly), `scan`/`ray` as `U 4`.
 
-use super::carmen::push_f64;
 use super::lzf::{lzf_compress, lzf_decompress};
+use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
 use crate::scan::Cloud;

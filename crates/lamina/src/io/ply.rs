@@ -4,7 +4,7 @@
 //! viewpoint, PCL's name), `scan`, `ray`; other properties and elements are skipped.
 //! Faces (`vertex_indices` or `vertex_index` lists) are fanned into triangles.
 
-use super::carmen::push_f64;
+use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;

@@ -36,3 +36,15 @@ pub(crate) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str> {
         Error::parse(file, line, "not a text file (invalid UTF-8)")
     })
 }
+
+/// Shortest round-trip decimal form (`0` for zero, `nan` for NaN).
+pub(crate) fn push_f64(s: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    if v == 0.0 {
+        s.push('0');
+    } else if v.is_nan() {
+        s.push_str("nan");
+    } else {
+        let _ = write!(s, "{v}");
+    }
+}

@@ -9,7 +9,7 @@
 
 use super::euclidean_cluster::{euclidean_clusters, ClusterParams};
 use super::hull::convex_hull_2d;
-use super::prism::{plane_basis, polygonal_prism, project_on_plane, PrismParams};
+use super::prism::{plane_basis, polygonal_prism, project_on_plane, uv, PrismParams};
 use super::ransac_plane::{ransac_plane, Plane, PlaneParams};
 use crate::error::{Error, Result};
 use crate::filter::{
@@ -577,15 +577,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
                 res.table = Some(c.select(&inl));
                 let proj = project_on_plane(&inl.iter().map(|&i| c.points[i]).collect::<Vec<_>>(), &plane);
                 let (u, v) = plane_basis(&plane);
-                let uv: Vec<[f64; 2]> = proj
-                    .iter()
-                    .map(|q| {
-                        [
-                            q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
-                            q[0] * v[0] + q[1] * v[1] + q[2] * v[2],
-                        ]
-                    })
-                    .collect();
+                let uv: Vec<[f64; 2]> = proj.iter().map(|q| uv(q, &u, &v)).collect();
                 res.table_hull = convex_hull_2d(&uv).into_iter().map(|i| proj[i]).collect();
             }
             let mut is_in = vec![false; c.len()];

@@ -46,7 +46,8 @@ pub fn project_on_plane(points: &[[f64; 3]], pl: &Plane) -> Vec<[f64; 3]> {
         .collect()
 }
 
-fn uv(p: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> [f64; 2] {
+/// Coordinates of `p` in the basis (u, v).
+pub(crate) fn uv(p: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> [f64; 2] {
     [
         p[0] * u[0] + p[1] * u[1] + p[2] * u[2],
         p[0] * v[0] + p[1] * v[1] + p[2] * v[2],

@@ -28,14 +28,15 @@ impl LaserSim<'_> {
         let mut rng = scan_rng(self.seed, index);
         let bias = self.noise.map_or(0.0, |nm| uniform_sym(&mut rng, nm.bias_max));
         let reach = self.scanner.range_max + self.noise.map_or(0.0, |nm| nm.bias_max + 6.0 * nm.sigma_far);
+        let table = self.scanner.sin_cos_table();
         let mut out = Vec::with_capacity(n);
-        for k in 0..n {
+        for (k, &nominal) in table.iter().enumerate() {
             let (jitter, z) = match &self.noise {
                 Some(nm) => (uniform_sym(&mut rng, nm.angular_max), gaussian(&mut rng, 1.0)),
                 None => (0.0, 0.0),
             };
             let (s, c) = if jitter == 0.0 {
-                self.scanner.angle(k).sin_cos()
+                nominal
             } else {
                 (self.scanner.angle(k) + jitter).sin_cos()
             };

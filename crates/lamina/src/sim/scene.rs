@@ -18,7 +18,7 @@ use super::shapes::{builtin, BUILTIN_OBJECTS};
 use crate::error::{Error, Result};
 use crate::frames::zyz_to_matrix;
 use crate::mesh::TriMesh;
-use crate::toml_value::num;
+use crate::toml_value::{array, num};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -320,19 +320,8 @@ fn get_f(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<f64
 }
 
 fn get_arr<const N: usize>(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<[f64; N]>> {
-    let bad = || Error::Config {
+    array::<N>(t, key).map_err(|msg| Error::Config {
         file: file.into(),
-        msg: format!("{ctx}: `{key}` must be {N} numbers"),
-    };
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::Array(a)) if a.len() == N => {
-            let mut out = [0.0; N];
-            for (o, v) in out.iter_mut().zip(a) {
-                *o = num(v).filter(|x| x.is_finite()).ok_or_else(bad)?;
-            }
-            Ok(Some(out))
-        }
-        Some(_) => Err(bad()),
-    }
+        msg: format!("{ctx}: {msg}"),
+    })
 }
