@@ -30,10 +30,12 @@ from ._lamina import (
 )
 from .cloud import Cloud, read_pcd
 from .log import ScanLog, Trajectory, transform
+from .neighbors import KdTree, ProximityGraph, ThesisGraph
 from .segmentation import Segmentation, segment
 from .sim import SimResult, load_scene, simulate, sweep
 from . import filter  # noqa: E402  (lamina.filter.*: PCL-style filters)
 from . import segmentation  # noqa: E402  (step functions)
+from . import neighbors  # noqa: E402  (graphs, kd-tree, knn)
 
 __all__ = [
     "LaminaError",
@@ -49,6 +51,9 @@ __all__ = [
     "Trajectory",
     "SimResult",
     "Segmentation",
+    "ProximityGraph",
+    "ThesisGraph",
+    "KdTree",
     "segment",
     "transform",
     "simulate",

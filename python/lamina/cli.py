@@ -38,6 +38,17 @@ class Noise(str, Enum):
     off = "off"
 
 
+class Method(str, Enum):
+    graph = "graph"
+    kdtree = "kdtree"
+    thesis = "thesis"
+
+
+class Neighbors(str, Enum):
+    graph = "graph"
+    kdtree = "kdtree"
+
+
 def _fail(msg: str) -> None:
     err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
     raise typer.Exit(1)
@@ -177,6 +188,7 @@ def segment(
     set_: list[str] = typer.Option([], "--set", help="override one parameter: STAGE.PARAM=VALUE (repeatable)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     print_config: bool = typer.Option(False, "--print-config", help="print the effective configuration and exit"),
+    neighbors: Optional[Neighbors] = typer.Option(None, "--neighbors", help="neighbour structure of the stages (same results): kdtree or graph; default: the configuration's"),
 ) -> None:
     """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
     from .segmentation import default_config, segment as run
@@ -187,10 +199,35 @@ def segment(
     if input is None or out_dir is None:
         _fail("segment needs an INPUT and --out DIR (or --print-config)")
     cloud = _read_input(input, hand_eye)
+    if neighbors is not None:
+        set_ = [f"neighbors.method={neighbors.value}", *set_]
     seg = run(cloud, config, set_, input_name=str(input))
     seg.write(out_dir)
     _print_segmentation(seg)
     out.print(f"wrote {out_dir}/table.ply, {len(seg.clusters)} object_NN.ply, summary.json", highlight=False)
+
+
+@app.command()
+@_guard
+def knn(
+    input: Path = typer.Argument(..., help="scan log (.carmen) or cloud (.ply, .pcd, .obj)"),
+    k: int = typer.Option(10, "--k", help="neighbours per point"),
+    method: Method = typer.Option(Method.graph, "--method", help="graph (lamina's exact proximity graph), kdtree (exact), thesis (the thesis's graph, approximate)"),
+    threads: int = typer.Option(0, "--threads", help="query threads (0 = all cores)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    out_file: Path = typer.Option(..., "--out", help="output .npz"),
+) -> None:
+    """k nearest other points of every point (in `lamina transform`'s order) → nn.npz with indices, distances (m, ascending), seconds_build, seconds_query."""
+    from .neighbors import knn as run
+
+    if out_file.suffix.lower() != ".npz":
+        _fail(f"{out_file}: output must end in .npz")
+    cloud = _read_input(input, hand_eye)
+    res = run(cloud, k, method.value, threads)
+    res.write(out_file)
+    n = len(cloud)
+    out.print(f"{method.value}: {n} points, k = {k}: build {res.seconds_build:.3f} s, "
+              f"query {res.seconds_query:.3f} s ({1e6 * res.seconds_query / max(n, 1):.2f} µs per point) → {out_file}", highlight=False)
 
 
 @app.command()

@@ -8,6 +8,7 @@ mod convert;
 mod errors;
 mod frames;
 mod io;
+mod neighbors;
 mod scan;
 mod segment;
 mod sim;
@@ -21,6 +22,7 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scan::register(m)?;
     segment::register(m)?;
     io::register(m)?;
+    neighbors::register(m)?;
     sim::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,13 +1,18 @@
 //! Neighbour search: the interface every point-processing step uses, and its
-//! implementations (a kd-tree now; the proximity graph of the thesis later).
+//! implementations: a kd-tree, the thesis's proximity graph (Alg. 4.8–4.11, faithful)
+//! and lamina's exact proximity graph.
 //!
 //! Distances are Euclidean in metres; results that carry squared distances say so.
 //! Non-finite points are never indexed (they have no neighbours and are nobody's
 //! neighbour). This module must not filter or modify clouds.
 
+mod graph;
 mod kdtree;
+mod thesis_graph;
 
+pub use graph::{GraphParams, ProximityGraph, MAX_V};
 pub use kdtree::KdTree;
+pub use thesis_graph::{ThesisGraph, ThesisParams};
 
 use rayon::prelude::*;
 
@@ -52,6 +57,18 @@ pub trait NeighborSearch: Sync {
     fn knn_bounded_unsorted(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
         self.knn_bounded(query, k, bound_sq, out)
     }
+
+    /// As [`knn_bounded`](Self::knn_bounded) (`sorted`) or its unsorted form, for a query
+    /// at indexed point `index` itself (`query` is that point): structures that store
+    /// neighbourhoods (the proximity graph) answer from them.
+    fn knn_at(&self, index: usize, query: &[f64; 3], k: usize, bound_sq: f64, sorted: bool, out: &mut Vec<Neighbor>) {
+        let _ = index;
+        if sorted {
+            self.knn_bounded(query, k, bound_sq, out)
+        } else {
+            self.knn_bounded_unsorted(query, k, bound_sq, out)
+        }
+    }
 }
 
 /// `f(i, point_i, its k nearest)` for every point, in parallel, in the structure's cache
@@ -67,6 +84,7 @@ pub fn par_map_knn<T: Send + Clone>(
     f: impl Fn(usize, &[f64; 3], &[Neighbor]) -> T + Sync,
 ) -> Vec<T> {
     let order = query_order(search, points);
+    let same = search.len() == points.len();
     let vals: Vec<Vec<T>> = order
         .par_chunks(512)
         .map(|chunk| {
@@ -83,7 +101,9 @@ pub fn par_map_knn<T: Send + Clone>(
                         }
                         None => f64::INFINITY,
                     };
-                    if sorted {
+                    if same {
+                        search.knn_at(i as usize, q, k, bound, sorted, &mut buf);
+                    } else if sorted {
                         search.knn_bounded(q, k, bound, &mut buf);
                     } else {
                         search.knn_bounded_unsorted(q, k, bound, &mut buf);

@@ -17,15 +17,21 @@ use crate::filter::{
     Axis, CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling,
     VoxelGridParams, VoxelMode,
 };
-use crate::neighbors::{KdTree, NeighborSearch};
+use crate::neighbors::{GraphParams, KdTree, NeighborSearch, ProximityGraph};
 use crate::scan::Cloud;
 use crate::toml_value::num;
 use std::time::Instant;
 
-/// Which neighbour structure the stages use.
+/// Which neighbour structure the stages use (`[neighbors] method`); both are exact, so
+/// every stage gives the same result on either.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NeighborMethod {
     KdTree,
+    /// lamina's proximity graph, built scan by scan when the cloud knows its scans, with
+    /// v = the stage's k (SOR, normals) or `neighbors.v`.
+    Graph {
+        v: usize,
+    },
 }
 
 /// Every stage's switch and parameters. `Default` is the thesis's chain, tuned for LMS400
@@ -66,6 +72,10 @@ const STAGES: [&str; 10] = [
 ];
 
 const DEFAULT_TOML: &str = r#"
+[neighbors]
+method = "kdtree"
+v = 10
+
 [passthrough]
 enabled = false
 field = "z"
@@ -293,6 +303,22 @@ impl PipelineConfig {
                 negative: r.b("negative")?,
             }),
         };
+        let nb = Reader {
+            t: raw.get("neighbors").and_then(|v| v.as_table()).expect("defaults"),
+            stage: "neighbors",
+            file,
+        };
+        let neighbors = match nb.s("method")? {
+            "kdtree" => NeighborMethod::KdTree,
+            "graph" => {
+                let v = nb.u("v")?;
+                if v == 0 || v > crate::neighbors::MAX_V {
+                    return Err(nb.err("v", &format!("must be in 1..={}", crate::neighbors::MAX_V)));
+                }
+                NeighborMethod::Graph { v }
+            }
+            other => return Err(nb.err("method", &format!("'{other}' is not kdtree or graph"))),
+        };
         let sor = match stage("sor")? {
             None => None,
             Some(r) => Some(SorParams {
@@ -393,15 +419,27 @@ impl PipelineConfig {
             plane_count,
             prism,
             cluster,
-            neighbors: NeighborMethod::KdTree,
+            neighbors,
             raw,
         })
     }
 
-    fn search(&self, points: &[[f64; 3]]) -> Box<dyn NeighborSearch> {
-        match self.neighbors {
-            NeighborMethod::KdTree => Box::new(KdTree::build(points)),
-        }
+    /// The neighbour structure over `cloud`'s points (a stage asking for k neighbours
+    /// of each point passes `k`, so that the graph keeps that many per node).
+    fn search(&self, cloud: &Cloud, k: usize) -> Result<Box<dyn NeighborSearch>> {
+        Ok(match self.neighbors {
+            NeighborMethod::KdTree => Box::new(KdTree::build(&cloud.points)),
+            NeighborMethod::Graph { v } => {
+                let v = if k > 0 { k.min(crate::neighbors::MAX_V) } else { v };
+                Box::new(ProximityGraph::from_cloud(
+                    cloud,
+                    GraphParams {
+                        v,
+                        ..Default::default()
+                    },
+                )?)
+            }
+        })
     }
 }
 
@@ -492,7 +530,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.sor {
         let n = c.len();
         c = stage(&mut rep, "sor", n, || {
-            let s = cfg.search(&c.points);
+            let s = cfg.search(&c, p.mean_k + 1)?;
             let k = statistical_outlier(&c.points, s.as_ref(), p)?.kept;
             Ok((c.select(&k), k.len()))
         })?;
@@ -500,7 +538,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.radius_outlier {
         let n = c.len();
         c = stage(&mut rep, "radius_outlier", n, || {
-            let s = cfg.search(&c.points);
+            let s = cfg.search(&c, 0)?;
             let k = radius_outlier(&c.points, s.as_ref(), p)?;
             Ok((c.select(&k), k.len()))
         })?;
@@ -508,7 +546,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.mls {
         let n = c.len();
         c = stage(&mut rep, "mls", n, || {
-            let s = cfg.search(&c.points);
+            let s = cfg.search(&c, 0)?;
             let m = moving_least_squares(&c.points, s.as_ref(), p)?;
             let src: Vec<usize> = m.source.iter().map(|&i| i as usize).collect();
             let mut out = c.select(&src);
@@ -533,7 +571,11 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.normals {
         let n = c.len();
         stage(&mut rep, "normals", n, || {
-            let s = cfg.search(&c.points);
+            let kn = match p {
+                NormalParams::K(k) => *k,
+                NormalParams::Radius(_) => 0,
+            };
+            let s = cfg.search(&c, kn)?;
             let nm = estimate_normals(&c.points, s.as_ref(), p, c.viewpoints.as_deref(), [0.0; 3])?;
             c.normals = Some(nm.normals);
             Ok(((), n))
@@ -606,8 +648,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.cluster {
         let n = rest.len();
         let clusters = stage(&mut rep, "cluster", n, || {
-            let sub: Vec<[f64; 3]> = rest.iter().map(|&i| c.points[i]).collect();
-            let s = cfg.search(&sub);
+            let s = cfg.search(&c.select(&rest), 0)?;
             let cl = euclidean_clusters(&c.points, &rest, s.as_ref(), p)?;
             let m = cl.iter().map(Vec::len).sum();
             Ok((cl, m))

@@ -3,6 +3,7 @@
 
 mod common;
 mod frames_tests;
+mod graph_tests;
 mod io_tests;
 mod neighbors_tests;
 mod pcl_tests;
