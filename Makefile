@@ -31,7 +31,9 @@ test: build ## cargo test + pytest
 bench: build ## install the peers (Open3D, scipy) and run the benchmarks
 	@ldconfig -p | grep -q libusb-1.0 || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q libusb-1.0-0 >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q libusb-1.0-0 >/dev/null)); } || echo "note: Open3D needs libusb-1.0 (apt-get install libusb-1.0-0)"
 	$(PIP) install -q "open3d==0.20.*" "scipy>=1.11"   # the [bench] extra of pyproject.toml
+	$(VENV)/bin/maturin develop --release -q --features bench   # adds kiddo (the Rust peer)
 	$(PY) bench/run_all.py
+	$(VENV)/bin/maturin develop --release -q   # back to the plain build
 
 fmt: ## format Rust code
 	cargo fmt --all

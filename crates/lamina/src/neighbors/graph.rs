@@ -2,21 +2,25 @@
 //! neighbours as out-edges, and they are kept *exact* while scans are inserted and points
 //! removed, so that a k-NN query (k ≤ v) is a read of the node's list.
 //!
-//! Design (docs/neighbors.md proves it):
+//! Design (docs/neighbors.md states the invariant and proves it):
 //! - A ball radius `c` (chosen once from the first points, ~1.5× their median v-th
-//!   neighbour distance) is also the side of a hashed uniform grid. Each node's list is
-//!   **the v nearest points within distance c** (all of them if fewer), nearest first.
-//! - Inserting p examines every point q within c of p (the ≤ 27 cells around p): p's list
+//!   neighbour distance) is also the side of a hashed uniform grid (blocks of 4 × 4 × 4
+//!   cells per hash entry, a linked chain of nodes per cell). Each node's list is **the v
+//!   nearest points within distance c** (all of them if fewer), nearest first.
+//! - Inserting p examines the points within c of p (the ≤ 27 cells around p): p's list
 //!   is the v nearest of those, and p enters q's list when q's list is short or p is nearer
 //!   than q's farthest — every q that could take p is within c, so no list goes stale.
+//!   Per-cell bounds of the nodes' v-th distances skip cells no node of which can take p.
 //! - A full list is then the exact v-NN; a short one holds everything within c, and a
-//!   query that needs more searches the grid ring by ring until the k-th distance is
-//!   proved (a cell is skipped only when its box is farther than the current k-th).
-//! - Removal clears a node and rebuilds the lists that pointed at it (all within c of it).
+//!   query that needs more walks the grid ring by ring until the k-th distance is proved
+//!   (a cell is skipped only when its box is farther than the current k-th).
+//! - Removal clears a node and rebuilds the lists that held it (all within c of it).
 //!
 //! Nodes are numbered in insertion order (the scans' order), which keeps consecutive
 //! insertions and queries in cache. Non-finite points become nodes that are never indexed.
 //! Before `c` is chosen (the first `warmup_points`), queries are answered by brute force.
+//! Every walk is bounded: rings stop at the indexed bounding box, and a ring larger than
+//! the number of cells is replaced by one pass over the occupied cells.
 //!
 //! Must not: reorder or filter points, or return a neighbour it has not proved.
 
@@ -192,7 +196,7 @@ pub struct ProximityGraph {
     /// First node of each cell's chain (NONE: empty).
     heads: Vec<u32>,
     /// Per cell, an upper bound of its nodes' v-th squared distances (c² for short lists).
-    cell_max: Vec<f64>,
+    cell_max: Vec<f32>,
     /// First node of each scan, and its viewpoint.
     scan_start: Vec<u32>,
     viewpoints: Vec<[f64; 3]>,
@@ -571,7 +575,7 @@ impl ProximityGraph {
         // d = c² marks "not yet found": points at exactly c² are offered with `<=` below
         let mut top = Best::new(v, f64::INFINITY);
         for &(md, ci) in &order[..n] {
-            let rev = md <= self.cell_max[ci as usize] * SLACK;
+            let rev = md <= self.cell_max[ci as usize] as f64 * SLACK;
             if !rev && md > top.bound().min(c2) * SLACK {
                 continue;
             }
@@ -597,7 +601,7 @@ impl ProximityGraph {
                 q = self.next[q as usize];
             }
             if rev {
-                self.cell_max[ci as usize] = newmax;
+                self.cell_max[ci as usize] = up(newmax);
             }
         }
         let base = i as usize * v;
@@ -608,7 +612,7 @@ impl ProximityGraph {
         let ci = self.cell_id_or_create(&key);
         self.next[i as usize] = self.heads[ci as usize];
         self.heads[ci as usize] = i;
-        self.cell_max[ci as usize] = self.cell_max[ci as usize].max(kp);
+        self.cell_max[ci as usize] = self.cell_max[ci as usize].max(up(kp));
         for k in 0..3 {
             self.lo[k] = self.lo[k].min(x[k]);
             self.hi[k] = self.hi[k].max(x[k]);
@@ -927,7 +931,7 @@ impl ProximityGraph {
         self.kth[q as usize] = up(kq);
         let ci = self.cell_id(&self.key(&x));
         if ci != NONE {
-            self.cell_max[ci as usize] = self.cell_max[ci as usize].max(kq);
+            self.cell_max[ci as usize] = self.cell_max[ci as usize].max(up(kq));
         }
     }
 
@@ -1109,7 +1113,7 @@ impl ProximityGraph {
             + self.next.capacity() * 4
             + self.dead.capacity() * 8
             + self.heads.capacity() * 4
-            + self.cell_max.capacity() * 8
+            + self.cell_max.capacity() * 4
             + self.bkeys.capacity() * 24
             + blocks
             + self.scan_start.capacity() * 4
