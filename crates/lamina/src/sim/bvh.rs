@@ -308,9 +308,7 @@ impl Bvh {
             }
             (t0 <= t1).then_some(t0)
         };
-        if box_hit(&self.nodes[0], best_t).is_none() {
-            return None;
-        }
+        box_hit(&self.nodes[0], best_t)?;
         loop {
             let n = &self.nodes[ni];
             if n.count > 0 {

@@ -1,6 +1,9 @@
 //! The core's integration tests (one binary, as the style guide asks). Values are
 //! computed by hand or by brute force here, never by the code under test.
 
+// sampling bounds near ±π are bounds, not π; PCD values are written as the file has them
+#![allow(clippy::approx_constant, clippy::excessive_precision)]
+
 mod common;
 mod frames_tests;
 mod graph_tests;
