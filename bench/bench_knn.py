@@ -9,7 +9,7 @@ table_scene_lms400_sor_outliers_3881.pcd in their sweep order (no scan ids).
 Recall: share of the exact 10-NN found (truth from scipy, an independent exact search;
 a neighbour counts when within 1e-9 m of the true 10th distance), mean and worst query.
 
-Run with ``make bench`` (it builds lamina with the ``bench`` feature, which adds kiddo).
+Timings are the best of 3 runs (1 on the 1.1M row). Run with ``make bench`` (it builds lamina with the ``bench`` feature, which adds kiddo).
 """
 
 from __future__ import annotations
@@ -56,10 +56,17 @@ def recall(dist: np.ndarray, truth10: np.ndarray) -> tuple[float, float]:
     return float(per.mean()), float(per.min())
 
 
-def timed(fn):
-    t0 = time.perf_counter()
-    r = fn()
-    return r, time.perf_counter() - t0
+REPEAT = 3  # best of 3 (1 on rows above 500 000 points)
+
+
+def timed(fn, repeat: int = 1):
+    """(result, best wall time of `repeat` runs)."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        r = fn()
+        best = min(best, time.perf_counter() - t0)
+    return r, best
 
 
 def row(name: str, cloud: Cloud) -> dict:
@@ -68,40 +75,47 @@ def row(name: str, cloud: Cloud) -> dict:
 
     pts = np.ascontiguousarray(cloud.points, dtype=np.float64)
     n = len(pts)
-    out = {"experiment": name, "points": n, "scans": None if cloud.scan is None else int(len(np.unique(cloud.scan)))}
+    rep = REPEAT if n <= 500_000 else 1
+    out = {"experiment": name, "points": n, "scans": None if cloud.scan is None else int(len(np.unique(cloud.scan))),
+           "repeat": rep}
     # truth and scipy
-    tree, tb = timed(lambda: cKDTree(pts))
-    (sd, _), tq = timed(lambda: tree.query(pts, k=K + 1, workers=1))
+    tree, tb = timed(lambda: cKDTree(pts), rep)
+    (sd, _), tq = timed(lambda: tree.query(pts, k=K + 1, workers=1), rep)
     truth10 = sd[:, K]
     out["scipy"] = {"build_s": tb, "query_us": 1e6 * tq / n}
     # lamina's graph
-    g, tb = timed(lambda: graph_from_cloud(cloud))
-    (gi, gd), tq = timed(lambda: g.knn_all(K, 1))
+    g, tb = timed(lambda: graph_from_cloud(cloud), rep)
+    (gi, gd), tq = timed(lambda: g.knn_all(K, 1), rep)
     m, w = recall(gd, truth10)
     out["graph"] = {"build_s": tb, "insert_us": 1e6 * tb / n, "query_us": 1e6 * tq / n, "recall": m, "worst": w,
                     "bytes_per_point": g.memory_bytes() / n, "cell_m": g.cell}
     # the thesis's graph (a cloud without scans is one long "scan")
     c2 = cloud if cloud.scan is not None else Cloud(points=pts, scan=np.zeros(n, np.uint32))
-    t, tb = timed(lambda: thesis_graph_from_cloud(c2))
-    (ti, td), tq = timed(lambda: t.knn_all(K, 1))
+    t, tb = timed(lambda: thesis_graph_from_cloud(c2), rep)
+    (ti, td), tq = timed(lambda: t.knn_all(K, 1), rep)
     m, w = recall(td, truth10)
     out["thesis"] = {"build_s": tb, "insert_us": 1e6 * tb / n, "query_us": 1e6 * tq / n, "recall": m, "worst": w,
                      "bytes_per_point": t.memory_bytes() / n, "global_searches": t.global_searches}
     # kiddo (Rust loop, one thread)
-    kb, kq, (ki, kd) = _lamina.kiddo_knn(pts, K)
+    runs = [_lamina.kiddo_knn(pts, K) for _ in range(rep)]
+    kb, kq = min(r[0] for r in runs), min(r[1] for r in runs)
+    ki, kd = runs[0][2]
     out["kiddo"] = {"build_s": kb, "query_us": 1e6 * kq / n, "recall": recall(kd, truth10)[0]}
     # Open3D KDTreeFlann, one query per call from Python
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
-    ft, tb = timed(lambda: o3d.geometry.KDTreeFlann(pc))
+    ft, tb = timed(lambda: o3d.geometry.KDTreeFlann(pc), rep)
     sample = np.arange(0, n, max(1, n // 200_000))
-    t0 = time.perf_counter()
-    for i in sample:
-        ft.search_knn_vector_3d(pts[i], K + 1)
-    tq = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for i in sample:
-        pts[i]
-    loop = time.perf_counter() - t0
+
+    def o3d_loop():
+        for i in sample:
+            ft.search_knn_vector_3d(pts[i], K + 1)
+
+    def bare_loop():
+        for i in sample:
+            pts[i]
+
+    _, tq = timed(o3d_loop, rep)
+    _, loop = timed(bare_loop, rep)
     out["open3d"] = {"build_s": tb, "query_us": 1e6 * tq / len(sample), "python_loop_us": 1e6 * loop / len(sample)}
     return out
 

@@ -102,6 +102,18 @@ def test_knn_methods_agree_and_unordered_clouds_work(obj_cloud):
     assert isinstance(ThesisGraph(), ThesisGraph)
 
 
+def test_from_log_numbers_nodes_as_transform_does(tmp_path):
+    from lamina.neighbors import graph_from_log
+
+    p = tmp_path / "t.toml"
+    p.write_text('[[object]]\nbuiltin = "t"\nposition = [0.0, 0.9]\n')
+    res = lamina.simulate(lamina.load_scene(str(p)), spacing=0.003, seed=5)
+    a = graph_from_log(res.log)
+    b = graph_from_cloud(res.cloud)
+    assert len(a) == len(res.cloud)
+    np.testing.assert_array_equal(a.knn_all(5)[1], b.knn_all(5)[1])
+
+
 def test_nan_and_duplicates():
     pts = np.array([[0.0, 0, 0], [0, 0, 0], [np.nan, 0, 0], [0.001, 0, 0], [0.003, 0, 0]])
     g = ProximityGraph.from_cloud(pts)

@@ -20,7 +20,7 @@ import numpy as np
 from ._lamina import KdTree, ProximityGraph, ThesisGraph
 from .cloud import Cloud
 
-__all__ = ["ProximityGraph", "ThesisGraph", "KdTree", "graph_from_cloud", "thesis_graph_from_cloud", "knn", "Neighbors", "METHODS"]
+__all__ = ["ProximityGraph", "ThesisGraph", "KdTree", "graph_from_cloud", "graph_from_log", "thesis_graph_from_cloud", "knn", "Neighbors", "METHODS"]
 
 METHODS = ("graph", "kdtree", "thesis")
 
@@ -30,6 +30,12 @@ def graph_from_cloud(cloud: Cloud, v: int = 10, **kw) -> ProximityGraph:
     scans (any cloud works; scan order only makes it faster). Node i is point i."""
     scan = None if cloud.scan is None else np.ascontiguousarray(cloud.scan, dtype=np.uint32)
     return ProximityGraph.from_cloud(np.ascontiguousarray(cloud.points, dtype=np.float64), scan, cloud.viewpoints, v=v, **kw)
+
+
+def graph_from_log(log, scanner=None, hand_eye=None, v: int = 10, **kw) -> ProximityGraph:
+    """lamina's proximity graph over a :class:`~lamina.ScanLog`, scan by scan; node i is
+    point i of ``log.to_cloud(scanner, hand_eye)`` (what ``lamina transform`` writes)."""
+    return graph_from_cloud(log.to_cloud(scanner, hand_eye), v=v, **kw)
 
 
 def _runs(scan: np.ndarray) -> list[tuple[int, int]]:
