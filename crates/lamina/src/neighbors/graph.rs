@@ -43,7 +43,8 @@ const SLACK: f64 = 1.0 + 1e-7;
 pub struct GraphParams {
     /// Out-edges per node (1–64).
     pub v: usize,
-    /// Ball radius = grid cell side, metres; `None`: `cell_factor` × the median v-th
+    /// Ball radius = grid cell side, metres; `None`: max(`cell_factor` × the median, the
+    /// 90th percentile) of the v-th
     /// neighbour distance of the first `warmup_points` points.
     pub cell: Option<f64>,
     pub cell_factor: f64,
@@ -354,7 +355,8 @@ impl ProximityGraph {
         }
     }
 
-    /// `cell_factor` × the median v-th neighbour distance of ≤ 64 points spread over the
+    /// max(`cell_factor` × the median, the 90th percentile) of the v-th neighbour
+    /// distances of ≤ 64 points spread over the
     /// pending ones (brute force among all of them); falls back to a share of the extent
     /// when that is zero (duplicates) or there are too few points.
     fn estimate_cell(&self) -> f64 {
@@ -377,6 +379,8 @@ impl ProximityGraph {
             r.sort_by(f64::total_cmp);
         }
         let med = r.get(r.len() / 2).copied().unwrap_or(0.0);
+        // sparse tails (outliers) would leave many short lists: cover 90 % of the sample
+        let p90 = r.get(r.len() * 9 / 10).copied().unwrap_or(0.0);
         let mut ext = 0.0f64;
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for &i in &live {
@@ -388,7 +392,7 @@ impl ProximityGraph {
         if !live.is_empty() {
             ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
         }
-        let c = self.p.cell_factor * med;
+        let c = (self.p.cell_factor * med).max(p90);
         if c > 1e-9 * ext.max(1.0) {
             c
         } else if ext > 0.0 {
@@ -495,27 +499,6 @@ impl ProximityGraph {
     fn fill_cache(&mut self, key: [i64; 3]) {
         self.cache = self.cells_around(&key);
         self.cache_key = Some(key);
-    }
-
-    /// Occupied cells: (id, key).
-    fn occupied(&self) -> impl Iterator<Item = (u32, [i64; 3])> + '_ {
-        self.bkeys.iter().enumerate().flat_map(move |(bi, b)| {
-            (0..BS).filter_map(move |l| {
-                let ci = bi as u32 * BS + l;
-                (self.heads[ci as usize] != NONE).then(|| {
-                    let m = BM as u32;
-                    let bs = 1i64 << BB;
-                    (
-                        ci,
-                        [
-                            b[0] * bs + (l & m) as i64,
-                            b[1] * bs + (l >> BB & m) as i64,
-                            b[2] * bs + (l >> (2 * BB)) as i64,
-                        ],
-                    )
-                })
-            })
-        })
     }
 
     /// Heads of the cells among the 27 around `key` whose box is within `r` (≤ c) of `x`.
@@ -965,23 +948,18 @@ impl ProximityGraph {
         self.rings(x, top, exclude, cap);
     }
 
-    /// The ring walk shared by k-NN and radius search: visits cells in growing Chebyshev
-    /// rings around x's cell, scanning a cell's nodes when its box is within the current
-    /// bound, and stops when the next ring is farther than the bound or past every indexed
-    /// node. When a ring would hold more cells than exist, it scans the remaining cells
-    /// directly instead (so a query far from the cloud costs at most one pass over cells).
+    /// The ring walk of k-NN search: the cells of the first two Chebyshev rings around x's
+    /// cell, then whole blocks (4 × 4 × 4 cells, one hash lookup each) in growing rings,
+    /// reading a cell only when its box is nearer than the current k-th distance; it stops
+    /// when the next ring is farther than that, or past every indexed node. A block ring
+    /// larger than the number of blocks is replaced by one pass over the blocks, so a query
+    /// far from the cloud costs at most one pass.
     fn rings(&self, x: &[f64; 3], top: &mut TopK, exclude: u32, cap: f64) {
-        let key = self.key(x);
-        let klo = self.key(&self.lo);
-        let khi = self.key(&self.hi);
         if self.bkeys.is_empty() {
             return;
         }
-        let rmax = (0..3)
-            .map(|a| (key[a] - klo[a]).max(khi[a] - key[a]).max(0))
-            .max()
-            .unwrap_or(0);
         let c = self.c;
+        let key = self.key(x);
         let scan_cell = |ci: u32, top: &mut TopK| {
             let mut q = self.heads[ci as usize];
             while q != NONE {
@@ -991,55 +969,35 @@ impl ProximityGraph {
                 q = self.next[q as usize];
             }
         };
-        let box_d2 = |k2: &[i64; 3]| -> f64 {
+        // squared distance from x to the cube of `side` whose lowest corner is k·side
+        let cube_d2 = |k2: &[i64; 3], side: f64| -> f64 {
             let mut s = 0.0;
             for a in 0..3 {
-                let lo = k2[a] as f64 * c;
-                let d = if x[a] < lo {
-                    lo - x[a]
-                } else if x[a] > lo + c {
-                    x[a] - lo - c
-                } else {
-                    0.0
-                };
+                let lo = k2[a] as f64 * side;
+                let d = (lo - x[a]).max(x[a] - lo - side).max(0.0);
                 s += d * d;
             }
             s
         };
-        for rho in 0..=rmax {
-            if rho >= 1 {
-                let mut lb = f64::INFINITY;
-                for a in 0..3 {
-                    let lo = (key[a] - rho + 1) as f64 * c;
-                    let hi = (key[a] + rho) as f64 * c;
-                    lb = lb.min((x[a] - lo).max(0.0)).min((hi - x[a]).max(0.0));
-                }
-                if lb * lb > top.bound(cap) * SLACK {
-                    return;
-                }
+        // distance from x to the outside of the cube of cells (or blocks) [k − r, k + r]
+        let ring_lb = |k: &[i64; 3], r: i64, side: f64| -> f64 {
+            let mut lb = f64::INFINITY;
+            for a in 0..3 {
+                let lo = (k[a] - r) as f64 * side;
+                let hi = (k[a] + r + 1) as f64 * side;
+                lb = lb.min((x[a] - lo).max(0.0)).min((hi - x[a]).max(0.0));
             }
-            let side = 2 * rho + 1;
-            let ring_cells = if rho == 0 {
-                1
-            } else {
-                side * side * side - (side - 2) * (side - 2) * (side - 2)
-            };
-            if ring_cells as usize > self.bkeys.len() * BS as usize {
-                for (ci, k2) in self.occupied() {
-                    let cheb = (0..3).map(|a| (k2[a] - key[a]).abs()).max().unwrap_or(0);
-                    if cheb >= rho && box_d2(&k2) <= top.bound(cap) * SLACK {
-                        scan_cell(ci, top);
-                    }
-                }
-                return;
-            }
+            lb
+        };
+        const CELL_RINGS: i64 = 1;
+        for rho in 0..=CELL_RINGS {
             for dx in -rho..=rho {
                 for dy in -rho..=rho {
                     let edge = dx.abs() == rho || dy.abs() == rho;
                     let mut dz = -rho;
                     while dz <= rho {
                         let k2 = [key[0] + dx, key[1] + dy, key[2] + dz];
-                        if box_d2(&k2) <= top.bound(cap) * SLACK {
+                        if cube_d2(&k2, c) <= top.bound(cap) * SLACK {
                             let ci = self.cell_id(&k2);
                             if ci != NONE {
                                 scan_cell(ci, top);
@@ -1049,10 +1007,82 @@ impl ProximityGraph {
                     }
                 }
             }
+            let lb = ring_lb(&key, rho, c);
+            if lb * lb > top.bound(cap) * SLACK {
+                return;
+            }
+        }
+        // whole blocks, skipping the cells already read
+        let side = c * (1u32 << BB) as f64;
+        let bk = [key[0] >> BB, key[1] >> BB, key[2] >> BB];
+        let blo = self.key(&self.lo).map(|k| k >> BB);
+        let bhi = self.key(&self.hi).map(|k| k >> BB);
+        let rmax = (0..3)
+            .map(|a| (bk[a] - blo[a]).max(bhi[a] - bk[a]).max(0))
+            .max()
+            .unwrap_or(0);
+        let block = |bi: u32, b: &[i64; 3], top: &mut TopK| {
+            let bs = 1i64 << BB;
+            for l in 0..BS {
+                let ci = bi * BS + l;
+                if self.heads[ci as usize] == NONE {
+                    continue;
+                }
+                let m = BM as u32;
+                let k2 = [
+                    b[0] * bs + (l & m) as i64,
+                    b[1] * bs + (l >> BB & m) as i64,
+                    b[2] * bs + (l >> (2 * BB)) as i64,
+                ];
+                let cheb = (0..3).map(|a| (k2[a] - key[a]).abs()).max().unwrap_or(0);
+                if cheb > CELL_RINGS && cube_d2(&k2, c) <= top.bound(cap) * SLACK {
+                    scan_cell(ci, top);
+                }
+            }
+        };
+        for rb in 0..=rmax {
+            if rb >= 1 {
+                let lb = ring_lb(&bk, rb - 1, side);
+                if lb * lb > top.bound(cap) * SLACK {
+                    return;
+                }
+            }
+            let n = 2 * rb + 1;
+            let ring = if rb == 0 {
+                1
+            } else {
+                n * n * n - (n - 2) * (n - 2) * (n - 2)
+            };
+            if ring as usize > self.bkeys.len() {
+                for (bi, b) in self.bkeys.iter().enumerate() {
+                    let cheb = (0..3).map(|a| (b[a] - bk[a]).abs()).max().unwrap_or(0);
+                    if cheb >= rb && cube_d2(b, side) <= top.bound(cap) * SLACK {
+                        block(bi as u32, b, top);
+                    }
+                }
+                return;
+            }
+            for dx in -rb..=rb {
+                for dy in -rb..=rb {
+                    let edge = dx.abs() == rb || dy.abs() == rb;
+                    let mut dz = -rb;
+                    while dz <= rb {
+                        let b = [bk[0] + dx, bk[1] + dy, bk[2] + dz];
+                        if cube_d2(&b, side) <= top.bound(cap) * SLACK {
+                            if let Some(&bi) = self.blocks.get(&b) {
+                                block(bi, &b, top);
+                            }
+                        }
+                        dz += if edge || rb == 0 { 1 } else { 2 * rb };
+                    }
+                }
+            }
         }
     }
 
-    /// Every live node (not `exclude`) within r of x, in no order.
+    /// Every live node (not `exclude`) within r of x, in no order: the cells of the box
+    /// [x − r, x + r] when it spans few cells, else its blocks (one lookup per block), or
+    /// one pass over all blocks when the box holds more block slots than exist.
     fn search_within(&self, x: &[f64; 3], r: f64, exclude: u32, out: &mut Vec<Neighbor>) {
         let r2 = r * r;
         let mut push = |q: u32, d2: f64| {
@@ -1072,14 +1102,11 @@ impl ProximityGraph {
             return;
         }
         let c = self.c;
-        let lo_k: [i64; 3] = std::array::from_fn(|a| ((x[a] - r) * self.inv_c).floor() as i64);
-        let hi_k: [i64; 3] = std::array::from_fn(|a| ((x[a] + r) * self.inv_c).floor() as i64);
-        let span: i128 = (0..3).map(|a| (hi_k[a] - lo_k[a] + 1) as i128).product();
-        let box_d2 = |k2: &[i64; 3]| -> f64 {
+        let cube_d2 = |k2: &[i64; 3], side: f64| -> f64 {
             let mut s = 0.0;
             for a in 0..3 {
-                let lo = k2[a] as f64 * c;
-                let d = (lo - x[a]).max(x[a] - lo - c).max(0.0);
+                let lo = k2[a] as f64 * side;
+                let d = (lo - x[a]).max(x[a] - lo - side).max(0.0);
                 s += d * d;
             }
             s
@@ -1091,22 +1118,62 @@ impl ProximityGraph {
                 q = self.next[q as usize];
             }
         };
-        if span > self.bkeys.len() as i128 * BS as i128 {
-            for (ci, k2) in self.occupied() {
-                if box_d2(&k2) <= r2 * SLACK {
-                    scan(ci);
+        if r <= 2.0 * c {
+            let lo_k: [i64; 3] = std::array::from_fn(|a| ((x[a] - r) * self.inv_c).floor() as i64);
+            let hi_k: [i64; 3] = std::array::from_fn(|a| ((x[a] + r) * self.inv_c).floor() as i64);
+            for ix in lo_k[0]..=hi_k[0] {
+                for iy in lo_k[1]..=hi_k[1] {
+                    for iz in lo_k[2]..=hi_k[2] {
+                        let k2 = [ix, iy, iz];
+                        if cube_d2(&k2, c) <= r2 * SLACK {
+                            let ci = self.cell_id(&k2);
+                            if ci != NONE {
+                                scan(ci);
+                            }
+                        }
+                    }
                 }
             }
             return;
         }
-        for ix in lo_k[0]..=hi_k[0] {
-            for iy in lo_k[1]..=hi_k[1] {
-                for iz in lo_k[2]..=hi_k[2] {
-                    let k2 = [ix, iy, iz];
-                    if box_d2(&k2) <= r2 * SLACK {
-                        let ci = self.cell_id(&k2);
-                        if ci != NONE {
-                            scan(ci);
+        let side = c * (1u32 << BB) as f64;
+        let inv = 1.0 / side;
+        let lo_b: [i64; 3] = std::array::from_fn(|a| ((x[a] - r) * inv).floor() as i64);
+        let hi_b: [i64; 3] = std::array::from_fn(|a| ((x[a] + r) * inv).floor() as i64);
+        let span: i128 = (0..3).map(|a| (hi_b[a] - lo_b[a] + 1) as i128).product();
+        let mut block = |bi: u32, b: &[i64; 3]| {
+            let bs = 1i64 << BB;
+            let m = BM as u32;
+            for l in 0..BS {
+                let ci = bi * BS + l;
+                if self.heads[ci as usize] == NONE {
+                    continue;
+                }
+                let k2 = [
+                    b[0] * bs + (l & m) as i64,
+                    b[1] * bs + (l >> BB & m) as i64,
+                    b[2] * bs + (l >> (2 * BB)) as i64,
+                ];
+                if cube_d2(&k2, c) <= r2 * SLACK {
+                    scan(ci);
+                }
+            }
+        };
+        if span > self.bkeys.len() as i128 {
+            for (bi, b) in self.bkeys.iter().enumerate() {
+                if cube_d2(b, side) <= r2 * SLACK {
+                    block(bi as u32, b);
+                }
+            }
+            return;
+        }
+        for bx in lo_b[0]..=hi_b[0] {
+            for by in lo_b[1]..=hi_b[1] {
+                for bz in lo_b[2]..=hi_b[2] {
+                    let b = [bx, by, bz];
+                    if cube_d2(&b, side) <= r2 * SLACK {
+                        if let Some(&bi) = self.blocks.get(&b) {
+                            block(bi, &b);
                         }
                     }
                 }

@@ -244,6 +244,15 @@ fn awkward_inputs_neither_crash_nor_mislead() {
             assert_eq!(recall(&all, &all[i], Some(i), &buf, k), 1.0, "node {i} k {k}");
         }
     }
+    // queries far from every point, and radius searches over many blocks
+    for q in [[10.0, -3.0, 7.0], [1.0, 0.0, 0.5], [-5.0, 0.0, 0.5]] {
+        g.knn_point(&q, 4, &mut buf);
+        assert_eq!(recall(&all, &q, None, &buf, 4), 1.0, "far query {q:?}");
+        for r in [0.05, 1.2, 100.0] {
+            g.radius_point(&q, r, &mut buf);
+            assert_eq!(buf.len(), brute(&all, &q, None).iter().filter(|&&d| d <= r * r).count());
+        }
+    }
     // everything identical
     let same = vec![[0.3, 0.3, 0.3]; 50];
     let g = ProximityGraph::from_points(&same, GraphParams::default()).expect("graph");
