@@ -6,9 +6,13 @@
 //! - [`scan`]: the scanner model, scan logs, polar → base projection, point clouds;
 //! - [`io`]: `.path`, `.carmen`, OBJ, PLY, PCD, STL readers and writers;
 //! - [`mesh`]: the triangle-mesh type;
-//! - [`sim`]: the simulated rig (arm following a `.path`, LMS400 ray casting with noise, scenes).
+//! - [`sim`]: the simulated rig (arm following a `.path`, LMS400 ray casting with noise, scenes);
+//! - [`neighbors`]: neighbour search (kd-tree, the thesis's proximity graph, lamina's exact one);
+//! - [`filter`], [`segment`]: PCL's point processing and the configurable pipeline;
+//! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology.
 
 pub mod error;
+pub mod eval;
 pub mod filter;
 pub mod frames;
 pub mod io;

@@ -5,6 +5,7 @@
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
 
 mod common;
+mod eval_tests;
 mod frames_tests;
 mod graph_tests;
 mod io_tests;
