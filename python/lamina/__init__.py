@@ -36,6 +36,7 @@ from .sim import SimResult, load_scene, simulate, sweep
 from . import filter  # noqa: E402  (lamina.filter.*: PCL-style filters)
 from . import segmentation  # noqa: E402  (step functions)
 from . import neighbors  # noqa: E402  (graphs, kd-tree, knn)
+from . import evaluation  # noqa: E402  (a mesh against the truth)
 
 __all__ = [
     "LaminaError",

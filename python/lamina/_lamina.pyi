@@ -159,3 +159,16 @@ class KdTree:
     def __init__(self, points: F64) -> None: ...
     def knn(self, queries: F64, k: int, threads: int = 0) -> tuple[npt.NDArray[np.int64], F64]: ...
     def __len__(self) -> int: ...
+
+def mesh_topology(vertices: F64, faces: U32) -> dict: ...
+def evaluate_mesh(
+    vertices: F64,
+    faces: U32,
+    truth_vertices: F64,
+    truth_faces: U32 | None = None,
+    truth_normals: F64 | None = None,
+    samples: int = 100000,
+    seed: int = 0,
+    taus: list[float] = ...,
+    threads: int = 0,
+) -> dict: ...

@@ -6,6 +6,7 @@
 
 mod convert;
 mod errors;
+mod eval;
 mod frames;
 mod io;
 mod neighbors;
@@ -18,6 +19,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    eval::register(m)?;
     frames::register(m)?;
     scan::register(m)?;
     segment::register(m)?;

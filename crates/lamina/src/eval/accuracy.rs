@@ -141,7 +141,9 @@ fn nearest_points(truth: &[[f64; 3]], tn: Option<&[[f64; 3]]>, pts: &[[f64; 3]],
             kd.knn(p, 1, buf);
             match buf.first() {
                 Some(nb) => {
-                    let c = tn.map_or(f64::NAN, |t| Vector3::from(t[nb.index as usize]).dot(&Vector3::from(nrm[i])).abs());
+                    let c = tn.map_or(f64::NAN, |t| {
+                        Vector3::from(t[nb.index as usize]).dot(&Vector3::from(nrm[i])).abs()
+                    });
                     (nb.dist_squared.sqrt(), c)
                 }
                 None => (f64::INFINITY, f64::NAN),
@@ -173,7 +175,9 @@ pub fn accuracy(mesh: &TriMesh, truth: &Truth, samples: usize, seed: u64, taus: 
             (tt.query(&ms, Some(&mn)), target.query(&ts, Some(&tn)), lo, hi)
         }
         Truth::Points { points, normals } => {
-            let keep: Vec<usize> = (0..points.len()).filter(|&i| points[i].iter().all(|v| v.is_finite())).collect();
+            let keep: Vec<usize> = (0..points.len())
+                .filter(|&i| points[i].iter().all(|v| v.is_finite()))
+                .collect();
             if keep.is_empty() {
                 return Err(Error::invalid("the truth has no finite point"));
             }
@@ -196,13 +200,22 @@ pub fn accuracy(mesh: &TriMesh, truth: &Truth, samples: usize, seed: u64, taus: 
             };
             let ts: Vec<[f64; 3]> = sub.iter().map(|&i| pts[i]).collect();
             let tn: Option<Vec<[f64; 3]>> = nrm.as_ref().map(|n| sub.iter().map(|&i| n[i]).collect());
-            (nearest_points(&pts, nrm.as_deref(), &ms, &mn), target.query(&ts, tn.as_deref()), lo, hi)
+            (
+                nearest_points(&pts, nrm.as_deref(), &ms, &mn),
+                target.query(&ts, tn.as_deref()),
+                lo,
+                hi,
+            )
         }
     };
     let mean = |v: &[(f64, f64)]| v.iter().map(|x| x.0).sum::<f64>() / v.len() as f64;
     let acc = mean(&mesh_to_truth);
     let comp = mean(&truth_to_mesh);
-    let haus = mesh_to_truth.iter().chain(&truth_to_mesh).map(|x| x.0).fold(0.0, f64::max);
+    let haus = mesh_to_truth
+        .iter()
+        .chain(&truth_to_mesh)
+        .map(|x| x.0)
+        .fold(0.0, f64::max);
     let fscores = taus
         .iter()
         .map(|&tau| {

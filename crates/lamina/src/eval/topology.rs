@@ -156,7 +156,11 @@ pub fn topology(m: &TriMesh) -> Topology {
 }
 
 fn cp(p: &[f64; 3]) -> robust::Coord3D<f64> {
-    robust::Coord3D { x: p[0], y: p[1], z: p[2] }
+    robust::Coord3D {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    }
 }
 
 fn sign(x: f64) -> i8 {
@@ -189,7 +193,10 @@ fn self_intersections(v: &[[f64; 3]], faces: &[[u32; 3]]) -> usize {
         })
         .collect();
     // cell: twice the mean box extent
-    let mean: f64 = boxes.iter().map(|(l, h)| (0..3).map(|k| h[k] - l[k]).fold(0.0, f64::max)).sum::<f64>()
+    let mean: f64 = boxes
+        .iter()
+        .map(|(l, h)| (0..3).map(|k| h[k] - l[k]).fold(0.0, f64::max))
+        .sum::<f64>()
         / faces.len() as f64;
     let cell = (2.0 * mean).max(1e-12);
     let key = |x: f64| (x / cell).floor() as i64;
@@ -262,7 +269,11 @@ fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn normal(t: &[[f64; 3]; 3]) -> [f64; 3] {
     cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]))
@@ -310,7 +321,11 @@ fn coplanar(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> bool {
         d1 * d2 <= 0 && d3 * d4 <= 0 && !(d1 == 0 && d2 == 0 && d3 == 0 && d4 == 0)
             || (d1 == 0 && d2 == 0 && {
                 // collinear: overlapping extents
-                let (k, l) = if (a[u] - b[u]).abs() > (a[w] - b[w]).abs() { (u, u) } else { (w, w) };
+                let (k, l) = if (a[u] - b[u]).abs() > (a[w] - b[w]).abs() {
+                    (u, u)
+                } else {
+                    (w, w)
+                };
                 a[k].min(b[k]) <= c[l].max(d[l]) && c[l].min(d[l]) <= a[k].max(b[k])
             })
     };

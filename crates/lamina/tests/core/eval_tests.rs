@@ -27,8 +27,24 @@ fn patch(n: u32, len: f64, z0: f64) -> TriMesh {
 
 /// A sphere of radius r: an octahedron subdivided `levels` times, pushed to the sphere.
 fn sphere(r: f64, levels: u32) -> TriMesh {
-    let mut v: Vec<[f64; 3]> = vec![[1., 0., 0.], [-1., 0., 0.], [0., 1., 0.], [0., -1., 0.], [0., 0., 1.], [0., 0., -1.]];
-    let mut t: Vec<[u32; 3]> = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+    let mut v: Vec<[f64; 3]> = vec![
+        [1., 0., 0.],
+        [-1., 0., 0.],
+        [0., 1., 0.],
+        [0., -1., 0.],
+        [0., 0., 1.],
+        [0., 0., -1.],
+    ];
+    let mut t: Vec<[u32; 3]> = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
     for _ in 0..levels {
         let mut mid = std::collections::HashMap::new();
         let mut nt = vec![];
@@ -135,7 +151,14 @@ fn concentric_spheres_are_the_radius_difference_apart() {
 fn samples_follow_area() {
     // two triangles with areas 3 : 1
     let m = TriMesh::new(
-        vec![[0., 0., 0.], [3., 0., 0.], [0., 1., 0.], [10., 0., 0.], [11., 0., 0.], [10., 1., 0.]],
+        vec![
+            [0., 0., 0.],
+            [3., 0., 0.],
+            [0., 1., 0.],
+            [10., 0., 0.],
+            [11., 0., 0.],
+            [10., 1., 0.],
+        ],
         vec![[0, 1, 2], [3, 4, 5]],
     )
     .expect("mesh");
@@ -143,7 +166,10 @@ fn samples_follow_area() {
     let big = p.iter().filter(|q| q[0] < 5.0).count() as f64 / p.len() as f64;
     assert!((big - 0.75).abs() < 0.01, "{big}");
     assert!(p.iter().all(|q| q[2] == 0.0 && q[0] >= 0.0 && q[1] >= 0.0));
-    assert!(p.iter().filter(|q| q[0] < 5.0).all(|q| q[0] / 3.0 + q[1] <= 1.0 + 1e-12));
+    assert!(p
+        .iter()
+        .filter(|q| q[0] < 5.0)
+        .all(|q| q[0] / 3.0 + q[1] <= 1.0 + 1e-12));
     assert!(n.iter().all(|v| *v == [0.0, 0.0, 1.0]));
 }
 
@@ -151,7 +177,10 @@ fn samples_follow_area() {
 fn topology_of_known_meshes() {
     let s = topology(&sphere(0.1, 3));
     assert!(s.watertight && s.oriented && s.edge_manifold && s.vertex_manifold);
-    assert_eq!((s.components, s.boundary_loops, s.genus, s.euler_characteristic), (1, 0, Some(0), 2));
+    assert_eq!(
+        (s.components, s.boundary_loops, s.genus, s.euler_characteristic),
+        (1, 0, Some(0), 2)
+    );
     assert_eq!(s.self_intersections, 0);
     let t = topology(&torus(24, 12));
     assert!(t.watertight && t.oriented);
@@ -175,13 +204,31 @@ fn topology_of_known_meshes() {
     assert!(!fi.edge_manifold && !fi.watertight);
     // two tetrahedra touching at one vertex (a bow tie), and a degenerate face
     let tet = |o: [f64; 3], s: f64| -> Vec<[f64; 3]> {
-        vec![o, [o[0] + s, o[1], o[2]], [o[0], o[1] + s, o[2]], [o[0], o[1], o[2] + s]]
+        vec![
+            o,
+            [o[0] + s, o[1], o[2]],
+            [o[0], o[1] + s, o[2]],
+            [o[0], o[1], o[2] + s],
+        ]
     };
     let mut v = tet([0.0; 3], 1.0);
     v.extend(tet([0.0; 3], -1.0)[1..].to_vec());
-    let faces = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3], [0, 5, 4], [0, 4, 6], [0, 6, 5], [4, 5, 6], [1, 1, 2]];
+    let faces = vec![
+        [0, 2, 1],
+        [0, 1, 3],
+        [0, 3, 2],
+        [1, 2, 3],
+        [0, 5, 4],
+        [0, 4, 6],
+        [0, 6, 5],
+        [4, 5, 6],
+        [1, 1, 2],
+    ];
     let bt = topology(&TriMesh::new(v, faces).expect("bowtie"));
-    assert_eq!((bt.non_manifold_vertices, bt.components, bt.degenerate_faces), (1, 1, 1));
+    assert_eq!(
+        (bt.non_manifold_vertices, bt.components, bt.degenerate_faces),
+        (1, 1, 1)
+    );
     assert!(bt.edge_manifold && !bt.vertex_manifold && !bt.watertight);
     // two triangles crossing, two parallel, two touching coplanar
     let x = TriMesh::new(

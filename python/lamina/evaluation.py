@@ -1,0 +1,67 @@
+"""A reconstructed mesh against the truth (``lamina eval``): accuracy and completeness
+(mean distances both ways on area-weighted samples), Chamfer-L1, Hausdorff, F-scores,
+normal consistency, and the mesh's topology (manifold, boundary loops, components,
+watertight, oriented, self-intersections, genus). Distances are metres and, under
+``relative``, fractions of the truth's bounding-box diagonal. docs/eval.md explains each.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from . import _lamina
+from ._errors import ParseError
+from .cloud import Cloud
+
+__all__ = ["evaluate", "topology", "read_truth", "DISTANCES"]
+
+DISTANCES = ("accuracy", "completeness", "chamfer_l1", "hausdorff")
+
+
+def read_truth(path: str | os.PathLike):
+    """A truth file → (vertices, faces or None, normals or None): a mesh (OBJ, PLY with
+    faces, STL) or a dense point sample (PLY/PCD/OBJ points, normals used if present)."""
+    try:
+        v, f = _lamina.read_mesh(os.fspath(path))
+        if len(f):
+            return v, f, None
+    except ParseError as e:
+        if "no faces" not in str(e):
+            raise
+    c = Cloud.read(path)
+    return c.points, None, c.normals
+
+
+def _mesh(m):
+    if isinstance(m, (str, os.PathLike)):
+        return _lamina.read_mesh(os.fspath(m))
+    v, f = m
+    return np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.uint32)
+
+
+def evaluate(mesh, truth, samples: int = 100_000, seed: int = 0, taus=(0.001, 0.002, 0.005), threads: int = 0) -> dict:
+    """``mesh``: (vertices, faces) or a path. ``truth``: (vertices, faces), a
+    :class:`~lamina.Cloud` (points, normals if any), or a path (see :func:`read_truth`).
+    Returns the metrics as a dict (``relative`` holds the distances over the diagonal)."""
+    v, f = _mesh(mesh)
+    if isinstance(truth, (str, os.PathLike)):
+        tv, tf, tn = read_truth(truth)
+    elif isinstance(truth, Cloud):
+        tv, tf, tn = truth.points, None, truth.normals
+    else:
+        tv, tf = truth
+        tn = None
+    tv = np.ascontiguousarray(tv, dtype=np.float64)
+    tf = None if tf is None else np.ascontiguousarray(tf, dtype=np.uint32)
+    tn = None if tn is None else np.ascontiguousarray(tn, dtype=np.float64)
+    d = _lamina.evaluate_mesh(v, f, tv, tf, tn, samples, seed, list(taus), threads)
+    d["truth"] = "mesh" if tf is not None and len(tf) else "points"
+    d["relative"] = {k: d[k] / d["diagonal"] if d["diagonal"] > 0 else float("nan") for k in DISTANCES}
+    return d
+
+
+def topology(vertices, faces) -> dict:
+    """The mesh's topology as a dict (see :func:`evaluate`)."""
+    return _lamina.mesh_topology(np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.uint32))
