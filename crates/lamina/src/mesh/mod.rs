@@ -1,8 +1,10 @@
-//! Triangle meshes: the indexed mesh type shared by the simulator (scene geometry),
-//! the readers/writers and, later, the meshers and their evaluation.
+//! Triangle meshes: the indexed mesh type shared by the simulator (scene geometry) and
+//! the readers/writers, and the meshers (the scan-grid mesher now).
 //!
 //! This module holds geometry only; it must not read files (see `io`).
 
+mod scangrid;
 mod trimesh;
 
+pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;

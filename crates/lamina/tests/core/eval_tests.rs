@@ -4,6 +4,7 @@
 //! crossing triangles).
 
 use lamina::eval::{accuracy, sample_surface, topology, Truth};
+use crate::common::sphere;
 use lamina::mesh::TriMesh;
 
 /// An n × n grid of squares (two triangles each) on z = z0, side `len`, normals +z.
@@ -23,49 +24,6 @@ fn patch(n: u32, len: f64, z0: f64) -> TriMesh {
         }
     }
     TriMesh::new(v, t).expect("patch")
-}
-
-/// A sphere of radius r: an octahedron subdivided `levels` times, pushed to the sphere.
-fn sphere(r: f64, levels: u32) -> TriMesh {
-    let mut v: Vec<[f64; 3]> = vec![
-        [1., 0., 0.],
-        [-1., 0., 0.],
-        [0., 1., 0.],
-        [0., -1., 0.],
-        [0., 0., 1.],
-        [0., 0., -1.],
-    ];
-    let mut t: Vec<[u32; 3]> = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    for _ in 0..levels {
-        let mut mid = std::collections::HashMap::new();
-        let mut nt = vec![];
-        let mut m = |a: u32, b: u32, v: &mut Vec<[f64; 3]>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (p, q) = (v[a as usize], v[b as usize]);
-                v.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
-                v.len() as u32 - 1
-            })
-        };
-        for &[a, b, c] in &t {
-            let (ab, bc, ca) = (m(a, b, &mut v), m(b, c, &mut v), m(c, a, &mut v));
-            nt.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-        }
-        t = nt;
-    }
-    for p in &mut v {
-        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        *p = [r * p[0] / l, r * p[1] / l, r * p[2] / l];
-    }
-    TriMesh::new(v, t).expect("sphere")
 }
 
 fn torus(n: u32, m: u32) -> TriMesh {

@@ -9,6 +9,7 @@ mod eval_tests;
 mod frames_tests;
 mod graph_tests;
 mod io_tests;
+mod mesh_tests;
 mod neighbors_tests;
 mod pcl_tests;
 mod sim_tests;

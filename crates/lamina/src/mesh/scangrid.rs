@@ -1,0 +1,268 @@
+//! The scan-grid mesher: a swept line scanner samples the surface on a grid — scan s,
+//! ray r — so neighbouring readings are neighbours on the surface unless a depth jump
+//! or a grazing view separates them (PCL's OrganizedFastMesh does this for range
+//! images). Each grid quad (s, r), (s, r+1), (s+1, r), (s+1, r+1) becomes up to two
+//! triangles, split along its shorter diagonal; a triangle is kept only if every edge
+//! is at most `max_edge` and it is seen at least `min_view_cos` head-on from its
+//! vertices' viewpoints. Triangles face their sensor.
+//!
+//! Multi-pass sweeps: scans are split into passes where the sensor jumps; each pass is
+//! meshed alone, then later passes drop the triangles that lie within `overlap` of the
+//! surface already meshed (their seams are left open: no zippering).
+//!
+//! Guarantees: the output is edge-manifold (a grid edge lies in at most two quads, each
+//! giving it one triangle; diagonals lie in one quad) and every triangle's normal points
+//! toward the sensor, so a pass is consistently oriented. Vertices are cloud points, so
+//! the mesh interpolates the (noisy) readings. Bounded work: one pass over the grid.
+//! Must not: move points (smoothing belongs to the filters).
+
+use crate::error::{Error, Result};
+use crate::mesh::TriMesh;
+use crate::scan::Cloud;
+use nalgebra::Vector3;
+use rustc_hash::FxHashMap;
+
+/// Parameters of [`scan_grid_mesh`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanGridParams {
+    /// Longest edge kept, metres; `None`: 3 × the median grid edge (ray and scan
+    /// directions taken separately, the larger).
+    pub max_edge: Option<f64>,
+    /// Smallest |cos| between a triangle's normal and the direction to its sensor
+    /// (0.1 ≈ triangles seen at up to 84° from head-on are kept).
+    pub min_view_cos: f64,
+    /// A later pass's triangle is dropped when its three vertices lie within this
+    /// distance of the surface meshed before (metres); `None`: `max_edge` / 2.
+    pub overlap: Option<f64>,
+    /// A new pass starts where the sensor moves more than this many times its median
+    /// step between scans.
+    pub pass_jump: f64,
+}
+
+impl Default for ScanGridParams {
+    fn default() -> Self {
+        ScanGridParams {
+            max_edge: None,
+            min_view_cos: 0.1,
+            overlap: None,
+            pass_jump: 20.0,
+        }
+    }
+}
+
+/// What the mesher made.
+#[derive(Debug, Clone)]
+pub struct ScanGridMesh {
+    /// Vertices are the cloud points used (`source` gives their cloud index).
+    pub mesh: TriMesh,
+    pub source: Vec<u32>,
+    /// The pass of each triangle.
+    pub pass: Vec<u32>,
+    pub max_edge: f64,
+    pub passes: usize,
+    /// Triangles dropped by each test.
+    pub rejected_edge: usize,
+    pub rejected_view: usize,
+    pub rejected_overlap: usize,
+}
+
+fn v3(p: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(p[0], p[1], p[2])
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let m = v.len() / 2;
+    v.select_nth_unstable_by(m, f64::total_cmp);
+    v[m]
+}
+
+/// For each point `ids[k]`, whether it lies within `r` of the triangles `tris` (over
+/// the vertices `pts`): exact point–triangle distances through parry's BVH.
+fn within(pts: &[[f64; 3]], tris: &[[u32; 3]], ids: &[u32], r: f64) -> Vec<bool> {
+    use parry3d_f64::query::PointQuery;
+    use rayon::prelude::*;
+    let v = pts.iter().map(|p| nalgebra::Point3::new(p[0], p[1], p[2])).collect();
+    let m = parry3d_f64::shape::TriMesh::new(v, tris.to_vec());
+    ids.par_iter()
+        .map(|&i| {
+            let q = nalgebra::Point3::new(pts[i as usize][0], pts[i as usize][1], pts[i as usize][2]);
+            m.distance_to_local_point(&q, false) <= r
+        })
+        .collect()
+}
+
+/// Meshes a cloud that knows its scans, rays and viewpoints (a `.carmen` log's cloud).
+///
+/// # Errors
+/// `Error::Invalid` if the cloud lacks scan, ray or viewpoint attributes, or the
+/// parameters are out of range.
+pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh> {
+    let (Some(scan), Some(ray), Some(vp)) = (&cloud.scan, &cloud.ray, &cloud.viewpoints) else {
+        return Err(Error::invalid(
+            "the scan-grid mesher needs each point's scan, ray and viewpoint (a .carmen log, or a cloud \
+             written by `lamina transform`/`simulate`; the voxel grid drops them)",
+        ));
+    };
+    cloud.validate()?;
+    if !(p.min_view_cos >= 0.0 && p.min_view_cos < 1.0) || !(p.pass_jump > 1.0) {
+        return Err(Error::invalid("scan-grid: min_view_cos must be in [0, 1) and pass_jump > 1"));
+    }
+    let pts = &cloud.points;
+    let n = pts.len();
+    let mut at: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+    for i in 0..n {
+        if pts[i].iter().all(|c| c.is_finite()) {
+            at.insert((scan[i], ray[i]), i as u32);
+        }
+    }
+    // median edge lengths along rays and along scans
+    let (mut er, mut es) = (vec![], vec![]);
+    for (&(s, r), &i) in &at {
+        if let Some(&j) = at.get(&(s, r + 1)) {
+            er.push((v3(&pts[i as usize]) - v3(&pts[j as usize])).norm());
+        }
+        if let Some(&j) = at.get(&(s + 1, r)) {
+            es.push((v3(&pts[i as usize]) - v3(&pts[j as usize])).norm());
+        }
+    }
+    let max_edge = match p.max_edge {
+        Some(m) if m > 0.0 && m.is_finite() => m,
+        Some(m) => return Err(Error::invalid(format!("scan-grid: max_edge {m} must be > 0"))),
+        None => 3.0 * median(er).max(median(es)),
+    };
+    let overlap = p.overlap.unwrap_or(0.5 * max_edge);
+    // passes: where the sensor jumps between consecutive scans
+    let mut scan_vp: Vec<(u32, [f64; 3])> = {
+        let mut m: FxHashMap<u32, [f64; 3]> = FxHashMap::default();
+        for i in 0..n {
+            m.entry(scan[i]).or_insert(vp[i]);
+        }
+        m.into_iter().collect()
+    };
+    scan_vp.sort_by_key(|x| x.0);
+    let steps: Vec<f64> = scan_vp.windows(2).map(|w| (v3(&w[1].1) - v3(&w[0].1)).norm()).collect();
+    let step = median(steps.clone()).max(1e-12);
+    let mut pass_of: FxHashMap<u32, u32> = FxHashMap::default();
+    let mut pass = 0u32;
+    for (k, &(s, _)) in scan_vp.iter().enumerate() {
+        if k > 0 {
+            let gap = s != scan_vp[k - 1].0 + 1 && steps[k - 1] > p.pass_jump * step;
+            if steps[k - 1] > p.pass_jump * step || gap {
+                pass += 1;
+            }
+        }
+        pass_of.insert(s, pass);
+    }
+    let passes = pass as usize + 1;
+    let mut tris: Vec<([u32; 3], u32)> = vec![];
+    let (mut rej_edge, mut rej_view) = (0, 0);
+    let max2 = max_edge * max_edge;
+    let mut keys: Vec<(u32, u32)> = at.keys().copied().collect();
+    keys.sort_unstable();
+    let mut try_tri = |t: [u32; 3], pass: u32, tris: &mut Vec<([u32; 3], u32)>| {
+        let q = [v3(&pts[t[0] as usize]), v3(&pts[t[1] as usize]), v3(&pts[t[2] as usize])];
+        if (q[0] - q[1]).norm_squared() > max2 || (q[1] - q[2]).norm_squared() > max2 || (q[2] - q[0]).norm_squared() > max2 {
+            rej_edge += 1;
+            return;
+        }
+        let nrm = (q[1] - q[0]).cross(&(q[2] - q[0]));
+        let c = (q[0] + q[1] + q[2]) / 3.0;
+        let eye = (v3(&vp[t[0] as usize]) + v3(&vp[t[1] as usize]) + v3(&vp[t[2] as usize])) / 3.0;
+        let view = eye - c;
+        let (ln, lv) = (nrm.norm(), view.norm());
+        if !(ln > 0.0 && lv > 0.0) {
+            rej_view += 1;
+            return;
+        }
+        let cos = nrm.dot(&view) / (ln * lv);
+        if cos.abs() < p.min_view_cos {
+            rej_view += 1;
+            return;
+        }
+        tris.push((if cos > 0.0 { t } else { [t[0], t[2], t[1]] }, pass));
+    };
+    for &(s, r) in &keys {
+        let pa = pass_of[&s];
+        if pass_of.get(&(s + 1)) != Some(&pa) {
+            continue;
+        }
+        let a = at.get(&(s, r)).copied();
+        let b = at.get(&(s, r + 1)).copied();
+        let c = at.get(&(s + 1, r)).copied();
+        let d = at.get(&(s + 1, r + 1)).copied();
+        match (a, b, c, d) {
+            (Some(a), Some(b), Some(c), Some(d)) => {
+                let ad = (v3(&pts[a as usize]) - v3(&pts[d as usize])).norm_squared();
+                let bc = (v3(&pts[b as usize]) - v3(&pts[c as usize])).norm_squared();
+                if ad <= bc {
+                    try_tri([a, b, d], pa, &mut tris);
+                    try_tri([a, d, c], pa, &mut tris);
+                } else {
+                    try_tri([a, b, c], pa, &mut tris);
+                    try_tri([b, d, c], pa, &mut tris);
+                }
+            }
+            (Some(a), Some(b), Some(c), None) => try_tri([a, b, c], pa, &mut tris),
+            (Some(a), Some(b), None, Some(d)) => try_tri([a, b, d], pa, &mut tris),
+            (Some(a), None, Some(c), Some(d)) => try_tri([a, d, c], pa, &mut tris),
+            (None, Some(b), Some(c), Some(d)) => try_tri([b, d, c], pa, &mut tris),
+            _ => {}
+        }
+    }
+    // later passes give way to earlier ones where they overlap
+    let mut rej_overlap = 0;
+    if passes > 1 {
+        let mut kept: Vec<([u32; 3], u32)> = vec![];
+        for pass in 0..passes as u32 {
+            let these: Vec<([u32; 3], u32)> = tris.iter().copied().filter(|t| t.1 == pass).collect();
+            if !kept.is_empty() && !these.is_empty() {
+                let before: Vec<[u32; 3]> = kept.iter().map(|t| t.0).collect();
+                let ids: Vec<u32> = these.iter().flat_map(|t| t.0).collect();
+                let near = within(pts, &before, &ids, overlap);
+                for (k, t) in these.iter().enumerate() {
+                    if near[3 * k] && near[3 * k + 1] && near[3 * k + 2] {
+                        rej_overlap += 1;
+                    } else {
+                        kept.push(*t);
+                    }
+                }
+            } else {
+                kept.extend(these);
+            }
+        }
+        tris = kept;
+    }
+    // compact the vertices to the used points
+    let mut remap = vec![u32::MAX; n];
+    let mut source = vec![];
+    let mut vertices = vec![];
+    let mut triangles = Vec::with_capacity(tris.len());
+    let mut pass_out = Vec::with_capacity(tris.len());
+    for (t, pa) in &tris {
+        let mut o = [0u32; 3];
+        for k in 0..3 {
+            let i = t[k] as usize;
+            if remap[i] == u32::MAX {
+                remap[i] = vertices.len() as u32;
+                vertices.push(pts[i]);
+                source.push(i as u32);
+            }
+            o[k] = remap[i];
+        }
+        triangles.push(o);
+        pass_out.push(*pa);
+    }
+    Ok(ScanGridMesh {
+        mesh: TriMesh { vertices, triangles },
+        source,
+        pass: pass_out,
+        max_edge,
+        passes,
+        rejected_edge: rej_edge,
+        rejected_view: rej_view,
+        rejected_overlap: rej_overlap,
+    })
+}

@@ -1,0 +1,97 @@
+//! The scan-grid mesher on simulated sweeps of analytic shapes: manifold, facing the
+//! sensor, and on the true surface (within the noise when the noise is on).
+
+use crate::common::sphere;
+use lamina::eval::{accuracy, topology, Truth};
+use lamina::frames::HandEye;
+use lamina::mesh::{scan_grid_mesh, ScanGridParams, TriMesh};
+use lamina::scan::{transform_log, Cloud};
+use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SceneObject, SimConfig, SweepParams};
+
+fn scan(mesh: &TriMesh, passes: usize, noise: bool) -> Cloud {
+    let scene = Scene {
+        table: None,
+        objects: vec![SceneObject {
+            name: "shape".into(),
+            mesh: mesh.clone(),
+        }],
+    };
+    let traj = thesis_sweep(
+        &scene,
+        &HandEye::default(),
+        &SweepParams {
+            passes,
+            spacing: 0.001,
+            ..Default::default()
+        },
+    )
+    .expect("sweep");
+    let cfg = SimConfig {
+        noise: noise.then(NoiseModel::lms400),
+        ..Default::default()
+    };
+    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    transform_log(&log.ranges, log.rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf")
+}
+
+fn placed(m: TriMesh, at: [f64; 3]) -> TriMesh {
+    TriMesh {
+        vertices: m.vertices.iter().map(|v| [v[0] + at[0], v[1] + at[1], v[2] + at[2]]).collect(),
+        triangles: m.triangles,
+    }
+}
+
+#[test]
+fn a_swept_sphere_meshes_manifold_outward_and_on_the_surface() {
+    let centre = [0.0, 0.9, 0.06];
+    let truth = placed(sphere(0.06, 5), centre);
+    let cloud = scan(&truth, 1, false);
+    let out = scan_grid_mesh(&cloud, &ScanGridParams::default()).expect("mesh");
+    assert_eq!(out.passes, 1);
+    let m = &out.mesh;
+    assert!(m.triangles.len() > 1000, "{} triangles", m.triangles.len());
+    let t = topology(m);
+    assert!(t.edge_manifold && t.oriented, "{t:?}");
+    assert_eq!(t.self_intersections, 0);
+    // every triangle faces away from the centre (the sensor sees the outside)
+    for tri in &m.triangles {
+        let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
+        let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+        let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        let c: Vec<f64> = (0..3).map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k]).collect();
+        assert!(n[0] * c[0] + n[1] * c[1] + n[2] * c[2] > 0.0);
+    }
+    // vertices are exact readings; facets cut the sphere by their chord error only
+    let a = accuracy(m, &Truth::Mesh(truth), 20_000, 1, &[0.001]).expect("eval");
+    assert!(a.accuracy < 2e-4, "accuracy {}", a.accuracy);
+    assert!(out.source.iter().all(|&i| (i as usize) < cloud.len()));
+}
+
+#[test]
+fn noisy_and_multi_pass_sweeps() {
+    let truth = placed(sphere(0.06, 5), [0.0, 0.9, 0.06]);
+    let cloud = scan(&truth, 1, true);
+    let out = scan_grid_mesh(&cloud, &ScanGridParams::default()).expect("mesh");
+    let a = accuracy(&out.mesh, &Truth::Mesh(truth.clone()), 20_000, 2, &[0.005]).expect("eval");
+    // LMS400 noise at ~1 m: σ ≈ 3–4 mm plus a per-scan bias of up to ±4 mm
+    assert!(a.accuracy < 0.006, "accuracy {}", a.accuracy);
+    assert!(topology(&out.mesh).edge_manifold);
+    // two passes: the second keeps only what the first did not cover
+    let two = scan(&truth, 2, false);
+    let m2 = scan_grid_mesh(&two, &ScanGridParams::default()).expect("mesh");
+    assert_eq!(m2.passes, 2);
+    assert!(m2.rejected_overlap > 0 && m2.pass.contains(&1));
+    let t = topology(&m2.mesh);
+    assert!(t.edge_manifold && t.oriented);
+    let a2 = accuracy(&m2.mesh, &Truth::Mesh(truth.clone()), 20_000, 3, &[0.001]).expect("eval");
+    let one = scan_grid_mesh(&scan(&truth, 1, false), &ScanGridParams::default()).expect("mesh");
+    let a1 = accuracy(&one.mesh, &Truth::Mesh(truth), 20_000, 3, &[0.001]).expect("eval");
+    assert!(a2.accuracy < 2e-4, "{a2:?}");
+    assert!(a2.completeness < a1.completeness, "the second pass adds surface: {} vs {}", a2.completeness, a1.completeness);
+    // a cloud without its grid is refused, with the reason
+    let bare = Cloud::from_points(cloud.points.clone());
+    let e = scan_grid_mesh(&bare, &ScanGridParams::default()).expect_err("no grid");
+    assert!(e.to_string().contains("scan, ray and viewpoint"));
+}
+
