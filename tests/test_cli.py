@@ -90,3 +90,7 @@ def test_demo(cli, tmp_path):
     r = cli("demo", "--out", str(tmp_path / "d"), timeout=300)
     assert r.returncode == 0, r.stderr
     assert "cloud.ply" in r.stdout and (tmp_path / "d" / "cloud.ply").exists()
+    meshes = sorted((tmp_path / "d" / "meshes").glob("object_*.ply"))
+    objects = sorted((tmp_path / "d" / "segment").glob("object_*.ply"))
+    assert len(meshes) == len(objects) >= 4
+    assert "ground truth" in r.stdout and "F@2mm" in r.stdout

@@ -172,3 +172,14 @@ def evaluate_mesh(
     taus: list[float] = ...,
     threads: int = 0,
 ) -> dict: ...
+
+def scan_grid_mesh(
+    points: F64,
+    scan: U32,
+    ray: U32,
+    viewpoints: F64,
+    max_edge: float | None = None,
+    min_view_cos: float = 0.1,
+    overlap: float | None = None,
+    pass_jump: float = 20.0,
+) -> dict: ...

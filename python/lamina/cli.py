@@ -230,6 +230,38 @@ def knn(
               f"query {res.seconds_query:.3f} s ({1e6 * res.seconds_query / max(n, 1):.2f} µs per point) → {out_file}", highlight=False)
 
 
+@app.command()
+@_guard
+def reconstruct(
+    input: Path = typer.Argument(..., help="scan log (.carmen), cloud with its scan grid (.ply from transform/simulate), or a `lamina segment` directory"),
+    out_path: Path = typer.Option(..., "--out", help="mesh file (.ply/.obj/.stl), or a directory for a segment directory's objects"),
+    method: str = typer.Option("scangrid", "--method", help="mesher: scangrid"),
+    from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
+) -> None:
+    """Mesh a scan (or every object of a segmentation): triangles between neighbouring readings of consecutive scans, with depth-jump and grazing-view tests."""
+    from .reconstruct import METHODS, reconstruct as run, reconstruct_dir
+
+    if method not in METHODS:
+        _fail(f"--method {method}: not one of {', '.join(METHODS)}")
+    kw = {} if max_edge is None else {"max_edge": max_edge}
+    if input.is_dir():
+        raw = None if from_log is None else _read_input(from_log, hand_eye)
+        meshes = reconstruct_dir(input, out_path, raw, method, **kw)
+        for name, m in meshes.items():
+            out.print(f"{name}: {len(m.faces)} triangles, {len(m.vertices)} vertices", highlight=False)
+        out.print(f"wrote {len(meshes)} meshes to {out_path}", highlight=False)
+        return
+    if out_path.suffix.lower() not in (".ply", ".obj", ".stl"):
+        _fail(f"{out_path}: output must end in .ply, .obj or .stl")
+    m = run(_read_input(input, hand_eye), method, **kw)
+    m.write(out_path)
+    i = m.info
+    out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices, {i['passes']} pass(es), max edge "
+              f"{1000 * i['max_edge']:.1f} mm → {out_path}", highlight=False)
+
+
 @app.command("eval")
 @_guard
 def eval_(
@@ -286,6 +318,34 @@ def demo(
     seg.write(Path(out_dir) / "segment")
     _print_segmentation(seg)
     out.print(f"segmentation written to {Path(out_dir) / 'segment'}", highlight=False)
+    _demo_meshes(res, Path(out_dir))
+
+
+def _demo_meshes(res, out_dir: Path) -> None:
+    """Each segmented object → a scan-grid mesh (from its raw readings), scored against
+    the scene object it lies on."""
+    import numpy as np
+    from rich.table import Table
+
+    from .evaluation import evaluate
+    from .reconstruct import reconstruct_dir
+
+    meshes = reconstruct_dir(out_dir / "segment", out_dir / "meshes", res.cloud)
+    truths = [(name, v, f) for name, v, f in res.scene.objects()]
+    t = Table(title="meshes (scan-grid) against the scene's ground truth", title_justify="left")
+    for c in ("NN", "object", "tris", "CD mm", "acc mm", "F@2mm", "F@5mm", "manifold", "oriented", "closed"):
+        t.add_column(c, justify="left" if c in ("NN", "object") else "right")
+    for name, m in meshes.items():
+        centre = m.vertices.mean(axis=0)
+        k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - centre[:2]) for _, v, _ in truths]))
+        r = evaluate((m.vertices, m.faces), (truths[k][1], truths[k][2]), samples=20_000)
+        tp = r["topology"]
+        t.add_row(name[7:9], truths[k][0], str(len(m.faces)), f"{1000 * r['chamfer_l1']:.2f}", f"{1000 * r['accuracy']:.2f}",
+                  f"{r['fscore'][1]['f']:.3f}", f"{r['fscore'][2]['f']:.3f}", str(tp["edge_manifold"]), str(tp["oriented"]),
+                  str(tp["watertight"]))
+    out.print(t)
+    out.print(f"meshes written to {out_dir / 'meshes'}; CD = Chamfer-L1 (it counts the surface the scanner never saw), "
+              "acc = mean distance of the mesh to the truth, manifold = edge-manifold, closed = watertight", highlight=False)
 
 
 def main() -> None:

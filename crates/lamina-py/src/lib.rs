@@ -9,6 +9,7 @@ mod errors;
 mod eval;
 mod frames;
 mod io;
+mod mesh;
 mod neighbors;
 mod scan;
 mod segment;
@@ -24,6 +25,7 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scan::register(m)?;
     segment::register(m)?;
     io::register(m)?;
+    mesh::register(m)?;
     neighbors::register(m)?;
     sim::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -107,8 +107,10 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
         ));
     };
     cloud.validate()?;
-    if !(p.min_view_cos >= 0.0 && p.min_view_cos < 1.0) || !(p.pass_jump > 1.0) {
-        return Err(Error::invalid("scan-grid: min_view_cos must be in [0, 1) and pass_jump > 1"));
+    if !(p.min_view_cos >= 0.0 && p.min_view_cos < 1.0 && p.pass_jump > 1.0) {
+        return Err(Error::invalid(
+            "scan-grid: min_view_cos must be in [0, 1) and pass_jump > 1",
+        ));
     }
     let pts = &cloud.points;
     let n = pts.len();
@@ -148,11 +150,8 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
     let mut pass_of: FxHashMap<u32, u32> = FxHashMap::default();
     let mut pass = 0u32;
     for (k, &(s, _)) in scan_vp.iter().enumerate() {
-        if k > 0 {
-            let gap = s != scan_vp[k - 1].0 + 1 && steps[k - 1] > p.pass_jump * step;
-            if steps[k - 1] > p.pass_jump * step || gap {
-                pass += 1;
-            }
+        if k > 0 && steps[k - 1] > p.pass_jump * step {
+            pass += 1;
         }
         pass_of.insert(s, pass);
     }
@@ -163,8 +162,15 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
     let mut keys: Vec<(u32, u32)> = at.keys().copied().collect();
     keys.sort_unstable();
     let mut try_tri = |t: [u32; 3], pass: u32, tris: &mut Vec<([u32; 3], u32)>| {
-        let q = [v3(&pts[t[0] as usize]), v3(&pts[t[1] as usize]), v3(&pts[t[2] as usize])];
-        if (q[0] - q[1]).norm_squared() > max2 || (q[1] - q[2]).norm_squared() > max2 || (q[2] - q[0]).norm_squared() > max2 {
+        let q = [
+            v3(&pts[t[0] as usize]),
+            v3(&pts[t[1] as usize]),
+            v3(&pts[t[2] as usize]),
+        ];
+        if (q[0] - q[1]).norm_squared() > max2
+            || (q[1] - q[2]).norm_squared() > max2
+            || (q[2] - q[0]).norm_squared() > max2
+        {
             rej_edge += 1;
             return;
         }

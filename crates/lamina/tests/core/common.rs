@@ -83,4 +83,3 @@ pub fn sphere(r: f64, levels: u32) -> lamina::mesh::TriMesh {
     }
     lamina::mesh::TriMesh::new(v, t).expect("sphere")
 }
-

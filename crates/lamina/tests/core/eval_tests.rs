@@ -3,8 +3,8 @@
 //! construction (sphere, torus, open patch, flipped face, non-manifold edge and vertex,
 //! crossing triangles).
 
-use lamina::eval::{accuracy, sample_surface, topology, Truth};
 use crate::common::sphere;
+use lamina::eval::{accuracy, sample_surface, topology, Truth};
 use lamina::mesh::TriMesh;
 
 /// An n × n grid of squares (two triangles each) on z = z0, side `len`, normals +z.

@@ -36,7 +36,11 @@ fn scan(mesh: &TriMesh, passes: usize, noise: bool) -> Cloud {
 
 fn placed(m: TriMesh, at: [f64; 3]) -> TriMesh {
     TriMesh {
-        vertices: m.vertices.iter().map(|v| [v[0] + at[0], v[1] + at[1], v[2] + at[2]]).collect(),
+        vertices: m
+            .vertices
+            .iter()
+            .map(|v| [v[0] + at[0], v[1] + at[1], v[2] + at[2]])
+            .collect(),
         triangles: m.triangles,
     }
 }
@@ -58,8 +62,14 @@ fn a_swept_sphere_meshes_manifold_outward_and_on_the_surface() {
         let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
         let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
         let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-        let c: Vec<f64> = (0..3).map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k]).collect();
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let c: Vec<f64> = (0..3)
+            .map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k])
+            .collect();
         assert!(n[0] * c[0] + n[1] * c[1] + n[2] * c[2] > 0.0);
     }
     // vertices are exact readings; facets cut the sphere by their chord error only
@@ -88,10 +98,14 @@ fn noisy_and_multi_pass_sweeps() {
     let one = scan_grid_mesh(&scan(&truth, 1, false), &ScanGridParams::default()).expect("mesh");
     let a1 = accuracy(&one.mesh, &Truth::Mesh(truth), 20_000, 3, &[0.001]).expect("eval");
     assert!(a2.accuracy < 2e-4, "{a2:?}");
-    assert!(a2.completeness < a1.completeness, "the second pass adds surface: {} vs {}", a2.completeness, a1.completeness);
+    assert!(
+        a2.completeness < a1.completeness,
+        "the second pass adds surface: {} vs {}",
+        a2.completeness,
+        a1.completeness
+    );
     // a cloud without its grid is refused, with the reason
     let bare = Cloud::from_points(cloud.points.clone());
     let e = scan_grid_mesh(&bare, &ScanGridParams::default()).expect_err("no grid");
     assert!(e.to_string().contains("scan, ray and viewpoint"));
 }
-

@@ -1,0 +1,60 @@
+//! Bindings of the meshers (`lamina::mesh`): numpy in, a dict with the mesh out.
+
+use crate::convert::{flat1, rows, rows_to_py, vec_to_py};
+use crate::errors::{invalid, run};
+use lamina::mesh as m;
+use lamina::scan::Cloud;
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The scan-grid mesher → dict(vertices, faces, source, pass, max_edge, passes,
+/// rejected_edge, rejected_view, rejected_overlap).
+#[pyfunction]
+#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0))]
+#[allow(clippy::too_many_arguments)]
+fn scan_grid_mesh<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    scan: PyReadonlyArray1<'py, u32>,
+    ray: PyReadonlyArray1<'py, u32>,
+    viewpoints: PyReadonlyArray2<'py, f64>,
+    max_edge: Option<f64>,
+    min_view_cos: f64,
+    overlap: Option<f64>,
+    pass_jump: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cloud = Cloud {
+        points: rows::<3>(&points, "points")?.into_owned(),
+        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
+        scan: Some(flat1(&scan).into_owned()),
+        ray: Some(flat1(&ray).into_owned()),
+        ..Default::default()
+    };
+    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
+        return Err(invalid("scan and ray need one entry per point"));
+    }
+    let p = m::ScanGridParams {
+        max_edge,
+        min_view_cos,
+        overlap,
+        pass_jump,
+    };
+    let r = run(py, || m::scan_grid_mesh(&cloud, &p))?;
+    let d = PyDict::new(py);
+    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
+    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
+    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    d.set_item("pass", vec_to_py(py, r.pass))?;
+    d.set_item("max_edge", r.max_edge)?;
+    d.set_item("passes", r.passes)?;
+    d.set_item("rejected_edge", r.rejected_edge)?;
+    d.set_item("rejected_view", r.rejected_view)?;
+    d.set_item("rejected_overlap", r.rejected_overlap)?;
+    Ok(d)
+}
+
+pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
+    md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;
+    Ok(())
+}

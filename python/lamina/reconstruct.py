@@ -1,0 +1,125 @@
+"""Surface reconstruction (``lamina reconstruct``): one triangle mesh per object.
+
+Methods: ``scangrid`` — the scan-grid mesher (docs/meshing.md): neighbouring readings of
+consecutive scans become triangles unless a depth jump or a grazing view separates them.
+It needs each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
+``lamina transform``/``simulate``, or — for ``lamina segment`` output, whose voxel grid
+drops them — the raw points of each object, taken from the log (``--from``).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _lamina
+from .cloud import Cloud
+
+__all__ = ["METHODS", "Mesh", "scan_grid", "reconstruct", "object_points", "reconstruct_dir"]
+
+METHODS = ("scangrid",)
+
+
+@dataclass
+class Mesh:
+    """A mesh and what made it (``info``: the mesher's counts and parameters)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    def write(self, path: str | os.PathLike) -> None:
+        """.ply, .obj or .stl, atomically."""
+        _lamina.write_mesh(os.fspath(path), self.vertices, self.faces)
+
+
+def _has_grid(c: Cloud) -> bool:
+    return c.scan is not None and c.ray is not None and c.viewpoints is not None
+
+
+def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1, overlap: float | None = None,
+              pass_jump: float = 20.0) -> Mesh:
+    """The scan-grid mesher on a cloud that knows its scans, rays and viewpoints."""
+    if not _has_grid(cloud):
+        raise ValueError("the scan-grid mesher needs each point's scan, ray and viewpoint: give a .carmen log or a "
+                         "cloud from `lamina transform`/`simulate` (the voxel grid of `lamina segment` drops them; "
+                         "use --from LOG)")
+    d = _lamina.scan_grid_mesh(
+        np.ascontiguousarray(cloud.points, dtype=np.float64),
+        np.ascontiguousarray(cloud.scan, dtype=np.uint32),
+        np.ascontiguousarray(cloud.ray, dtype=np.uint32),
+        np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
+        max_edge, min_view_cos, overlap, pass_jump,
+    )
+    v, f = d.pop("vertices"), d.pop("faces")
+    return Mesh(v, f, {"method": "scangrid", **d})
+
+
+def reconstruct(cloud: Cloud, method: str = "scangrid", **kw) -> Mesh:
+    """One mesh from a cloud by ``method`` (see :data:`METHODS`)."""
+    if method not in METHODS:
+        raise ValueError(f"method '{method}' is not one of {', '.join(METHODS)}")
+    return scan_grid(cloud, **kw)
+
+
+def object_points(raw: Cloud, obj: Cloud, radius: float) -> Cloud:
+    """The raw points (with their scan, ray and viewpoint) within ``radius`` of an
+    object's (filtered, voxelised) points: the readings the object was made of."""
+    from .neighbors import KdTree
+
+    t = KdTree(np.ascontiguousarray(obj.points, dtype=np.float64))
+    _, d = t.knn(np.ascontiguousarray(raw.points, dtype=np.float64), 1)
+    keep = np.flatnonzero(d[:, 0] <= radius)
+    pick = lambda a: None if a is None else a[keep]  # noqa: E731
+    return Cloud(points=raw.points[keep], normals=pick(raw.normals), viewpoints=pick(raw.viewpoints),
+                 scan=pick(raw.scan), ray=pick(raw.ray))
+
+
+def _leaf(seg_dir: Path) -> float:
+    """The voxel leaf the segmentation used (its config.toml), or 3 mm."""
+    try:
+        import tomllib
+
+        cfg = tomllib.loads((seg_dir / "config.toml").read_text())
+        v = cfg.get("voxel_grid", {})
+        if v.get("enabled", True):
+            leaf = v.get("leaf", 0.003)
+            return float(max(leaf) if isinstance(leaf, list) else leaf)
+    except (OSError, ValueError):
+        pass
+    return 0.003
+
+
+def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw: Cloud | None = None,
+                    method: str = "scangrid", **kw) -> dict[str, Mesh]:
+    """Meshes every ``object_NN.ply`` of a ``lamina segment`` directory into
+    ``out_dir/object_NN.ply`` (all written, or none). Objects without their scan grid are
+    rebuilt from ``raw`` (the log's cloud): its points within √3 voxel leaves of them."""
+    seg_dir, out_dir = Path(seg_dir), Path(out_dir)
+    files = sorted(seg_dir.glob("object_*.ply"))
+    if not files:
+        raise FileNotFoundError(f"{seg_dir}: no object_NN.ply (is it a `lamina segment` output?)")
+    radius = np.sqrt(3.0) * _leaf(seg_dir)
+    meshes = {}
+    for f in files:
+        c = Cloud.read(f)
+        if not _has_grid(c):
+            if raw is None:
+                raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
+            c = object_points(raw, c, radius)
+        meshes[f.name] = reconstruct(c, method, **kw)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out_dir))
+    try:
+        for name, m in meshes.items():
+            m.write(stage / name)
+        for name in meshes:
+            os.replace(stage / name, out_dir / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return meshes

@@ -1,0 +1,72 @@
+"""`lamina reconstruct` and the scan-grid mesher from Python, scored with lamina.evaluation
+against the simulator's ground truth."""
+
+import numpy as np
+import pytest
+
+import lamina
+from lamina.cloud import Cloud
+from lamina.evaluation import evaluate, topology
+from lamina.reconstruct import object_points, reconstruct, scan_grid
+
+
+@pytest.fixture(scope="module")
+def jug(tmp_path_factory):
+    p = tmp_path_factory.mktemp("scene") / "jug.toml"
+    p.write_text('[[object]]\nbuiltin = "jug"\nposition = [0.0, 0.9]\n')
+    scene = lamina.load_scene(str(p))
+    return scene, lamina.simulate(scene, spacing=0.002, noise=False)
+
+
+def test_scan_grid_lies_on_the_surface_and_faces_the_sensor(jug):
+    scene, res = jug
+    m = scan_grid(res.cloud)
+    assert len(m.faces) > 1000 and m.info["passes"] == 1
+    r = evaluate((m.vertices, m.faces), scene.ground_truth(), samples=20_000)
+    assert r["accuracy"] < 5e-4, r["accuracy"]  # exact readings; facets cut corners only
+    t = r["topology"]
+    assert t["edge_manifold"] and t["oriented"]
+    # every triangle faces a sensor position: the mean viewpoint of its vertices
+    v, f = m.vertices, m.faces
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    src = m.info["source"]
+    eye = res.cloud.viewpoints[src][f].mean(axis=1)
+    assert (np.einsum("ij,ij->i", n, eye - v[f].mean(axis=1)) > 0).all()
+
+
+def test_options_and_errors(jug):
+    _, res = jug
+    tight = scan_grid(res.cloud, max_edge=0.004)
+    loose = scan_grid(res.cloud)
+    assert len(tight.faces) < len(loose.faces) and tight.info["rejected_edge"] > loose.info["rejected_edge"]
+    with pytest.raises(ValueError, match="scan, ray and viewpoint"):
+        scan_grid(Cloud(points=res.cloud.points))
+    with pytest.raises(ValueError, match="not one of"):
+        reconstruct(res.cloud, method="poisson")
+    with pytest.raises(lamina.InvalidInputError):
+        scan_grid(res.cloud, max_edge=-1.0)
+
+
+def test_reconstruct_cli_on_a_log_and_a_segmentation(cli, tmp_path):
+    r = cli("simulate", "--scene", "builtin:tabletop", "--spacing", "0.004", "--out", str(tmp_path / "s"))
+    assert r.returncode == 0, r.stderr
+    log = str(tmp_path / "s" / "scan.carmen")
+    r = cli("reconstruct", log, "--out", str(tmp_path / "all.ply"))
+    assert r.returncode == 0, r.stderr
+    v, f = lamina.read_mesh(str(tmp_path / "all.ply"))
+    assert topology(v, f)["edge_manifold"]
+    assert cli("segment", log, "--out", str(tmp_path / "seg")).returncode == 0
+    # the segmentation's voxel grid dropped the scan grid: without the log, a clear error and no output
+    r = cli("reconstruct", str(tmp_path / "seg"), "--out", str(tmp_path / "m0"))
+    assert r.returncode == 1 and "--from" in r.stderr and not any((tmp_path / "m0").glob("*.ply"))
+    r = cli("reconstruct", str(tmp_path / "seg"), "--from", log, "--out", str(tmp_path / "m"))
+    assert r.returncode == 0, r.stderr
+    objs = sorted((tmp_path / "seg").glob("object_*.ply"))
+    assert [p.name for p in sorted((tmp_path / "m").glob("object_*.ply"))] == [p.name for p in objs]
+    # each mesh is made of the raw readings near its object
+    raw = lamina.ScanLog.read(log).to_cloud()
+    o = Cloud.read(objs[0])
+    pts = object_points(raw, o, 0.0052)
+    d = np.linalg.norm(pts.points[:, None, :] - o.points[None, :, :], axis=2).min(axis=1)
+    assert len(pts) > len(o) and (d <= 0.0052 + 1e-12).all()
+    assert pts.scan is not None and pts.ray is not None and pts.viewpoints is not None
