@@ -495,6 +495,26 @@ impl ProximityGraph {
         cells
     }
 
+    /// Squared distances from `x` (in cell `key`) to the boxes of the 27 cells around it,
+    /// in the order of `cells_around`.
+    fn box_dists(&self, x: &[f64; 3], key: &[i64; 3]) -> [f64; 27] {
+        let f = self.faces(x, key);
+        let mut out = [0.0; 27];
+        let mut j = 0;
+        for dx in 0..3 {
+            let ax = [f[0][0], 0.0, f[0][1]][dx];
+            for dy in 0..3 {
+                let ay = [f[1][0], 0.0, f[1][1]][dy];
+                for dz in 0..3 {
+                    let az = [f[2][0], 0.0, f[2][1]][dz];
+                    out[j] = ax * ax + ay * ay + az * az;
+                    j += 1;
+                }
+            }
+        }
+        out
+    }
+
     /// Fills the 27-cell cache around `key`.
     fn fill_cache(&mut self, key: [i64; 3]) {
         self.cache = self.cells_around(&key);
@@ -503,25 +523,16 @@ impl ProximityGraph {
 
     /// Heads of the cells among the 27 around `key` whose box is within `r` (≤ c) of `x`.
     fn near_heads(&self, x: &[f64; 3], key: &[i64; 3], r: f64, cells: &[u32; 27], out: &mut [u32; 27]) -> usize {
-        let f = self.faces(x, key);
+        let md = self.box_dists(x, key);
         let r2 = r * r * SLACK;
         let mut n = 0;
-        let mut j = 0;
-        for dx in 0..3 {
-            let ax = [f[0][0], 0.0, f[0][1]][dx];
-            for dy in 0..3 {
-                let ay = [f[1][0], 0.0, f[1][1]][dy];
-                for dz in 0..3 {
-                    let az = [f[2][0], 0.0, f[2][1]][dz];
-                    let ci = cells[j];
-                    j += 1;
-                    if ci != NONE && ax * ax + ay * ay + az * az <= r2 {
-                        let h = self.heads[ci as usize];
-                        if h != NONE {
-                            out[n] = h;
-                            n += 1;
-                        }
-                    }
+        for j in 0..27 {
+            let ci = cells[j];
+            if ci != NONE && md[j] <= r2 {
+                let h = self.heads[ci as usize];
+                if h != NONE {
+                    out[n] = h;
+                    n += 1;
                 }
             }
         }
@@ -541,29 +552,19 @@ impl ProximityGraph {
         }
         let v = self.p.v;
         let c2 = self.c * self.c;
-        let f = self.faces(&x, &key);
         // own cell first (it holds the nearest points, which tighten the bound early)
+        let dists = self.box_dists(&x, &key);
         let mut order = [(0.0f64, 0u32); 27];
         let mut n = 0;
         if self.cache[13] != NONE {
             order[0] = (0.0, self.cache[13]);
             n = 1;
         }
-        let mut j = 0;
-        for dx in 0..3 {
-            let ax = [f[0][0], 0.0, f[0][1]][dx];
-            for dy in 0..3 {
-                let ay = [f[1][0], 0.0, f[1][1]][dy];
-                for dz in 0..3 {
-                    let az = [f[2][0], 0.0, f[2][1]][dz];
-                    let ci = self.cache[j];
-                    let md = ax * ax + ay * ay + az * az;
-                    if ci != NONE && j != 13 && md <= c2 * SLACK {
-                        order[n] = (md, ci);
-                        n += 1;
-                    }
-                    j += 1;
-                }
+        for j in 0..27 {
+            let ci = self.cache[j];
+            if ci != NONE && j != 13 && dists[j] <= c2 * SLACK {
+                order[n] = (dists[j], ci);
+                n += 1;
             }
         }
         // d = c² marks "not yet found": points at exactly c² are offered with `<=` below
@@ -765,25 +766,9 @@ impl ProximityGraph {
     /// k nearest other nodes of every node, in parallel: n × k ids and distances (metres),
     /// rows ascending, padded with `u32::MAX` / infinity.
     pub fn knn_all(&self, k: usize) -> (Vec<u32>, Vec<f64>) {
-        let n = self.pts.len();
-        let mut idx = vec![NONE; n * k];
-        let mut dist = vec![f64::INFINITY; n * k];
-        if k == 0 {
-            return (idx, dist);
-        }
-        idx.par_chunks_mut(k)
-            .zip(dist.par_chunks_mut(k))
-            .enumerate()
-            .with_min_len(1024)
-            .for_each_init(Vec::new, |buf, (i, (ri, rd))| {
-                if self.knn(i as u32, k, buf).is_ok() {
-                    for (j, nb) in buf.iter().enumerate() {
-                        ri[j] = nb.index;
-                        rd[j] = nb.dist_squared.sqrt();
-                    }
-                }
-            });
-        (idx, dist)
+        super::knn_rows(self.pts.len(), k, |i, buf| {
+            let _ = self.knn(i, k, buf);
+        })
     }
 
     /// Removes one node (Alg. 4.11): unlinks it and rebuilds every list that held it.
@@ -969,16 +954,6 @@ impl ProximityGraph {
                 q = self.next[q as usize];
             }
         };
-        // squared distance from x to the cube of `side` whose lowest corner is k·side
-        let cube_d2 = |k2: &[i64; 3], side: f64| -> f64 {
-            let mut s = 0.0;
-            for a in 0..3 {
-                let lo = k2[a] as f64 * side;
-                let d = (lo - x[a]).max(x[a] - lo - side).max(0.0);
-                s += d * d;
-            }
-            s
-        };
         // distance from x to the outside of the cube of cells (or blocks) [k − r, k + r]
         let ring_lb = |k: &[i64; 3], r: i64, side: f64| -> f64 {
             let mut lb = f64::INFINITY;
@@ -997,7 +972,7 @@ impl ProximityGraph {
                     let mut dz = -rho;
                     while dz <= rho {
                         let k2 = [key[0] + dx, key[1] + dy, key[2] + dz];
-                        if cube_d2(&k2, c) <= top.bound(cap) * SLACK {
+                        if cube_d2(x, &k2, c) <= top.bound(cap) * SLACK {
                             let ci = self.cell_id(&k2);
                             if ci != NONE {
                                 scan_cell(ci, top);
@@ -1022,20 +997,14 @@ impl ProximityGraph {
             .max()
             .unwrap_or(0);
         let block = |bi: u32, b: &[i64; 3], top: &mut TopK| {
-            let bs = 1i64 << BB;
             for l in 0..BS {
                 let ci = bi * BS + l;
                 if self.heads[ci as usize] == NONE {
                     continue;
                 }
-                let m = BM as u32;
-                let k2 = [
-                    b[0] * bs + (l & m) as i64,
-                    b[1] * bs + (l >> BB & m) as i64,
-                    b[2] * bs + (l >> (2 * BB)) as i64,
-                ];
+                let k2 = block_cell(b, l);
                 let cheb = (0..3).map(|a| (k2[a] - key[a]).abs()).max().unwrap_or(0);
-                if cheb > CELL_RINGS && cube_d2(&k2, c) <= top.bound(cap) * SLACK {
+                if cheb > CELL_RINGS && cube_d2(x, &k2, c) <= top.bound(cap) * SLACK {
                     scan_cell(ci, top);
                 }
             }
@@ -1056,7 +1025,7 @@ impl ProximityGraph {
             if ring as usize > self.bkeys.len() {
                 for (bi, b) in self.bkeys.iter().enumerate() {
                     let cheb = (0..3).map(|a| (b[a] - bk[a]).abs()).max().unwrap_or(0);
-                    if cheb >= rb && cube_d2(b, side) <= top.bound(cap) * SLACK {
+                    if cheb >= rb && cube_d2(x, b, side) <= top.bound(cap) * SLACK {
                         block(bi as u32, b, top);
                     }
                 }
@@ -1068,7 +1037,7 @@ impl ProximityGraph {
                     let mut dz = -rb;
                     while dz <= rb {
                         let b = [bk[0] + dx, bk[1] + dy, bk[2] + dz];
-                        if cube_d2(&b, side) <= top.bound(cap) * SLACK {
+                        if cube_d2(x, &b, side) <= top.bound(cap) * SLACK {
                             if let Some(&bi) = self.blocks.get(&b) {
                                 block(bi, &b, top);
                             }
@@ -1102,15 +1071,6 @@ impl ProximityGraph {
             return;
         }
         let c = self.c;
-        let cube_d2 = |k2: &[i64; 3], side: f64| -> f64 {
-            let mut s = 0.0;
-            for a in 0..3 {
-                let lo = k2[a] as f64 * side;
-                let d = (lo - x[a]).max(x[a] - lo - side).max(0.0);
-                s += d * d;
-            }
-            s
-        };
         let mut scan = |ci: u32| {
             let mut q = self.heads[ci as usize];
             while q != NONE {
@@ -1125,7 +1085,7 @@ impl ProximityGraph {
                 for iy in lo_k[1]..=hi_k[1] {
                     for iz in lo_k[2]..=hi_k[2] {
                         let k2 = [ix, iy, iz];
-                        if cube_d2(&k2, c) <= r2 * SLACK {
+                        if cube_d2(x, &k2, c) <= r2 * SLACK {
                             let ci = self.cell_id(&k2);
                             if ci != NONE {
                                 scan(ci);
@@ -1142,26 +1102,20 @@ impl ProximityGraph {
         let hi_b: [i64; 3] = std::array::from_fn(|a| ((x[a] + r) * inv).floor() as i64);
         let span: i128 = (0..3).map(|a| (hi_b[a] - lo_b[a] + 1) as i128).product();
         let mut block = |bi: u32, b: &[i64; 3]| {
-            let bs = 1i64 << BB;
-            let m = BM as u32;
             for l in 0..BS {
                 let ci = bi * BS + l;
                 if self.heads[ci as usize] == NONE {
                     continue;
                 }
-                let k2 = [
-                    b[0] * bs + (l & m) as i64,
-                    b[1] * bs + (l >> BB & m) as i64,
-                    b[2] * bs + (l >> (2 * BB)) as i64,
-                ];
-                if cube_d2(&k2, c) <= r2 * SLACK {
+                let k2 = block_cell(b, l);
+                if cube_d2(x, &k2, c) <= r2 * SLACK {
                     scan(ci);
                 }
             }
         };
         if span > self.bkeys.len() as i128 {
             for (bi, b) in self.bkeys.iter().enumerate() {
-                if cube_d2(b, side) <= r2 * SLACK {
+                if cube_d2(x, b, side) <= r2 * SLACK {
                     block(bi as u32, b);
                 }
             }
@@ -1171,7 +1125,7 @@ impl ProximityGraph {
             for by in lo_b[1]..=hi_b[1] {
                 for bz in lo_b[2]..=hi_b[2] {
                     let b = [bx, by, bz];
-                    if cube_d2(&b, side) <= r2 * SLACK {
+                    if cube_d2(x, &b, side) <= r2 * SLACK {
                         if let Some(&bi) = self.blocks.get(&b) {
                             block(bi, &b);
                         }
@@ -1208,6 +1162,29 @@ fn up(x: f64) -> f32 {
     } else {
         f
     }
+}
+
+/// Squared distance from `x` to the cube of `side` whose lowest corner is `k`·side.
+#[inline]
+fn cube_d2(x: &[f64; 3], k: &[i64; 3], side: f64) -> f64 {
+    let mut s = 0.0;
+    for a in 0..3 {
+        let lo = k[a] as f64 * side;
+        let d = (lo - x[a]).max(x[a] - lo - side).max(0.0);
+        s += d * d;
+    }
+    s
+}
+
+/// The key of cell `l` of block `b`.
+#[inline]
+fn block_cell(b: &[i64; 3], l: u32) -> [i64; 3] {
+    let (bs, m) = (1i64 << BB, BM as u32);
+    [
+        b[0] * bs + (l & m) as i64,
+        b[1] * bs + (l >> BB & m) as i64,
+        b[2] * bs + (l >> (2 * BB)) as i64,
+    ]
 }
 
 /// Index of a cell within its 4 × 4 × 4 block.

@@ -179,6 +179,29 @@ pub fn knn_all(search: &dyn NeighborSearch, points: &[[f64; 3]], k: usize) -> (V
     (idx, d2)
 }
 
+/// n × k rows filled in parallel by `f(i, buf)` (which leaves row i's neighbours, nearest
+/// first, in `buf`): ids and distances in metres, padded with `u32::MAX` / infinity.
+pub(crate) fn knn_rows(n: usize, k: usize, f: impl Fn(u32, &mut Vec<Neighbor>) + Sync) -> (Vec<u32>, Vec<f64>) {
+    let mut idx = vec![u32::MAX; n * k];
+    let mut dist = vec![f64::INFINITY; n * k];
+    if k == 0 {
+        return (idx, dist);
+    }
+    idx.par_chunks_mut(k)
+        .zip(dist.par_chunks_mut(k))
+        .enumerate()
+        .with_min_len(256)
+        .for_each_init(Vec::new, |buf, (i, (ri, rd))| {
+            buf.clear();
+            f(i as u32, buf);
+            for (j, nb) in buf.iter().take(k).enumerate() {
+                ri[j] = nb.index;
+                rd[j] = nb.dist_squared.sqrt();
+            }
+        });
+    (idx, dist)
+}
+
 /// Radius neighbours of every point (unsorted), in parallel.
 pub fn within_all(search: &dyn NeighborSearch, points: &[[f64; 3]], r: f64) -> Vec<Vec<Neighbor>> {
     points

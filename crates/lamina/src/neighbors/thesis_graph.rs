@@ -15,7 +15,6 @@
 use super::graph::TopK;
 use super::{dist_squared, Neighbor};
 use crate::error::{Error, Result};
-use rayon::prelude::*;
 use rustc_hash::FxHashSet;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -264,23 +263,7 @@ impl ThesisGraph {
 
     /// Alg. 4.10 for every node, in parallel: n × k ids and distances (metres), padded.
     pub fn knn_all(&self, k: usize) -> (Vec<u32>, Vec<f64>) {
-        let n = self.pts.len();
-        let mut idx = vec![NONE; n * k];
-        let mut dist = vec![f64::INFINITY; n * k];
-        if k == 0 {
-            return (idx, dist);
-        }
-        idx.par_chunks_mut(k)
-            .zip(dist.par_chunks_mut(k))
-            .enumerate()
-            .for_each_init(Vec::new, |buf, (i, (ri, rd))| {
-                self.knn(i as u32, k, buf);
-                for (j, nb) in buf.iter().enumerate() {
-                    ri[j] = nb.index;
-                    rd[j] = nb.dist_squared.sqrt();
-                }
-            });
-        (idx, dist)
+        super::knn_rows(self.pts.len(), k, |i, buf| self.knn(i, k, buf))
     }
 
     /// Alg. 4.11: removes a node and its edges, then reconnects each node that pointed at

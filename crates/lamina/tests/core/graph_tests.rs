@@ -66,6 +66,20 @@ fn recall(points: &[[f64; 3]], q: &[f64; 3], skip: Option<usize>, got: &[Neighbo
     found as f64 / k as f64
 }
 
+/// [start, end) of each scan of a cloud in scan order.
+fn scan_runs(c: &Cloud) -> Vec<(usize, usize)> {
+    let s = c.scan.as_ref().expect("scans");
+    let mut r = vec![];
+    let mut a = 0;
+    for i in 1..=s.len() {
+        if i == s.len() || s[i] != s[a] {
+            r.push((a, i));
+            a = i;
+        }
+    }
+    r
+}
+
 fn sample(n: usize, m: usize, seed: u64) -> Vec<usize> {
     let mut g = Rng(seed);
     (0..m.min(n)).map(|_| (g.next_u64() % n as u64) as usize).collect()
@@ -124,18 +138,7 @@ fn graph_knn_is_exact_on_simulated_sweeps() {
 #[test]
 fn scan_by_scan_with_queries_between_equals_all_at_once() {
     let c = scanned("horse", 1, 0.001);
-    let runs = {
-        let s = c.scan.as_ref().expect("scans");
-        let mut r = vec![];
-        let mut a = 0;
-        for i in 1..=s.len() {
-            if i == s.len() || s[i] != s[a] {
-                r.push((a, i));
-                a = i;
-            }
-        }
-        r
-    };
+    let runs = scan_runs(&c);
     let whole = ProximityGraph::from_cloud(&c, GraphParams::default()).expect("graph");
     let mut inc = ProximityGraph::new(GraphParams::default()).expect("graph");
     let mut buf = vec![];
@@ -301,18 +304,7 @@ fn thesis_graph_finds_most_neighbours_as_the_thesis_reports() {
     // Table 5.1 reports 80–98 % of the true 10-NN; the faithful version must land there
     // or above, and never return a wrong distance or itself.
     let c = scanned("doll", 1, 0.0005);
-    let runs = {
-        let s = c.scan.as_ref().expect("scans");
-        let mut r = vec![];
-        let mut a = 0;
-        for i in 1..=s.len() {
-            if i == s.len() || s[i] != s[a] {
-                r.push((a, i));
-                a = i;
-            }
-        }
-        r
-    };
+    let runs = scan_runs(&c);
     let mut g = ThesisGraph::new(ThesisParams::default()).expect("graph");
     for &(a, b) in &runs {
         g.insert_scan(&c.points[a..b]).expect("insert");
