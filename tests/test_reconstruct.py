@@ -70,3 +70,17 @@ def test_reconstruct_cli_on_a_log_and_a_segmentation(cli, tmp_path):
     d = np.linalg.norm(pts.points[:, None, :] - o.points[None, :, :], axis=2).min(axis=1)
     assert len(pts) > len(o) and (d <= 0.0052 + 1e-12).all()
     assert pts.scan is not None and pts.ray is not None and pts.viewpoints is not None
+
+
+def test_mls_first_brings_the_mesh_closer_on_noisy_scans(tmp_path):
+    p = tmp_path / "jug.toml"
+    p.write_text('[[object]]\nbuiltin = "jug"\nposition = [0.0, 0.9]\n')
+    scene = lamina.load_scene(str(p))
+    res = lamina.simulate(scene, spacing=0.002, seed=4)  # LMS400 noise on
+    raw = reconstruct(res.cloud, mls=0)
+    smooth = reconstruct(res.cloud)
+    a = evaluate((raw.vertices, raw.faces), scene.ground_truth(), samples=20_000)
+    b = evaluate((smooth.vertices, smooth.faces), scene.ground_truth(), samples=20_000)
+    assert b["accuracy"] < 0.75 * a["accuracy"], (a["accuracy"], b["accuracy"])
+    assert b["normal_consistency"] > a["normal_consistency"]
+    assert smooth.info["mls"] == 0.015 and b["topology"]["edge_manifold"]

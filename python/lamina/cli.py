@@ -239,6 +239,7 @@ def reconstruct(
     from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
+    mls: float = typer.Option(0.015, "--mls", help="first project the points by MLS over this radius, m (0: mesh the readings as they are)"),
 ) -> None:
     """Mesh a scan (or every object of a segmentation): triangles between neighbouring readings of consecutive scans, with depth-jump and grazing-view tests."""
     from .reconstruct import METHODS, reconstruct as run, reconstruct_dir
@@ -248,14 +249,14 @@ def reconstruct(
     kw = {} if max_edge is None else {"max_edge": max_edge}
     if input.is_dir():
         raw = None if from_log is None else _read_input(from_log, hand_eye)
-        meshes = reconstruct_dir(input, out_path, raw, method, **kw)
+        meshes = reconstruct_dir(input, out_path, raw, method, mls, **kw)
         for name, m in meshes.items():
             out.print(f"{name}: {len(m.faces)} triangles, {len(m.vertices)} vertices", highlight=False)
         out.print(f"wrote {len(meshes)} meshes to {out_path}", highlight=False)
         return
     if out_path.suffix.lower() not in (".ply", ".obj", ".stl"):
         _fail(f"{out_path}: output must end in .ply, .obj or .stl")
-    m = run(_read_input(input, hand_eye), method, **kw)
+    m = run(_read_input(input, hand_eye), method, mls, **kw)
     m.write(out_path)
     i = m.info
     out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices, {i['passes']} pass(es), max edge "

@@ -20,7 +20,7 @@ import numpy as np
 from . import _lamina
 from .cloud import Cloud
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "reconstruct", "object_points", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
 
 METHODS = ("scangrid",)
 
@@ -60,11 +60,28 @@ def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float =
     return Mesh(v, f, {"method": "scangrid", **d})
 
 
-def reconstruct(cloud: Cloud, method: str = "scangrid", **kw) -> Mesh:
-    """One mesh from a cloud by ``method`` (see :data:`METHODS`)."""
+def smooth(cloud: Cloud, radius: float) -> Cloud:
+    """The cloud's points projected by MLS (order 2, ``radius``), each keeping its scan,
+    ray and viewpoint (points MLS cannot fit are dropped)."""
+    from . import filter as F
+
+    pts, _, _, src = F.moving_least_squares(np.ascontiguousarray(cloud.points, dtype=np.float64), radius)
+    pick = lambda a: None if a is None else a[src]  # noqa: E731
+    return Cloud(points=pts, viewpoints=pick(cloud.viewpoints), scan=pick(cloud.scan), ray=pick(cloud.ray))
+
+
+def reconstruct(cloud: Cloud, method: str = "scangrid", mls: float | None = 0.015, **kw) -> Mesh:
+    """One mesh from a cloud by ``method`` (see :data:`METHODS`). ``mls``: first project
+    the points by moving least squares over this radius (the pipeline's default, 1.5 cm;
+    ``None`` or 0 meshes the readings as they are) — it halves the mesh's distance to the
+    surface on LMS400 data (docs/meshing.md)."""
     if method not in METHODS:
         raise ValueError(f"method '{method}' is not one of {', '.join(METHODS)}")
-    return scan_grid(cloud, **kw)
+    if mls:
+        cloud = smooth(cloud, mls)
+    m = scan_grid(cloud, **kw)
+    m.info["mls"] = mls or 0.0
+    return m
 
 
 def object_points(raw: Cloud, obj: Cloud, radius: float) -> Cloud:
@@ -96,7 +113,7 @@ def _leaf(seg_dir: Path) -> float:
 
 
 def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw: Cloud | None = None,
-                    method: str = "scangrid", **kw) -> dict[str, Mesh]:
+                    method: str = "scangrid", mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
     """Meshes every ``object_NN.ply`` of a ``lamina segment`` directory into
     ``out_dir/object_NN.ply`` (all written, or none). Objects without their scan grid are
     rebuilt from ``raw`` (the log's cloud): its points within √3 voxel leaves of them."""
@@ -112,7 +129,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
             if raw is None:
                 raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)
-        meshes[f.name] = reconstruct(c, method, **kw)
+        meshes[f.name] = reconstruct(c, method, mls, **kw)
     out_dir.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out_dir))
     try:

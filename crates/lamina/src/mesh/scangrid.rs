@@ -3,16 +3,18 @@
 //! or a grazing view separates them (PCL's OrganizedFastMesh does this for range
 //! images). Each grid quad (s, r), (s, r+1), (s+1, r), (s+1, r+1) becomes up to two
 //! triangles, split along its shorter diagonal; a triangle is kept only if every edge
-//! is at most `max_edge` and it is seen at least `min_view_cos` head-on from its
-//! vertices' viewpoints. Triangles face their sensor.
+//! is at most `max_edge` and it faces its vertices' viewpoints at least `min_view_cos`
+//! head-on. All triangles of a pass keep the grid's winding (the one that faces the
+//! sensor), so a pass is consistently oriented.
 //!
 //! Multi-pass sweeps: scans are split into passes where the sensor jumps; each pass is
 //! meshed alone, then later passes drop the triangles that lie within `overlap` of the
 //! surface already meshed (their seams are left open: no zippering).
 //!
 //! Guarantees: the output is edge-manifold (a grid edge lies in at most two quads, each
-//! giving it one triangle; diagonals lie in one quad) and every triangle's normal points
-//! toward the sensor, so a pass is consistently oriented. Vertices are cloud points, so
+//! giving it one triangle; diagonals lie in one quad), each pass is consistently oriented
+//! (the grid winding is consistent: adjacent quads traverse their shared edge in opposite
+//! directions) and every triangle's normal points toward the sensor. Vertices are cloud points, so
 //! the mesh interpolates the (noisy) readings. Bounded work: one pass over the grid.
 //! Must not: move points (smoothing belongs to the filters).
 
@@ -156,12 +158,14 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
         pass_of.insert(s, pass);
     }
     let passes = pass as usize + 1;
-    let mut tris: Vec<([u32; 3], u32)> = vec![];
+    // candidates in the grid's winding (consistent across the whole grid), with the
+    // cosine between their normal and the direction to the sensor
+    let mut cand: Vec<([u32; 3], u32, f64)> = vec![];
     let (mut rej_edge, mut rej_view) = (0, 0);
     let max2 = max_edge * max_edge;
     let mut keys: Vec<(u32, u32)> = at.keys().copied().collect();
     keys.sort_unstable();
-    let mut try_tri = |t: [u32; 3], pass: u32, tris: &mut Vec<([u32; 3], u32)>| {
+    let mut try_tri = |t: [u32; 3], pass: u32, cand: &mut Vec<([u32; 3], u32, f64)>| {
         let q = [
             v3(&pts[t[0] as usize]),
             v3(&pts[t[1] as usize]),
@@ -183,12 +187,7 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
             rej_view += 1;
             return;
         }
-        let cos = nrm.dot(&view) / (ln * lv);
-        if cos.abs() < p.min_view_cos {
-            rej_view += 1;
-            return;
-        }
-        tris.push((if cos > 0.0 { t } else { [t[0], t[2], t[1]] }, pass));
+        cand.push((t, pass, nrm.dot(&view) / (ln * lv)));
     };
     for &(s, r) in &keys {
         let pa = pass_of[&s];
@@ -204,18 +203,35 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
                 let ad = (v3(&pts[a as usize]) - v3(&pts[d as usize])).norm_squared();
                 let bc = (v3(&pts[b as usize]) - v3(&pts[c as usize])).norm_squared();
                 if ad <= bc {
-                    try_tri([a, b, d], pa, &mut tris);
-                    try_tri([a, d, c], pa, &mut tris);
+                    try_tri([a, b, d], pa, &mut cand);
+                    try_tri([a, d, c], pa, &mut cand);
                 } else {
-                    try_tri([a, b, c], pa, &mut tris);
-                    try_tri([b, d, c], pa, &mut tris);
+                    try_tri([a, b, c], pa, &mut cand);
+                    try_tri([b, d, c], pa, &mut cand);
                 }
             }
-            (Some(a), Some(b), Some(c), None) => try_tri([a, b, c], pa, &mut tris),
-            (Some(a), Some(b), None, Some(d)) => try_tri([a, b, d], pa, &mut tris),
-            (Some(a), None, Some(c), Some(d)) => try_tri([a, d, c], pa, &mut tris),
-            (None, Some(b), Some(c), Some(d)) => try_tri([b, d, c], pa, &mut tris),
+            (Some(a), Some(b), Some(c), None) => try_tri([a, b, c], pa, &mut cand),
+            (Some(a), Some(b), None, Some(d)) => try_tri([a, b, d], pa, &mut cand),
+            (Some(a), None, Some(c), Some(d)) => try_tri([a, d, c], pa, &mut cand),
+            (None, Some(b), Some(c), Some(d)) => try_tri([b, d, c], pa, &mut cand),
             _ => {}
+        }
+    }
+    // per pass, the winding that faces the sensor (the majority: the sweep direction
+    // fixes it), kept for every triangle so the pass is consistently oriented; triangles
+    // that then face away (folds in the noise) or are grazing are dropped
+    let mut votes = vec![0i64; passes];
+    for &(_, pa, cos) in &cand {
+        votes[pa as usize] += if cos > 0.0 { 1 } else { -1 };
+    }
+    let mut tris: Vec<([u32; 3], u32)> = Vec::with_capacity(cand.len());
+    for &(t, pa, cos) in &cand {
+        let flip = votes[pa as usize] < 0;
+        let facing = if flip { -cos } else { cos };
+        if facing < p.min_view_cos {
+            rej_view += 1;
+        } else {
+            tris.push((if flip { [t[0], t[2], t[1]] } else { t }, pa));
         }
     }
     // later passes give way to earlier ones where they overlap

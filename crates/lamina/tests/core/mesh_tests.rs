@@ -86,7 +86,11 @@ fn noisy_and_multi_pass_sweeps() {
     let a = accuracy(&out.mesh, &Truth::Mesh(truth.clone()), 20_000, 2, &[0.005]).expect("eval");
     // LMS400 noise at ~1 m: σ ≈ 3–4 mm plus a per-scan bias of up to ±4 mm
     assert!(a.accuracy < 0.006, "accuracy {}", a.accuracy);
-    assert!(topology(&out.mesh).edge_manifold);
+    let tn = topology(&out.mesh);
+    assert!(
+        tn.edge_manifold && tn.oriented,
+        "noise folds must not flip the winding: {tn:?}"
+    );
     // two passes: the second keeps only what the first did not cover
     let two = scan(&truth, 2, false);
     let m2 = scan_grid_mesh(&two, &ScanGridParams::default()).expect("mesh");
