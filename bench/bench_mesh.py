@@ -4,7 +4,8 @@ Poisson (depth 8 and 10, trimmed at the 5 % density quantile) and ball pivoting 
 projected by lamina's MLS, r = 1.5 cm, as the pipeline does) with the same normals
 (lamina's PCA normals, k = 20, toward each point's viewpoint), scored by
 lamina.evaluation against the ground-truth mesh (50 000 samples each way), side by side
-in one run. Objects: the five built-ins and the six meshes of ../shared/data/meshes scaled
+in one run; lamina's watertight closing (signed distance from the rays, the table top at
+z = 0 as its floor) beside them. Objects: the five built-ins and the six meshes of ../shared/data/meshes scaled
 to 20 cm; one sweep and two passes.
 
 Run: ``make bench`` (or ``.venv/bin/python bench/bench_mesh.py``); raw results in
@@ -27,7 +28,7 @@ sys.path.insert(0, str(HERE))
 import lamina  # noqa: E402
 from lamina import filter as F  # noqa: E402
 from lamina.evaluation import evaluate  # noqa: E402
-from lamina.reconstruct import scan_grid, smooth  # noqa: E402
+from lamina.reconstruct import scan_grid, smooth, watertight  # noqa: E402
 
 from common import machine  # noqa: E402
 
@@ -57,6 +58,9 @@ def run_methods(cloud, normals):
     t0 = time.perf_counter()
     m = scan_grid(cloud)
     out["lamina scan-grid"] = ((m.vertices, m.faces), time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    w = watertight(cloud, floor=0.0)  # the objects stand on z = 0
+    out["lamina watertight"] = ((w.vertices, w.faces), time.perf_counter() - t0)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud.points))
     pc.normals = o3d.utility.Vector3dVector(normals)
     for depth in (8, 10):

@@ -84,3 +84,18 @@ def test_mls_first_brings_the_mesh_closer_on_noisy_scans(tmp_path):
     assert b["accuracy"] < 0.75 * a["accuracy"], (a["accuracy"], b["accuracy"])
     assert b["normal_consistency"] > a["normal_consistency"]
     assert smooth.info["mls"] == 0.015 and b["topology"]["edge_manifold"]
+
+
+def test_watertight_closing_from_the_cli(cli, tmp_path, jug):
+    scene, res = jug
+    res.cloud.write(tmp_path / "c.ply")
+    r = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "watertight", "--out", str(tmp_path / "w.ply"))
+    assert r.returncode == 0, r.stderr
+    v, f = lamina.read_mesh(str(tmp_path / "w.ply"))
+    t = topology(v, f)
+    assert t["watertight"] and t["oriented"] and t["edge_manifold"] and t["vertex_manifold"]
+    # it passes through the readings: they are within a voxel of it
+    e = evaluate((v, f), res.cloud, samples=20_000)
+    assert e["completeness"] < 0.0025
+    r = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "watertight", "--max-edge", "0.01", "--out", str(tmp_path / "x.ply"))
+    assert r.returncode == 1 and not (tmp_path / "x.ply").exists()

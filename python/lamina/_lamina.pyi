@@ -183,3 +183,6 @@ def scan_grid_mesh(
     overlap: float | None = None,
     pass_jump: float = 20.0,
 ) -> dict: ...
+def watertight_mesh(
+    points: F64, viewpoints: F64, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None, max_vertices: int = 64000000
+) -> tuple[F64, U32]: ...

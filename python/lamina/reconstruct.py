@@ -1,8 +1,9 @@
 """Surface reconstruction (``lamina reconstruct``): one triangle mesh per object.
 
 Methods: ``scangrid`` — the scan-grid mesher (docs/meshing.md): neighbouring readings of
-consecutive scans become triangles unless a depth jump or a grazing view separates them.
-It needs each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
+consecutive scans become triangles unless a depth jump or a grazing view separates them;
+``watertight`` — a closed mesh from the rays (signed distance with free-space carving,
+marching tetrahedra). The scan-grid mesher needs each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
 ``lamina transform``/``simulate``, or — for ``lamina segment`` output, whose voxel grid
 drops them — the raw points of each object, taken from the log (``--from``).
 """
@@ -20,9 +21,9 @@ import numpy as np
 from . import _lamina
 from .cloud import Cloud
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
 
-METHODS = ("scangrid",)
+METHODS = ("scangrid", "watertight")
 
 
 @dataclass
@@ -70,6 +71,16 @@ def smooth(cloud: Cloud, radius: float) -> Cloud:
     return Cloud(points=pts, viewpoints=pick(cloud.viewpoints), scan=pick(cloud.scan), ray=pick(cloud.ray))
 
 
+def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None) -> Mesh:
+    """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
+    the rays saw is kept, what they never reached is closed (docs/meshing.md)."""
+    if cloud.viewpoints is None:
+        raise ValueError("watertight closing needs each point's viewpoint")
+    v, f = _lamina.watertight_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64),
+                                   np.ascontiguousarray(cloud.viewpoints, dtype=np.float64), voxel, truncation, floor)
+    return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor})
+
+
 def reconstruct(cloud: Cloud, method: str = "scangrid", mls: float | None = 0.015, **kw) -> Mesh:
     """One mesh from a cloud by ``method`` (see :data:`METHODS`). ``mls``: first project
     the points by moving least squares over this radius (the pipeline's default, 1.5 cm;
@@ -77,6 +88,8 @@ def reconstruct(cloud: Cloud, method: str = "scangrid", mls: float | None = 0.01
     surface on LMS400 data (docs/meshing.md)."""
     if method not in METHODS:
         raise ValueError(f"method '{method}' is not one of {', '.join(METHODS)}")
+    if method == "watertight":  # the signed distance averages the noise itself
+        return watertight(cloud, **kw)
     if mls:
         cloud = smooth(cloud, mls)
     m = scan_grid(cloud, **kw)
@@ -125,7 +138,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
     meshes = {}
     for f in files:
         c = Cloud.read(f)
-        if not _has_grid(c):
+        if not _has_grid(c) and not (method == "watertight" and c.viewpoints is not None and raw is None):
             if raw is None:
                 raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)

@@ -54,7 +54,36 @@ fn scan_grid_mesh<'py>(
     Ok(d)
 }
 
+/// Watertight closing (signed distance from the rays with free-space carving, marching
+/// tetrahedra) → (vertices, faces).
+#[pyfunction]
+#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000))]
+fn watertight_mesh<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    viewpoints: PyReadonlyArray2<'py, f64>,
+    voxel: f64,
+    truncation: f64,
+    floor: Option<f64>,
+    max_vertices: usize,
+) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<u32>>)> {
+    let cloud = Cloud {
+        points: rows::<3>(&points, "points")?.into_owned(),
+        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
+        ..Default::default()
+    };
+    let p = m::WatertightParams {
+        voxel,
+        truncation,
+        floor,
+        max_vertices,
+    };
+    let r = run(py, || m::watertight_mesh(&cloud, &p))?;
+    crate::io::mesh_to_py(py, r)
+}
+
 pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;
+    md.add_function(wrap_pyfunction!(watertight_mesh, md)?)?;
     Ok(())
 }

@@ -1,10 +1,12 @@
 //! Triangle meshes: the indexed mesh type shared by the simulator (scene geometry) and
-//! the readers/writers, and the meshers (the scan-grid mesher now).
+//! the readers/writers, and the meshers (the scan-grid mesher, watertight closing).
 //!
 //! This module holds geometry only; it must not read files (see `io`).
 
 mod scangrid;
 mod trimesh;
+mod watertight;
 
 pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;
+pub use watertight::{watertight_mesh, WatertightParams};

@@ -113,3 +113,70 @@ fn noisy_and_multi_pass_sweeps() {
     let e = scan_grid_mesh(&bare, &ScanGridParams::default()).expect_err("no grid");
     assert!(e.to_string().contains("scan, ray and viewpoint"));
 }
+
+fn signed_volume(m: &TriMesh) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                / 6.0
+        })
+        .sum()
+}
+
+#[test]
+fn watertight_closing_is_closed_outward_and_through_the_readings() {
+    use lamina::mesh::{watertight_mesh, WatertightParams};
+    let truth = placed(sphere(0.06, 5), [0.0, 0.9, 0.06]);
+    for noise in [false, true] {
+        let cloud = scan(&truth, 1, noise);
+        let p = WatertightParams::default();
+        let m = watertight_mesh(&cloud, &p).expect("closed");
+        let t = topology(&m);
+        assert!(
+            t.watertight && t.oriented && t.edge_manifold && t.vertex_manifold,
+            "noise {noise}: {t:?}"
+        );
+        assert!(signed_volume(&m) > 0.0, "normals point outside");
+        // the closed surface passes through the readings (within a voxel, or the noise)
+        let readings = Truth::Points {
+            points: cloud.points.clone(),
+            normals: None,
+        };
+        let a = accuracy(&m, &readings, 20_000, 5, &[0.005]).expect("eval");
+        let bound = if noise { 0.004 } else { p.voxel };
+        assert!(
+            a.completeness < bound,
+            "noise {noise}: readings are {} from the mesh",
+            a.completeness
+        );
+    }
+    // a floor cuts the closing at the table top
+    let cloud = scan(&truth, 1, false);
+    let cut = watertight_mesh(
+        &cloud,
+        &WatertightParams {
+            floor: Some(0.03),
+            ..Default::default()
+        },
+    )
+    .expect("floor");
+    assert!(cut.vertices.iter().all(|v| v[2] >= 0.03 - 0.0025 - 1e-9));
+    assert!(topology(&cut).watertight);
+    // refusals
+    let bare = Cloud::from_points(cloud.points.clone());
+    assert!(watertight_mesh(&bare, &WatertightParams::default()).is_err());
+    assert!(
+        watertight_mesh(
+            &cloud,
+            &WatertightParams {
+                voxel: 1e-5,
+                ..Default::default()
+            }
+        )
+        .is_err(),
+        "grid too large"
+    );
+}
