@@ -3,10 +3,12 @@
 //!
 //! This module holds geometry only; it must not read files (see `io`).
 
+mod quadedge;
 mod scangrid;
 mod trimesh;
 mod watertight;
 
+pub use quadedge::Delaunay;
 pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;
 pub use watertight::{watertight_mesh, WatertightParams};

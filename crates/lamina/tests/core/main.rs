@@ -12,4 +12,5 @@ mod io_tests;
 mod mesh_tests;
 mod neighbors_tests;
 mod pcl_tests;
+mod quadedge_tests;
 mod sim_tests;
