@@ -1,4 +1,4 @@
-"""Meshing benchmark (issue 5): lamina's scan-grid mesher against Open3D 0.20's screened
+"""Meshing benchmark (issue 5): lamina's scan-grid mesher and viewpoint triangulation against Open3D 0.20's screened
 Poisson (depth 8 and 10, trimmed at the 5 % density quantile) and ball pivoting (radii
 1, 2, 4 × the mean point spacing), all on the same simulated LMS400 cloud (noise on,
 projected by lamina's MLS, r = 1.5 cm, as the pipeline does) with the same normals
@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE))
 import lamina  # noqa: E402
 from lamina import filter as F  # noqa: E402
 from lamina.evaluation import evaluate  # noqa: E402
-from lamina.reconstruct import scan_grid, smooth, watertight  # noqa: E402
+from lamina.reconstruct import quad_edge, scan_grid, smooth, watertight  # noqa: E402
 
 from common import machine  # noqa: E402
 
@@ -58,6 +58,9 @@ def run_methods(cloud, normals):
     t0 = time.perf_counter()
     m = scan_grid(cloud)
     out["lamina scan-grid"] = ((m.vertices, m.faces), time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    q = quad_edge(cloud)
+    out["lamina quad-edge"] = ((q.vertices, q.faces), time.perf_counter() - t0)
     t0 = time.perf_counter()
     w = watertight(cloud, floor=0.0)  # the objects stand on z = 0
     out["lamina watertight"] = ((w.vertices, w.faces), time.perf_counter() - t0)

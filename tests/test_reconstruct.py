@@ -99,3 +99,17 @@ def test_watertight_closing_from_the_cli(cli, tmp_path, jug):
     assert e["completeness"] < 0.0025
     r = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "watertight", "--max-edge", "0.01", "--out", str(tmp_path / "x.ply"))
     assert r.returncode == 1 and not (tmp_path / "x.ply").exists()
+
+
+def test_quadedge_method(jug, cli, tmp_path):
+    scene, res = jug
+    from lamina.reconstruct import quad_edge
+
+    m = quad_edge(res.cloud)
+    r = evaluate((m.vertices, m.faces), scene.ground_truth(), samples=20_000)
+    assert r["accuracy"] < 5e-4 and r["topology"]["edge_manifold"] and r["topology"]["oriented"]
+    res.cloud.write(tmp_path / "c.ply")
+    p = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "quadedge", "--out", str(tmp_path / "q.ply"))
+    assert p.returncode == 0, p.stderr
+    v, f = lamina.read_mesh(str(tmp_path / "q.ply"))
+    assert len(f) > 1000

@@ -235,7 +235,7 @@ def knn(
 def reconstruct(
     input: Path = typer.Argument(..., help="scan log (.carmen), cloud with its scan grid (.ply from transform/simulate), or a `lamina segment` directory"),
     out_path: Path = typer.Option(..., "--out", help="mesh file (.ply/.obj/.stl), or a directory for a segment directory's objects"),
-    method: str = typer.Option("scangrid", "--method", help="mesher: scangrid, or watertight (closed: signed distance from the rays)"),
+    method: str = typer.Option("scangrid", "--method", help="mesher: scangrid (default), quadedge (robust viewpoint triangulation), watertight (closed: signed distance from the rays)"),
     from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
@@ -261,7 +261,7 @@ def reconstruct(
     m = run(_read_input(input, hand_eye), method, mls, **kw)
     m.write(out_path)
     i = m.info
-    more = f", {i['passes']} pass(es), max edge {1000 * i['max_edge']:.1f} mm" if method == "scangrid" else ""
+    more = f", max edge {1000 * i['max_edge']:.1f} mm" if "max_edge" in i else ""
     out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices{more} → {out_path}", highlight=False)
 
 

@@ -2,8 +2,10 @@
 
 Methods: ``scangrid`` — the scan-grid mesher (docs/meshing.md): neighbouring readings of
 consecutive scans become triangles unless a depth jump or a grazing view separates them;
+``quadedge`` — the thesis's incremental viewpoint triangulation made robust (an exact
+quad-edge Delaunay triangulation in the scanner's 2D domain, lifted to the points);
 ``watertight`` — a closed mesh from the rays (signed distance with free-space carving,
-marching tetrahedra). The scan-grid mesher needs each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
+marching tetrahedra). The first two need each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
 ``lamina transform``/``simulate``, or — for ``lamina segment`` output, whose voxel grid
 drops them — the raw points of each object, taken from the log (``--from``).
 """
@@ -21,9 +23,9 @@ import numpy as np
 from . import _lamina
 from .cloud import Cloud
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
 
-METHODS = ("scangrid", "watertight")
+METHODS = ("scangrid", "quadedge", "watertight")
 
 
 @dataclass
@@ -71,6 +73,21 @@ def smooth(cloud: Cloud, radius: float) -> Cloud:
     return Cloud(points=pts, viewpoints=pick(cloud.viewpoints), scan=pick(cloud.scan), ray=pick(cloud.ray))
 
 
+def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1) -> Mesh:
+    """The robust incremental viewpoint triangulation (docs/meshing.md)."""
+    if not _has_grid(cloud):
+        raise ValueError("the viewpoint triangulation needs each point's scan, ray and viewpoint (see scan_grid)")
+    d = _lamina.viewpoint_mesh(
+        np.ascontiguousarray(cloud.points, dtype=np.float64),
+        np.ascontiguousarray(cloud.scan, dtype=np.uint32),
+        np.ascontiguousarray(cloud.ray, dtype=np.uint32),
+        np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
+        max_edge, min_view_cos,
+    )
+    v, f = d.pop("vertices"), d.pop("faces")
+    return Mesh(v, f, {"method": "quadedge", **d})
+
+
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None) -> Mesh:
     """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
     the rays saw is kept, what they never reached is closed (docs/meshing.md)."""
@@ -92,7 +109,7 @@ def reconstruct(cloud: Cloud, method: str = "scangrid", mls: float | None = 0.01
         return watertight(cloud, **kw)
     if mls:
         cloud = smooth(cloud, mls)
-    m = scan_grid(cloud, **kw)
+    m = quad_edge(cloud, **kw) if method == "quadedge" else scan_grid(cloud, **kw)
     m.info["mls"] = mls or 0.0
     return m
 

@@ -82,7 +82,43 @@ fn watertight_mesh<'py>(
     crate::io::mesh_to_py(py, r)
 }
 
+/// The robust incremental viewpoint triangulation (quad-edge Delaunay in the scanner's
+/// domain) → dict(vertices, faces, source, max_edge, rejected_edge, rejected_view).
+#[pyfunction]
+#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1))]
+fn viewpoint_mesh<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    scan: PyReadonlyArray1<'py, u32>,
+    ray: PyReadonlyArray1<'py, u32>,
+    viewpoints: PyReadonlyArray2<'py, f64>,
+    max_edge: Option<f64>,
+    min_view_cos: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cloud = Cloud {
+        points: rows::<3>(&points, "points")?.into_owned(),
+        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
+        scan: Some(flat1(&scan).into_owned()),
+        ray: Some(flat1(&ray).into_owned()),
+        ..Default::default()
+    };
+    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
+        return Err(invalid("scan and ray need one entry per point"));
+    }
+    let p = m::ViewpointParams { max_edge, min_view_cos };
+    let r = run(py, || m::viewpoint_mesh(&cloud, &p))?;
+    let d = PyDict::new(py);
+    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
+    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
+    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    d.set_item("max_edge", r.max_edge)?;
+    d.set_item("rejected_edge", r.rejected_edge)?;
+    d.set_item("rejected_view", r.rejected_view)?;
+    Ok(d)
+}
+
 pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
+    md.add_function(wrap_pyfunction!(viewpoint_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(watertight_mesh, md)?)?;
     Ok(())

@@ -6,9 +6,11 @@
 mod quadedge;
 mod scangrid;
 mod trimesh;
+mod viewpoint;
 mod watertight;
 
 pub use quadedge::Delaunay;
 pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;
+pub use viewpoint::{viewpoint_mesh, ViewpointMesh, ViewpointParams};
 pub use watertight::{watertight_mesh, WatertightParams};

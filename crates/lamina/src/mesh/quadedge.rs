@@ -171,7 +171,11 @@ impl Delaunay {
         let c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
         let r = ((hi[0] - lo[0]).max(hi[1] - lo[1])).max(1e-9) * 1e3;
         let mut d = Delaunay {
-            pts: vec![[c[0] - 2.0 * r, c[1] - r], [c[0] + 2.0 * r, c[1] - r], [c[0], c[1] + 2.0 * r]],
+            pts: vec![
+                [c[0] - 2.0 * r, c[1] - r],
+                [c[0] + 2.0 * r, c[1] - r],
+                [c[0], c[1] + 2.0 * r],
+            ],
             next: vec![],
             org: vec![],
             free: vec![],
@@ -222,7 +226,11 @@ impl Delaunay {
                 let b = self.lnext(e);
                 let c = self.lnext(b);
                 let inner = !(self.org[e as usize] < 3 && self.org[b as usize] < 3 && self.org[c as usize] < 3)
-                    || orient(self.p(self.org[e as usize]), self.p(self.org[b as usize]), self.p(self.org[c as usize])) > 0.0;
+                    || orient(
+                        self.p(self.org[e as usize]),
+                        self.p(self.org[b as usize]),
+                        self.p(self.org[c as usize]),
+                    ) > 0.0;
                 if inner && self.lnext(c) == e && !self.right_of(x, e) && !self.right_of(x, b) && !self.right_of(x, c) {
                     return e;
                 }
@@ -311,7 +319,8 @@ impl Delaunay {
                 }
                 let t = [self.org[e as usize], self.org[b as usize], self.org[c as usize]];
                 // each triangle once: from its smallest directed edge
-                if e < b && e < c && t.iter().all(|&v| v >= 3) && orient(self.p(t[0]), self.p(t[1]), self.p(t[2])) > 0.0 {
+                if e < b && e < c && t.iter().all(|&v| v >= 3) && orient(self.p(t[0]), self.p(t[1]), self.p(t[2])) > 0.0
+                {
                     out.push(t);
                 }
             }

@@ -180,3 +180,40 @@ fn watertight_closing_is_closed_outward_and_through_the_readings() {
         "grid too large"
     );
 }
+
+#[test]
+fn the_viewpoint_triangulation_is_manifold_oriented_and_on_the_surface() {
+    use lamina::mesh::{viewpoint_mesh, ViewpointParams};
+    let centre = [0.0, 0.9, 0.06];
+    let truth = placed(sphere(0.06, 5), centre);
+    for noise in [false, true] {
+        let cloud = scan(&truth, 1, noise);
+        let out = viewpoint_mesh(&cloud, &ViewpointParams::default()).expect("mesh");
+        let m = &out.mesh;
+        let t = topology(m);
+        assert!(
+            m.triangles.len() > 1000 && t.edge_manifold && t.oriented,
+            "noise {noise}: {t:?}"
+        );
+        let a = accuracy(m, &Truth::Mesh(truth.clone()), 20_000, 1, &[0.001]).expect("eval");
+        let bound = if noise { 0.006 } else { 5e-4 }; // chord error of triangles up to max_edge long
+        assert!(a.accuracy < bound, "noise {noise}: accuracy {}", a.accuracy);
+        // outward, as the scan-grid mesh
+        let outward = m.triangles.iter().all(|tri| {
+            let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
+            let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+            let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            (0..3)
+                .map(|k| n[k] * ((p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k]))
+                .sum::<f64>()
+                > 0.0
+        });
+        assert!(outward || noise, "every triangle faces out on a noise-free sweep");
+    }
+    assert!(viewpoint_mesh(&Cloud::from_points(vec![[0.0; 3]]), &ViewpointParams::default()).is_err());
+}

@@ -38,29 +38,48 @@ fn ten_thousand_times_ten_configurations_all_end_valid() {
             // uniform
             (0..n).map(|_| [u(&mut g), u(&mut g)]).collect(),
             // a small integer grid: cocircular quadruples, collinear rows, duplicates
-            (0..n).map(|_| [(g.next_u64() % 4) as f64, (g.next_u64() % 4) as f64]).collect(),
+            (0..n)
+                .map(|_| [(g.next_u64() % 4) as f64, (g.next_u64() % 4) as f64])
+                .collect(),
             // all on one line (slope 1/3), in random order, with repeats
-            (0..n).map(|_| {
-                let t = (g.next_u64() % 10) as f64;
-                [t, t / 3.0]
-            }).collect(),
+            (0..n)
+                .map(|_| {
+                    let t = (g.next_u64() % 10) as f64;
+                    [t, t / 3.0]
+                })
+                .collect(),
             // a cluster a few ulps wide
-            (0..n).map(|_| [1.0 + (g.next_u64() % 8) as f64 * 1e-15, 2.0 + (g.next_u64() % 8) as f64 * 1e-15]).collect(),
+            (0..n)
+                .map(|_| {
+                    [
+                        1.0 + (g.next_u64() % 8) as f64 * 1e-15,
+                        2.0 + (g.next_u64() % 8) as f64 * 1e-15,
+                    ]
+                })
+                .collect(),
             // scan lines: rays of a fan at a grazing angle, consecutive scans 1e-9 apart
-            (0..n).map(|i| {
-                let s = (i % 3) as f64;
-                let r = (i / 3) as f64;
-                [r * 0.01, 1e-9 * s + r * 1e-12]
-            }).collect(),
+            (0..n)
+                .map(|i| {
+                    let s = (i % 3) as f64;
+                    let r = (i / 3) as f64;
+                    [r * 0.01, 1e-9 * s + r * 1e-12]
+                })
+                .collect(),
             // a circle: every quadruple cocircular (up to rounding)
-            (0..n).map(|i| {
-                let a = std::f64::consts::TAU * i as f64 / n as f64;
-                [a.cos(), a.sin()]
-            }).collect(),
+            (0..n)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    [a.cos(), a.sin()]
+                })
+                .collect(),
             // near-collinear: a line with one point a hair off it
-            (0..n).map(|i| [i as f64, if i == n / 2 { 1e-300 } else { 0.0 }]).collect(),
+            (0..n)
+                .map(|i| [i as f64, if i == n / 2 { 1e-300 } else { 0.0 }])
+                .collect(),
             // two points repeated
-            (0..n).map(|i| if i % 2 == 0 { [0.0, 0.0] } else { [1e-3, 1e-3] }).collect(),
+            (0..n)
+                .map(|i| if i % 2 == 0 { [0.0, 0.0] } else { [1e-3, 1e-3] })
+                .collect(),
             // large and tiny magnitudes together
             (0..n).map(|_| [u(&mut g) * 1e6, u(&mut g) * 1e-6]).collect(),
             // uniform again, but inserted sorted (the scan order the meshers use)

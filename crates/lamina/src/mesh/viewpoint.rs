@@ -1,0 +1,196 @@
+//! The incremental viewpoint triangulation (thesis §4.1), made robust: the readings are
+//! triangulated in the scanner's own 2D domain — u, the distance swept between scans
+//! (the median distance between the same rays of consecutive scans, accumulated), and v,
+//! the ray index times the median spacing of neighbouring rays — by the exact quad-edge
+//! Delaunay triangulation of `quadedge`, scan by scan as they arrive, then lifted back to
+//! the points. Unlike the scan-grid mesher it needs no exact grid neighbours: missing
+//! readings and uneven scans are triangulated across.
+//!
+//! A lifted triangle is kept if every edge is at most `max_edge` and it faces its
+//! sensor at least `min_view_cos` head-on (as the scan-grid mesher's tests). Guarantees:
+//! edge-manifold and consistently oriented (a subset of a planar triangulation, lifted
+//! by a map that keeps its orientation; the sign that faces the sensor is chosen by
+//! majority); it terminates (the triangulation's guarantees). Passes are not merged:
+//! each pass is its own band of the domain.
+//! Must not: move points.
+
+use super::quadedge::Delaunay;
+use crate::error::{Error, Result};
+use crate::mesh::TriMesh;
+use crate::scan::Cloud;
+use nalgebra::Vector3;
+use rustc_hash::FxHashMap;
+
+/// Parameters of [`viewpoint_mesh`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewpointParams {
+    /// Longest edge kept (metres); `None`: 3 × the larger of the median ray and scan spacing.
+    pub max_edge: Option<f64>,
+    /// Smallest cosine between a triangle's normal and the direction to its sensor.
+    pub min_view_cos: f64,
+}
+
+impl Default for ViewpointParams {
+    fn default() -> Self {
+        ViewpointParams {
+            max_edge: None,
+            min_view_cos: 0.1,
+        }
+    }
+}
+
+/// The lifted triangulation: `mesh` over the used points, `source` their cloud indices.
+#[derive(Debug, Clone)]
+pub struct ViewpointMesh {
+    pub mesh: TriMesh,
+    pub source: Vec<u32>,
+    pub max_edge: f64,
+    pub rejected_edge: usize,
+    pub rejected_view: usize,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let m = v.len() / 2;
+    v.select_nth_unstable_by(m, f64::total_cmp);
+    v[m]
+}
+
+/// Triangulates a cloud that knows its scans, rays and viewpoints.
+///
+/// # Errors
+/// `Error::Invalid` without those attributes or with parameters out of range.
+pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMesh> {
+    let (Some(scan), Some(ray), Some(vp)) = (&cloud.scan, &cloud.ray, &cloud.viewpoints) else {
+        return Err(Error::invalid(
+            "the viewpoint triangulation needs each point's scan, ray and viewpoint (a .carmen log's cloud)",
+        ));
+    };
+    cloud.validate()?;
+    if !(p.min_view_cos >= 0.0 && p.min_view_cos < 1.0) {
+        return Err(Error::invalid("viewpoint: min_view_cos must be in [0, 1)"));
+    }
+    let pts = &cloud.points;
+    let v3 = |i: usize| Vector3::from(pts[i]);
+    let live: Vec<usize> = (0..pts.len())
+        .filter(|&i| pts[i].iter().all(|c| c.is_finite()))
+        .collect();
+    let mut at: FxHashMap<(u32, u32), usize> = FxHashMap::default();
+    for &i in &live {
+        at.insert((scan[i], ray[i]), i);
+    }
+    let mut scans: Vec<u32> = live.iter().map(|&i| scan[i]).collect();
+    scans.sort_unstable();
+    scans.dedup();
+    // spacing along the rays of a scan, and between consecutive scans
+    let mut er = vec![];
+    for (&(s, r), &i) in &at {
+        if let Some(&j) = at.get(&(s, r + 1)) {
+            er.push((v3(i) - v3(j)).norm());
+        }
+    }
+    let ray_step = median(er).max(1e-9);
+    let mut by_scan: FxHashMap<u32, Vec<usize>> = FxHashMap::default();
+    for &i in &live {
+        by_scan.entry(scan[i]).or_default().push(i);
+    }
+    let mut u_of: FxHashMap<u32, f64> = FxHashMap::default();
+    let mut u = 0.0;
+    let mut steps = vec![];
+    for (k, &s) in scans.iter().enumerate() {
+        if k > 0 {
+            let prev = scans[k - 1];
+            let d: Vec<f64> = by_scan[&s]
+                .iter()
+                .filter_map(|&i| at.get(&(prev, ray[i])).map(|&j| (v3(i) - v3(j)).norm()))
+                .collect();
+            let step = if d.is_empty() {
+                (Vector3::from(vp[by_scan[&s][0]]) - Vector3::from(vp[by_scan[&prev][0]])).norm()
+            } else {
+                median(d)
+            };
+            steps.push(step);
+            u += step.max(1e-12);
+        }
+        u_of.insert(s, u);
+    }
+    let max_edge = match p.max_edge {
+        Some(m) if m > 0.0 && m.is_finite() => m,
+        Some(m) => return Err(Error::invalid(format!("viewpoint: max_edge {m} must be > 0"))),
+        None => 3.0 * ray_step.max(median(steps)),
+    };
+    // the domain, and the triangulation scan by scan
+    let uv: Vec<[f64; 2]> = live
+        .iter()
+        .map(|&i| [u_of[&scan[i]], ray[i] as f64 * ray_step])
+        .collect();
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for q in &uv {
+        for k in 0..2 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    let mut out = ViewpointMesh {
+        mesh: TriMesh::default(),
+        source: vec![],
+        max_edge,
+        rejected_edge: 0,
+        rejected_view: 0,
+    };
+    if live.is_empty() {
+        return Ok(out);
+    }
+    let mut d = Delaunay::new(lo, hi)?;
+    let mut point_of: Vec<usize> = vec![usize::MAX; 3];
+    for (k, q) in uv.iter().enumerate() {
+        let v = d.insert(*q)? as usize;
+        if v == point_of.len() {
+            point_of.push(live[k]);
+        }
+    }
+    // lift, test, orient by majority
+    let max2 = max_edge * max_edge;
+    let mut cand: Vec<([usize; 3], f64)> = vec![];
+    for t in d.triangles() {
+        let ids = t.map(|v| point_of[v as usize]);
+        let q = ids.map(v3);
+        if (q[0] - q[1]).norm_squared() > max2
+            || (q[1] - q[2]).norm_squared() > max2
+            || (q[2] - q[0]).norm_squared() > max2
+        {
+            out.rejected_edge += 1;
+            continue;
+        }
+        let n = (q[1] - q[0]).cross(&(q[2] - q[0]));
+        let eye = (Vector3::from(vp[ids[0]]) + Vector3::from(vp[ids[1]]) + Vector3::from(vp[ids[2]])) / 3.0;
+        let view = eye - (q[0] + q[1] + q[2]) / 3.0;
+        let (ln, lv) = (n.norm(), view.norm());
+        if !(ln > 0.0 && lv > 0.0) {
+            out.rejected_view += 1;
+            continue;
+        }
+        cand.push((ids, n.dot(&view) / (ln * lv)));
+    }
+    let flip = cand.iter().map(|c| if c.1 > 0.0 { 1i64 } else { -1 }).sum::<i64>() < 0;
+    let mut remap: FxHashMap<usize, u32> = FxHashMap::default();
+    for (ids, cos) in cand {
+        if (if flip { -cos } else { cos }) < p.min_view_cos {
+            out.rejected_view += 1;
+            continue;
+        }
+        let ids = if flip { [ids[0], ids[2], ids[1]] } else { ids };
+        let t = ids.map(|i| {
+            *remap.entry(i).or_insert_with(|| {
+                out.mesh.vertices.push(pts[i]);
+                out.source.push(i as u32);
+                out.mesh.vertices.len() as u32 - 1
+            })
+        });
+        out.mesh.triangles.push(t);
+    }
+    Ok(out)
+}
