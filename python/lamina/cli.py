@@ -235,13 +235,13 @@ def knn(
 def reconstruct(
     input: Path = typer.Argument(..., help="scan log (.carmen), cloud with its scan grid (.ply from transform/simulate), or a `lamina segment` directory"),
     out_path: Path = typer.Option(..., "--out", help="mesh file (.ply/.obj/.stl), or a directory for a segment directory's objects"),
-    method: str = typer.Option("scangrid", "--method", help="mesher: scangrid (default), quadedge (robust viewpoint triangulation), watertight (closed: signed distance from the rays)"),
+    method: str = typer.Option("quadedge", "--method", help="mesher: quadedge (the robust viewpoint triangulation, the best on bench_mesh), scangrid, watertight (closed: signed distance from the rays)"),
     from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
     mls: float = typer.Option(0.015, "--mls", help="first project the points by MLS over this radius, m (0: mesh the readings as they are)"),
 ) -> None:
-    """Mesh a scan (or every object of a segmentation): triangles between neighbouring readings of consecutive scans, with depth-jump and grazing-view tests."""
+    """Mesh a scan (or every object of a segmentation): neighbouring readings become triangles (the viewpoint triangulation by default), with depth-jump and grazing-view tests; or close each object (--method watertight)."""
     from .reconstruct import METHODS, reconstruct as run, reconstruct_dir
 
     if method not in METHODS:
@@ -325,7 +325,7 @@ def demo(
 
 
 def _demo_meshes(res, out_dir: Path) -> None:
-    """Each segmented object → a scan-grid mesh (from its raw readings), scored against
+    """Each segmented object → a mesh (the default mesher, from its raw readings), scored against
     the scene object it lies on."""
     import numpy as np
     from rich.table import Table
@@ -335,7 +335,7 @@ def _demo_meshes(res, out_dir: Path) -> None:
 
     meshes = reconstruct_dir(out_dir / "segment", out_dir / "meshes", res.cloud)
     truths = [(name, v, f) for name, v, f in res.scene.objects()]
-    t = Table(title="meshes (scan-grid) against the scene's ground truth", title_justify="left")
+    t = Table(title="meshes (viewpoint triangulation) against the scene's ground truth", title_justify="left")
     for c in ("NN", "object", "tris", "CD mm", "acc mm", "F@2mm", "F@5mm", "manifold", "oriented", "closed"):
         t.add_column(c, justify="left" if c in ("NN", "object") else "right")
     for name, m in meshes.items():

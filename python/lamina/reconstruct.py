@@ -25,7 +25,7 @@ from .cloud import Cloud
 
 __all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
 
-METHODS = ("scangrid", "quadedge", "watertight")
+METHODS = ("quadedge", "scangrid", "watertight")  # the first is the default: the best on bench_mesh
 
 
 @dataclass
@@ -98,7 +98,7 @@ def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, fl
     return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor})
 
 
-def reconstruct(cloud: Cloud, method: str = "scangrid", mls: float | None = 0.015, **kw) -> Mesh:
+def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.015, **kw) -> Mesh:
     """One mesh from a cloud by ``method`` (see :data:`METHODS`). ``mls``: first project
     the points by moving least squares over this radius (the pipeline's default, 1.5 cm;
     ``None`` or 0 meshes the readings as they are) — it halves the mesh's distance to the
@@ -143,7 +143,7 @@ def _leaf(seg_dir: Path) -> float:
 
 
 def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw: Cloud | None = None,
-                    method: str = "scangrid", mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
+                    method: str = "quadedge", mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
     """Meshes every ``object_NN.ply`` of a ``lamina segment`` directory into
     ``out_dir/object_NN.ply`` (all written, or none). Objects without their scan grid are
     rebuilt from ``raw`` (the log's cloud): its points within √3 voxel leaves of them."""
