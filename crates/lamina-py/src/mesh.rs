@@ -8,6 +8,26 @@ use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// A cloud with its scan grid and viewpoints, checked for one entry per point.
+fn grid_cloud(
+    points: &PyReadonlyArray2<'_, f64>,
+    scan: &PyReadonlyArray1<'_, u32>,
+    ray: &PyReadonlyArray1<'_, u32>,
+    viewpoints: &PyReadonlyArray2<'_, f64>,
+) -> PyResult<Cloud> {
+    let cloud = Cloud {
+        points: rows::<3>(points, "points")?.into_owned(),
+        viewpoints: Some(rows::<3>(viewpoints, "viewpoints")?.into_owned()),
+        scan: Some(flat1(scan).into_owned()),
+        ray: Some(flat1(ray).into_owned()),
+        ..Default::default()
+    };
+    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
+        return Err(invalid("scan and ray need one entry per point"));
+    }
+    Ok(cloud)
+}
+
 /// The scan-grid mesher → dict(vertices, faces, source, pass, max_edge, passes,
 /// rejected_edge, rejected_view, rejected_overlap).
 #[pyfunction]
@@ -24,16 +44,7 @@ fn scan_grid_mesh<'py>(
     overlap: Option<f64>,
     pass_jump: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = Cloud {
-        points: rows::<3>(&points, "points")?.into_owned(),
-        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
-        scan: Some(flat1(&scan).into_owned()),
-        ray: Some(flat1(&ray).into_owned()),
-        ..Default::default()
-    };
-    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
-        return Err(invalid("scan and ray need one entry per point"));
-    }
+    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
     let p = m::ScanGridParams {
         max_edge,
         min_view_cos,
@@ -95,16 +106,7 @@ fn viewpoint_mesh<'py>(
     max_edge: Option<f64>,
     min_view_cos: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = Cloud {
-        points: rows::<3>(&points, "points")?.into_owned(),
-        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
-        scan: Some(flat1(&scan).into_owned()),
-        ray: Some(flat1(&ray).into_owned()),
-        ..Default::default()
-    };
-    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
-        return Err(invalid("scan and ray need one entry per point"));
-    }
+    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
     let p = m::ViewpointParams { max_edge, min_view_cos };
     let r = run(py, || m::viewpoint_mesh(&cloud, &p))?;
     let d = PyDict::new(py);

@@ -14,3 +14,13 @@ pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;
 pub use viewpoint::{viewpoint_mesh, ViewpointMesh, ViewpointParams};
 pub use watertight::{watertight_mesh, WatertightParams};
+
+/// The median of `v` (0 when empty).
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let m = v.len() / 2;
+    v.select_nth_unstable_by(m, f64::total_cmp);
+    v[m]
+}

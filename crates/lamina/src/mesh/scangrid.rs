@@ -19,7 +19,7 @@
 //! Must not: move points (smoothing belongs to the filters).
 
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::mesh::{median, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
@@ -70,15 +70,6 @@ pub struct ScanGridMesh {
 
 fn v3(p: &[f64; 3]) -> Vector3<f64> {
     Vector3::new(p[0], p[1], p[2])
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let m = v.len() / 2;
-    v.select_nth_unstable_by(m, f64::total_cmp);
-    v[m]
 }
 
 /// For each point `ids[k]`, whether it lies within `r` of the triangles `tris` (over

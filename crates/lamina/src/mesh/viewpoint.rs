@@ -16,7 +16,7 @@
 
 use super::quadedge::Delaunay;
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::mesh::{median, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
@@ -47,15 +47,6 @@ pub struct ViewpointMesh {
     pub max_edge: f64,
     pub rejected_edge: usize,
     pub rejected_view: usize,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let m = v.len() / 2;
-    v.select_nth_unstable_by(m, f64::total_cmp);
-    v[m]
 }
 
 /// Triangulates a cloud that knows its scans, rays and viewpoints.

@@ -34,6 +34,24 @@ fn scan(mesh: &TriMesh, passes: usize, noise: bool) -> Cloud {
     transform_log(&log.ranges, log.rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf")
 }
 
+/// Whether every triangle's normal points away from `centre`.
+fn all_outward(m: &TriMesh, centre: [f64; 3]) -> bool {
+    m.triangles.iter().all(|tri| {
+        let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
+        let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+        let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        (0..3)
+            .map(|k| n[k] * ((p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k]))
+            .sum::<f64>()
+            > 0.0
+    })
+}
+
 fn placed(m: TriMesh, at: [f64; 3]) -> TriMesh {
     TriMesh {
         vertices: m
@@ -58,20 +76,7 @@ fn a_swept_sphere_meshes_manifold_outward_and_on_the_surface() {
     assert!(t.edge_manifold && t.oriented, "{t:?}");
     assert_eq!(t.self_intersections, 0);
     // every triangle faces away from the centre (the sensor sees the outside)
-    for tri in &m.triangles {
-        let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
-        let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-        let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-        let n = [
-            e1[1] * e2[2] - e1[2] * e2[1],
-            e1[2] * e2[0] - e1[0] * e2[2],
-            e1[0] * e2[1] - e1[1] * e2[0],
-        ];
-        let c: Vec<f64> = (0..3)
-            .map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k])
-            .collect();
-        assert!(n[0] * c[0] + n[1] * c[1] + n[2] * c[2] > 0.0);
-    }
+    assert!(all_outward(m, centre));
     // vertices are exact readings; facets cut the sphere by their chord error only
     let a = accuracy(m, &Truth::Mesh(truth), 20_000, 1, &[0.001]).expect("eval");
     assert!(a.accuracy < 2e-4, "accuracy {}", a.accuracy);
@@ -199,20 +204,7 @@ fn the_viewpoint_triangulation_is_manifold_oriented_and_on_the_surface() {
         let bound = if noise { 0.006 } else { 5e-4 }; // chord error of triangles up to max_edge long
         assert!(a.accuracy < bound, "noise {noise}: accuracy {}", a.accuracy);
         // outward, as the scan-grid mesh
-        let outward = m.triangles.iter().all(|tri| {
-            let p: Vec<[f64; 3]> = tri.iter().map(|&i| m.vertices[i as usize]).collect();
-            let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-            let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let n = [
-                e1[1] * e2[2] - e1[2] * e2[1],
-                e1[2] * e2[0] - e1[0] * e2[2],
-                e1[0] * e2[1] - e1[1] * e2[0],
-            ];
-            (0..3)
-                .map(|k| n[k] * ((p[0][k] + p[1][k] + p[2][k]) / 3.0 - centre[k]))
-                .sum::<f64>()
-                > 0.0
-        });
+        let outward = all_outward(m, centre);
         assert!(outward || noise, "every triangle faces out on a noise-free sweep");
     }
     assert!(viewpoint_mesh(&Cloud::from_points(vec![[0.0; 3]]), &ViewpointParams::default()).is_err());
