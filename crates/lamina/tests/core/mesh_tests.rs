@@ -209,3 +209,65 @@ fn the_viewpoint_triangulation_is_manifold_oriented_and_on_the_surface() {
     }
     assert!(viewpoint_mesh(&Cloud::from_points(vec![[0.0; 3]]), &ViewpointParams::default()).is_err());
 }
+
+#[test]
+fn every_mesher_on_plane_cylinder_and_box() {
+    use lamina::mesh::{viewpoint_mesh, watertight_mesh, ViewpointParams, WatertightParams};
+    use lamina::sim::shapes::{cuboid, revolve};
+    // a 30 cm square plate (seen from above: a plane), a 4 cm × 12 cm cylinder, a box
+    let plate = cuboid([-0.15, 0.75, 0.0], [0.15, 1.05, 0.005]);
+    let cylinder = placed(
+        revolve(&[(0.0, 0.0), (0.04, 0.0), (0.04, 0.12), (0.0, 0.12)], 64),
+        [0.0, 0.9, 0.0],
+    );
+    let boxy = cuboid([-0.05, 0.86, 0.0], [0.05, 0.94, 0.06]);
+    for (name, truth) in [("plane", plate), ("cylinder", cylinder), ("box", boxy)] {
+        for noise in [false, true] {
+            let cloud = scan(&truth, 1, noise);
+            let sg = scan_grid_mesh(&cloud, &ScanGridParams::default())
+                .expect("scan-grid")
+                .mesh;
+            let vt = viewpoint_mesh(&cloud, &ViewpointParams::default())
+                .expect("viewpoint")
+                .mesh;
+            let wt = watertight_mesh(
+                &cloud,
+                &WatertightParams {
+                    floor: Some(0.0),
+                    ..Default::default()
+                },
+            )
+            .expect("closed");
+            for (mesher, m) in [("scan-grid", &sg), ("viewpoint", &vt), ("watertight", &wt)] {
+                let t = topology(m);
+                assert!(
+                    t.faces > 100 && t.edge_manifold && t.oriented,
+                    "{name} {mesher} noise {noise}: {t:?}"
+                );
+                if mesher == "watertight" {
+                    assert!(t.watertight, "{name}: closed");
+                    // the closing passes through the readings
+                    let r = Truth::Points {
+                        points: cloud.points.clone(),
+                        normals: None,
+                    };
+                    let a = accuracy(m, &r, 10_000, 1, &[0.005]).expect("eval");
+                    assert!(
+                        a.completeness < if noise { 0.004 } else { 0.0025 },
+                        "{name}: {}",
+                        a.completeness
+                    );
+                } else {
+                    // on the true surface: chord error without noise, within the noise with it
+                    let a = accuracy(m, &Truth::Mesh(truth.clone()), 10_000, 1, &[0.005]).expect("eval");
+                    let bound = if noise { 0.006 } else { 5e-4 };
+                    assert!(
+                        a.accuracy < bound,
+                        "{name} {mesher} noise {noise}: accuracy {}",
+                        a.accuracy
+                    );
+                }
+            }
+        }
+    }
+}
