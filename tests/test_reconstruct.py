@@ -113,3 +113,23 @@ def test_quadedge_method(jug, cli, tmp_path):
     assert p.returncode == 0, p.stderr
     v, f = lamina.read_mesh(str(tmp_path / "q.ply"))
     assert len(f) > 1000
+
+
+def test_bad_inputs_one_line_nothing_written(cli, tmp_path):
+    bad = tmp_path / "bad.ply"
+    bad.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1 2\n")
+    pts = tmp_path / "pt.obj"
+    pts.write_text("v 0 0 0\nv 1 0 0\n")
+    cases = [
+        (("reconstruct", str(bad), "--out", str(tmp_path / "a.ply")), "bad.ply:4"),
+        (("reconstruct", str(pts), "--out", str(tmp_path / "b.ply")), "scan, ray and viewpoint"),
+        (("reconstruct", str(pts), "--method", "watertight", "--out", str(tmp_path / "c.ply")), "viewpoint"),
+        (("reconstruct", str(pts), "--method", "poisson", "--out", str(tmp_path / "d.ply")), "not one of"),
+        (("eval", str(pts), "--truth", str(pts)), "pt.obj:1"),
+        (("eval", str(bad), "--truth", str(pts)), "bad.ply:4"),
+    ]
+    for args, msg in cases:
+        r = cli(*args)
+        assert r.returncode == 1 and msg in r.stderr, (args, r.stderr)
+        assert len(r.stderr.strip().splitlines()) == 1
+    assert not any(tmp_path.glob("[abcd].ply"))
