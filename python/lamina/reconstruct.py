@@ -88,14 +88,17 @@ def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float =
     return Mesh(v, f, {"method": "quadedge", **d})
 
 
-def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None) -> Mesh:
+def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,
+               shadow_depth: float = 0.03) -> Mesh:
     """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
     the rays saw is kept, what they never reached is closed (docs/meshing.md)."""
     if cloud.viewpoints is None:
         raise ValueError("watertight closing needs each point's viewpoint")
     v, f = _lamina.watertight_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64),
-                                   np.ascontiguousarray(cloud.viewpoints, dtype=np.float64), voxel, truncation, floor)
-    return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor})
+                                   np.ascontiguousarray(cloud.viewpoints, dtype=np.float64), voxel, truncation, floor,
+                                   64_000_000, shadow_depth)
+    return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor,
+                       "shadow_depth": shadow_depth})
 
 
 def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.015, **kw) -> Mesh:

@@ -68,7 +68,7 @@ fn scan_grid_mesh<'py>(
 /// Watertight closing (signed distance from the rays with free-space carving, marching
 /// tetrahedra) → (vertices, faces).
 #[pyfunction]
-#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000))]
+#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03))]
 fn watertight_mesh<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
@@ -77,6 +77,7 @@ fn watertight_mesh<'py>(
     truncation: f64,
     floor: Option<f64>,
     max_vertices: usize,
+    shadow_depth: f64,
 ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<u32>>)> {
     let cloud = Cloud {
         points: rows::<3>(&points, "points")?.into_owned(),
@@ -88,6 +89,7 @@ fn watertight_mesh<'py>(
         truncation,
         floor,
         max_vertices,
+        shadow_depth,
     };
     let r = run(py, || m::watertight_mesh(&cloud, &p))?;
     crate::io::mesh_to_py(py, r)

@@ -5,7 +5,8 @@
 //! within one voxel of the ray learns its signed distance to the surface, sd = |p − o| −
 //! (v − o)·u: positive in front of the surface (outside). Within the truncation τ the
 //! rays' distances are averaged (a TSDF, Curless & Levoy 1996); farther in front, v is
-//! *carved* (seen empty); farther behind, it is in the surface's *shadow*. A vertex in
+//! *carved* (seen empty); farther behind, up to `shadow_depth`, it is in the surface's
+//! *shadow*. A vertex in
 //! some shadow and carved by no ray is taken as inside — what the scanner could not see
 //! behind a seen surface is closed — and every other vertex, the grid's border, and
 //! everything below `floor` (the table), as outside. The surface is the zero
@@ -37,6 +38,10 @@ pub struct WatertightParams {
     pub floor: Option<f64>,
     /// Refuse grids with more vertices than this.
     pub max_vertices: usize,
+    /// How far behind a reading its shadow reaches (metres): at most the thickness the
+    /// closing gives what the scanner could not see (3 cm: on bench_mesh it halves the
+    /// Chamfer distance of unbounded shadows).
+    pub shadow_depth: f64,
 }
 
 impl Default for WatertightParams {
@@ -46,6 +51,7 @@ impl Default for WatertightParams {
             truncation: 0.01,
             floor: None,
             max_vertices: 64_000_000,
+            shadow_depth: 0.03,
         }
     }
 }
@@ -62,7 +68,8 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
         ));
     };
     cloud.validate()?;
-    if !(p.voxel > 0.0 && p.truncation > 0.0 && p.voxel.is_finite() && p.truncation.is_finite()) {
+    if !(p.voxel > 0.0 && p.truncation > 0.0 && p.voxel.is_finite() && p.truncation.is_finite() && p.shadow_depth > 0.0)
+    {
         return Err(Error::invalid("watertight: voxel and truncation must be > 0"));
     }
     let pts: Vec<usize> = (0..cloud.len())
@@ -151,7 +158,7 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
                                 sum[j] += sd as f32;
                                 w[j] += 1;
                             }
-                        } else {
+                        } else if -sd <= p.shadow_depth {
                             shadow[j] = true;
                         }
                     }
