@@ -69,6 +69,7 @@ fn scan_grid_mesh<'py>(
 /// tetrahedra) → (vertices, faces).
 #[pyfunction]
 #[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03))]
+#[allow(clippy::too_many_arguments)]
 fn watertight_mesh<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
