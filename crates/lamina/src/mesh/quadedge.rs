@@ -304,28 +304,27 @@ impl Delaunay {
         Ok(v)
     }
 
-    /// The triangles (vertex ids, counter-clockwise) not touching the bounding triangle.
-    pub fn triangles(&self) -> Vec<[u32; 3]> {
-        let mut out = vec![];
-        for q in 0..(self.next.len() / 4) as u32 {
-            for e in [4 * q, 4 * q + 2] {
-                if self.org[e as usize] == NONE {
-                    continue;
-                }
+    /// Every live primal directed edge e with the next two edges around its left face,
+    /// and whether that face closes after three (a triangle).
+    fn left_faces(&self) -> impl Iterator<Item = (u32, u32, u32, bool)> + '_ {
+        (0..(self.next.len() / 4) as u32)
+            .flat_map(|q| [4 * q, 4 * q + 2])
+            .filter(|&e| self.org[e as usize] != NONE)
+            .map(|e| {
                 let b = self.lnext(e);
                 let c = self.lnext(b);
-                if self.lnext(c) != e {
-                    continue;
-                }
-                let t = [self.org[e as usize], self.org[b as usize], self.org[c as usize]];
-                // each triangle once: from its smallest directed edge
-                if e < b && e < c && t.iter().all(|&v| v >= 3) && orient(self.p(t[0]), self.p(t[1]), self.p(t[2])) > 0.0
-                {
-                    out.push(t);
-                }
-            }
-        }
-        out
+                (e, b, c, self.lnext(c) == e)
+            })
+    }
+
+    /// The triangles (vertex ids, counter-clockwise) not touching the bounding triangle.
+    pub fn triangles(&self) -> Vec<[u32; 3]> {
+        self.left_faces()
+            // each triangle once: from its smallest directed edge
+            .filter(|&(e, b, c, tri)| tri && e < b && e < c)
+            .map(|(e, b, c, _)| [self.org[e as usize], self.org[b as usize], self.org[c as usize]])
+            .filter(|t| t.iter().all(|&v| v >= 3) && orient(self.p(t[0]), self.p(t[1]), self.p(t[2])) > 0.0)
+            .collect()
     }
 
     /// The vertices' coordinates (the first three are the bounding triangle).
@@ -337,31 +336,24 @@ impl Delaunay {
     /// triangle (or the outer face of the bounding triangle), and no edge fails the
     /// Delaunay test (the far vertex strictly inside the circumcircle).
     pub fn check(&self) -> std::result::Result<(), String> {
-        for q in 0..(self.next.len() / 4) as u32 {
-            for e in [4 * q, 4 * q + 2] {
-                if self.org[e as usize] == NONE {
-                    continue;
-                }
-                let b = self.lnext(e);
-                let c = self.lnext(b);
-                if self.lnext(c) != e {
-                    return Err(format!("face of edge {e} is not a triangle"));
-                }
-                let t = [self.org[e as usize], self.org[b as usize], self.org[c as usize]];
-                let o = orient(self.p(t[0]), self.p(t[1]), self.p(t[2]));
-                let outer = t.iter().all(|&v| v < 3);
-                if o <= 0.0 && !outer {
-                    return Err(format!("triangle {t:?} is not counter-clockwise"));
-                }
-                if !outer {
-                    // the triangle across edge e
-                    let s = sym(e);
-                    let far = self.dest(self.lnext(s));
-                    let t2 = [self.org[s as usize], self.dest(s), far];
-                    let outer2 = t2.iter().all(|&v| v < 3);
-                    if !outer2 && incircle(self.p(t[0]), self.p(t[1]), self.p(t[2]), self.p(far)) > 0.0 {
-                        return Err(format!("edge {:?} is not locally Delaunay", (t[0], t[1])));
-                    }
+        for (e, b, c, tri) in self.left_faces() {
+            if !tri {
+                return Err(format!("face of edge {e} is not a triangle"));
+            }
+            let t = [self.org[e as usize], self.org[b as usize], self.org[c as usize]];
+            let o = orient(self.p(t[0]), self.p(t[1]), self.p(t[2]));
+            let outer = t.iter().all(|&v| v < 3);
+            if o <= 0.0 && !outer {
+                return Err(format!("triangle {t:?} is not counter-clockwise"));
+            }
+            if !outer {
+                // the triangle across edge e
+                let s = sym(e);
+                let far = self.dest(self.lnext(s));
+                let t2 = [self.org[s as usize], self.dest(s), far];
+                let outer2 = t2.iter().all(|&v| v < 3);
+                if !outer2 && incircle(self.p(t[0]), self.p(t[1]), self.p(t[2]), self.p(far)) > 0.0 {
+                    return Err(format!("edge {:?} is not locally Delaunay", (t[0], t[1])));
                 }
             }
         }
