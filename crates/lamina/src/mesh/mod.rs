@@ -3,12 +3,14 @@
 //!
 //! This module holds geometry only; it must not read files (see `io`).
 
+mod planarity;
 mod quadedge;
 mod scangrid;
 mod trimesh;
 mod viewpoint;
 mod watertight;
 
+pub use planarity::{planar_embedding, Embedding};
 pub use quadedge::Delaunay;
 pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;

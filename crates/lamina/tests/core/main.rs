@@ -12,5 +12,6 @@ mod io_tests;
 mod mesh_tests;
 mod neighbors_tests;
 mod pcl_tests;
+mod planarity_tests;
 mod quadedge_tests;
 mod sim_tests;
