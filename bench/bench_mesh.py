@@ -28,7 +28,7 @@ sys.path.insert(0, str(HERE))
 import lamina  # noqa: E402
 from lamina import filter as F  # noqa: E402
 from lamina.evaluation import evaluate  # noqa: E402
-from lamina.reconstruct import quad_edge, scan_grid, smooth, watertight  # noqa: E402
+from lamina.reconstruct import proximity, quad_edge, scan_grid, smooth, watertight  # noqa: E402
 
 from common import machine  # noqa: E402
 
@@ -61,6 +61,9 @@ def run_methods(cloud, normals):
     t0 = time.perf_counter()
     q = quad_edge(cloud)
     out["lamina quad-edge"] = ((q.vertices, q.faces), time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    pm = proximity(cloud)
+    out["lamina proximity"] = ((pm.vertices, pm.faces), time.perf_counter() - t0)
     t0 = time.perf_counter()
     w = watertight(cloud, floor=0.0)  # the objects stand on z = 0
     out["lamina watertight"] = ((w.vertices, w.faces), time.perf_counter() - t0)

@@ -133,3 +133,19 @@ def test_bad_inputs_one_line_nothing_written(cli, tmp_path):
         assert r.returncode == 1 and msg in r.stderr, (args, r.stderr)
         assert len(r.stderr.strip().splitlines()) == 1
     assert not any(tmp_path.glob("[abcd].ply"))
+
+
+def test_proximity_method(jug, cli, tmp_path):
+    scene, res = jug
+    from lamina.reconstruct import proximity
+
+    m = proximity(res.cloud)
+    t = topology(m.vertices, m.faces)
+    assert len(m.faces) > 100 and t["edge_manifold"] and t["oriented"]
+    assert m.info["sites"] < len(res.cloud) and m.info["kept_edges"] <= m.info["l_edges"]
+    # also on a cloud without its scan grid (k-NN only)
+    bare = proximity(Cloud(points=res.cloud.points))
+    assert topology(bare.vertices, bare.faces)["edge_manifold"]
+    res.cloud.write(tmp_path / "c.ply")
+    p = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "proximity", "--out", str(tmp_path / "p.ply"))
+    assert p.returncode == 0, p.stderr

@@ -235,7 +235,7 @@ def knn(
 def reconstruct(
     input: Path = typer.Argument(..., help="scan log (.carmen), cloud with its scan grid (.ply from transform/simulate), or a `lamina segment` directory"),
     out_path: Path = typer.Option(..., "--out", help="mesh file (.ply/.obj/.stl), or a directory for a segment directory's objects"),
-    method: str = typer.Option("quadedge", "--method", help="mesher: quadedge (the robust viewpoint triangulation, the best on bench_mesh), scangrid, watertight (closed: signed distance from the rays)"),
+    method: str = typer.Option("quadedge", "--method", help="mesher: quadedge (the robust viewpoint triangulation, the best on bench_mesh), scangrid, proximity (independent set + graph Voronoi + planar embedding), watertight (closed: signed distance from the rays)"),
     from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
@@ -246,8 +246,8 @@ def reconstruct(
 
     if method not in METHODS:
         _fail(f"--method {method}: not one of {', '.join(METHODS)}")
-    if method == "watertight" and max_edge is not None:
-        _fail("--max-edge applies to --method scangrid")
+    if method in ("watertight", "proximity") and max_edge is not None:
+        _fail("--max-edge applies to --method scangrid and quadedge")
     kw = {} if max_edge is None else {"max_edge": max_edge}
     if input.is_dir():
         raw = None if from_log is None else _read_input(from_log, hand_eye)

@@ -4,7 +4,8 @@ Methods: ``scangrid`` — the scan-grid mesher (docs/meshing.md): neighbouring r
 consecutive scans become triangles unless a depth jump or a grazing view separates them;
 ``quadedge`` — the thesis's incremental viewpoint triangulation made robust (an exact
 quad-edge Delaunay triangulation in the scanner's 2D domain, lifted to the points);
-``watertight`` — a closed mesh from the rays (signed distance with free-space carving,
+``proximity`` — the mesh from proximity alone (independent set, graph Voronoi
+diagram, planar embedding); ``watertight`` — a closed mesh from the rays (signed distance with free-space carving,
 marching tetrahedra). The first two need each point's scan, ray and viewpoint: a ``.carmen`` log, a cloud written by
 ``lamina transform``/``simulate``, or — for ``lamina segment`` output, whose voxel grid
 drops them — the raw points of each object, taken from the log (``--from``).
@@ -23,9 +24,9 @@ import numpy as np
 from . import _lamina
 from .cloud import Cloud
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
 
-METHODS = ("quadedge", "scangrid", "watertight")  # the first is the default: the best on bench_mesh
+METHODS = ("quadedge", "scangrid", "proximity", "watertight")  # the first is the default: the best on bench_mesh
 
 
 @dataclass
@@ -88,6 +89,18 @@ def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float =
     return Mesh(v, f, {"method": "quadedge", **d})
 
 
+def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
+    """The mesh from proximity alone (Dumitriu et al.): sites of an h-hop independent set
+    of the neighbour graph, joined where their graph-Voronoi cells touch, faces from a
+    planar embedding (docs/meshing.md). Works on any cloud; uses the scan grid if known."""
+    u32 = lambda a: None if a is None else np.ascontiguousarray(a, dtype=np.uint32)  # noqa: E731
+    d = _lamina.proximity_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64), u32(cloud.scan), u32(cloud.ray),
+                               None if cloud.viewpoints is None else np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
+                               k, h, max_face)
+    v, f = d.pop("vertices"), d.pop("faces")
+    return Mesh(v, f, {"method": "proximity", **d})
+
+
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,
                shadow_depth: float = 0.03) -> Mesh:
     """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
@@ -112,7 +125,8 @@ def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.01
         return watertight(cloud, **kw)
     if mls:
         cloud = smooth(cloud, mls)
-    m = quad_edge(cloud, **kw) if method == "quadedge" else scan_grid(cloud, **kw)
+    mesher = {"quadedge": quad_edge, "scangrid": scan_grid, "proximity": proximity}[method]
+    m = mesher(cloud, **kw)
     m.info["mls"] = mls or 0.0
     return m
 
@@ -158,7 +172,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
     meshes = {}
     for f in files:
         c = Cloud.read(f)
-        if not _has_grid(c) and not (method == "watertight" and c.viewpoints is not None and raw is None):
+        if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
             if raw is None:
                 raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)

@@ -122,7 +122,42 @@ fn viewpoint_mesh<'py>(
     Ok(d)
 }
 
+/// The proximity mesher (MIS, graph Voronoi diagram, planar embedding) → dict(vertices,
+/// faces, source, sites, l_edges, kept_edges). `scan`/`ray` are optional.
+#[pyfunction]
+#[pyo3(signature = (points, scan=None, ray=None, viewpoints=None, k=8, h=3, max_face=6))]
+#[allow(clippy::too_many_arguments)]
+fn proximity_mesh<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    scan: Option<PyReadonlyArray1<'py, u32>>,
+    ray: Option<PyReadonlyArray1<'py, u32>>,
+    viewpoints: Option<PyReadonlyArray2<'py, f64>>,
+    k: usize,
+    h: usize,
+    max_face: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cloud = Cloud {
+        points: rows::<3>(&points, "points")?.into_owned(),
+        viewpoints: crate::convert::opt_rows3(viewpoints, "viewpoints")?,
+        scan: scan.map(|s| flat1(&s).into_owned()),
+        ray: ray.map(|r| flat1(&r).into_owned()),
+        ..Default::default()
+    };
+    let p = m::ProximityParams { k, h, max_face };
+    let r = run(py, || m::proximity_mesh(&cloud, &p))?;
+    let d = PyDict::new(py);
+    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
+    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
+    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    d.set_item("sites", r.sites)?;
+    d.set_item("l_edges", r.l_edges)?;
+    d.set_item("kept_edges", r.kept_edges)?;
+    Ok(d)
+}
+
 pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
+    md.add_function(wrap_pyfunction!(proximity_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(viewpoint_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(watertight_mesh, md)?)?;

@@ -4,6 +4,7 @@
 //! This module holds geometry only; it must not read files (see `io`).
 
 mod planarity;
+mod proximity;
 mod quadedge;
 mod scangrid;
 mod trimesh;
@@ -11,6 +12,7 @@ mod viewpoint;
 mod watertight;
 
 pub use planarity::{planar_embedding, Embedding};
+pub use proximity::{proximity_mesh, ProximityMesh, ProximityParams};
 pub use quadedge::Delaunay;
 pub use scangrid::{scan_grid_mesh, ScanGridMesh, ScanGridParams};
 pub use trimesh::TriMesh;

@@ -271,3 +271,27 @@ fn every_mesher_on_plane_cylinder_and_box() {
         }
     }
 }
+
+#[test]
+fn the_proximity_mesher_on_a_swept_sphere() {
+    use lamina::mesh::{proximity_mesh, ProximityParams};
+    let centre = [0.0, 0.9, 0.06];
+    let truth = placed(sphere(0.06, 5), centre);
+    let cloud = scan(&truth, 1, false);
+    let out = proximity_mesh(&cloud, &ProximityParams::default()).expect("mesh");
+    let m = &out.mesh;
+    let t = topology(m);
+    assert!(
+        out.sites > 50 && m.triangles.len() > 50,
+        "{} sites, {} triangles",
+        out.sites,
+        m.triangles.len()
+    );
+    // vertices are readings; polygons between sites lie near the surface
+    let a = accuracy(m, &Truth::Mesh(truth), 10_000, 1, &[0.005]).expect("eval");
+    assert!(a.accuracy < 0.003, "accuracy {}", a.accuracy);
+    // one rotation system: an oriented, manifold disk without self-intersections here
+    assert!(t.edge_manifold && t.vertex_manifold && t.oriented, "{t:?}");
+    assert_eq!((t.components, t.self_intersections), (1, 0), "{t:?}");
+    assert!(out.kept_edges <= out.l_edges && out.kept_edges > out.sites);
+}
