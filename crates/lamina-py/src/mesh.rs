@@ -8,6 +8,15 @@ use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// A mesher's output as a dict: vertices, faces and the cloud index of each vertex.
+fn mesh_dict(py: Python<'_>, mesh: lamina::mesh::TriMesh, source: Vec<u32>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("vertices", rows_to_py(py, mesh.vertices)?)?;
+    d.set_item("faces", rows_to_py(py, mesh.triangles)?)?;
+    d.set_item("source", vec_to_py(py, source.into_iter().map(i64::from).collect()))?;
+    Ok(d)
+}
+
 /// A cloud with its scan grid and viewpoints, checked for one entry per point.
 fn grid_cloud(
     points: &PyReadonlyArray2<'_, f64>,
@@ -52,10 +61,7 @@ fn scan_grid_mesh<'py>(
         pass_jump,
     };
     let r = run(py, || m::scan_grid_mesh(&cloud, &p))?;
-    let d = PyDict::new(py);
-    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
-    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
-    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    let d = mesh_dict(py, r.mesh, r.source)?;
     d.set_item("pass", vec_to_py(py, r.pass))?;
     d.set_item("max_edge", r.max_edge)?;
     d.set_item("passes", r.passes)?;
@@ -112,10 +118,7 @@ fn viewpoint_mesh<'py>(
     let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
     let p = m::ViewpointParams { max_edge, min_view_cos };
     let r = run(py, || m::viewpoint_mesh(&cloud, &p))?;
-    let d = PyDict::new(py);
-    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
-    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
-    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    let d = mesh_dict(py, r.mesh, r.source)?;
     d.set_item("max_edge", r.max_edge)?;
     d.set_item("rejected_edge", r.rejected_edge)?;
     d.set_item("rejected_view", r.rejected_view)?;
@@ -146,10 +149,7 @@ fn proximity_mesh<'py>(
     };
     let p = m::ProximityParams { k, h, max_face };
     let r = run(py, || m::proximity_mesh(&cloud, &p))?;
-    let d = PyDict::new(py);
-    d.set_item("vertices", rows_to_py(py, r.mesh.vertices)?)?;
-    d.set_item("faces", rows_to_py(py, r.mesh.triangles)?)?;
-    d.set_item("source", vec_to_py(py, r.source.into_iter().map(i64::from).collect()))?;
+    let d = mesh_dict(py, r.mesh, r.source)?;
     d.set_item("sites", r.sites)?;
     d.set_item("l_edges", r.l_edges)?;
     d.set_item("kept_edges", r.kept_edges)?;
