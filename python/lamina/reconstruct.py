@@ -46,22 +46,25 @@ def _has_grid(c: Cloud) -> bool:
     return c.scan is not None and c.ray is not None and c.viewpoints is not None
 
 
+def _grid_arrays(cloud: Cloud, who: str) -> tuple:
+    """points, scan, ray, viewpoints as the core wants them; a clear error without them."""
+    if not _has_grid(cloud):
+        raise ValueError(f"{who} needs each point's scan, ray and viewpoint: give a .carmen log or a cloud from "
+                         "`lamina transform`/`simulate` (the voxel grid of `lamina segment` drops them; use --from LOG)")
+    return (np.ascontiguousarray(cloud.points, dtype=np.float64), np.ascontiguousarray(cloud.scan, dtype=np.uint32),
+            np.ascontiguousarray(cloud.ray, dtype=np.uint32), np.ascontiguousarray(cloud.viewpoints, dtype=np.float64))
+
+
+def _result(d: dict, method: str) -> Mesh:
+    v, f = d.pop("vertices"), d.pop("faces")
+    return Mesh(v, f, {"method": method, **d})
+
+
 def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1, overlap: float | None = None,
               pass_jump: float = 20.0) -> Mesh:
     """The scan-grid mesher on a cloud that knows its scans, rays and viewpoints."""
-    if not _has_grid(cloud):
-        raise ValueError("the scan-grid mesher needs each point's scan, ray and viewpoint: give a .carmen log or a "
-                         "cloud from `lamina transform`/`simulate` (the voxel grid of `lamina segment` drops them; "
-                         "use --from LOG)")
-    d = _lamina.scan_grid_mesh(
-        np.ascontiguousarray(cloud.points, dtype=np.float64),
-        np.ascontiguousarray(cloud.scan, dtype=np.uint32),
-        np.ascontiguousarray(cloud.ray, dtype=np.uint32),
-        np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
-        max_edge, min_view_cos, overlap, pass_jump,
-    )
-    v, f = d.pop("vertices"), d.pop("faces")
-    return Mesh(v, f, {"method": "scangrid", **d})
+    d = _lamina.scan_grid_mesh(*_grid_arrays(cloud, "the scan-grid mesher"), max_edge, min_view_cos, overlap, pass_jump)
+    return _result(d, "scangrid")
 
 
 def smooth(cloud: Cloud, radius: float) -> Cloud:
@@ -76,17 +79,8 @@ def smooth(cloud: Cloud, radius: float) -> Cloud:
 
 def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1) -> Mesh:
     """The robust incremental viewpoint triangulation (docs/meshing.md)."""
-    if not _has_grid(cloud):
-        raise ValueError("the viewpoint triangulation needs each point's scan, ray and viewpoint (see scan_grid)")
-    d = _lamina.viewpoint_mesh(
-        np.ascontiguousarray(cloud.points, dtype=np.float64),
-        np.ascontiguousarray(cloud.scan, dtype=np.uint32),
-        np.ascontiguousarray(cloud.ray, dtype=np.uint32),
-        np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
-        max_edge, min_view_cos,
-    )
-    v, f = d.pop("vertices"), d.pop("faces")
-    return Mesh(v, f, {"method": "quadedge", **d})
+    d = _lamina.viewpoint_mesh(*_grid_arrays(cloud, "the viewpoint triangulation"), max_edge, min_view_cos)
+    return _result(d, "quadedge")
 
 
 def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
@@ -97,8 +91,7 @@ def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
     d = _lamina.proximity_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64), u32(cloud.scan), u32(cloud.ray),
                                None if cloud.viewpoints is None else np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
                                k, h, max_face)
-    v, f = d.pop("vertices"), d.pop("faces")
-    return Mesh(v, f, {"method": "proximity", **d})
+    return _result(d, "proximity")
 
 
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,

@@ -93,24 +93,9 @@ pub fn proximity_mesh(cloud: &Cloud, p: &ProximityParams) -> Result<ProximityMes
     // k-NN alone links readings of one ray only: when the cloud knows its grid, join
     // grid neighbours too (up to 3 × the median grid edge, to stop at depth jumps)
     if let (Some(scan), Some(ray)) = (&cloud.scan, &cloud.ray) {
-        let mut at = rustc_hash::FxHashMap::default();
-        for i in 0..n {
-            if g.is_live(i as u32) {
-                at.insert((scan[i], ray[i]), i as u32);
-            }
-        }
-        let mut grid = vec![];
-        for (&(sc, r), &i) in &at {
-            for (dir, key) in [(0, (sc, r + 1)), (1, (sc + 1, r))] {
-                if let Some(&j) = at.get(&key) {
-                    let d = (Vector3::from(cloud.points[i as usize]) - Vector3::from(cloud.points[j as usize])).norm();
-                    grid.push((i, j, d, dir));
-                }
-            }
-        }
-        let med = |dir: i32| super::median(grid.iter().filter(|e| e.3 == dir).map(|e| e.2).collect());
-        let lim = 3.0 * med(0).max(med(1));
-        for (i, j, d, _) in grid {
+        let grid = super::ScanGrid::new(&cloud.points, scan, ray);
+        let lim = 3.0 * grid.ray_step.max(grid.scan_step);
+        for (i, j, d, _) in grid.edges {
             if d <= lim {
                 adj[i as usize].push(j);
                 adj[j as usize].push(i);

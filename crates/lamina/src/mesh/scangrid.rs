@@ -19,7 +19,7 @@
 //! Must not: move points (smoothing belongs to the filters).
 
 use crate::error::{Error, Result};
-use crate::mesh::{median, TriMesh};
+use crate::mesh::{median, ScanGrid, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
@@ -107,26 +107,12 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
     }
     let pts = &cloud.points;
     let n = pts.len();
-    let mut at: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-    for i in 0..n {
-        if pts[i].iter().all(|c| c.is_finite()) {
-            at.insert((scan[i], ray[i]), i as u32);
-        }
-    }
-    // median edge lengths along rays and along scans
-    let (mut er, mut es) = (vec![], vec![]);
-    for (&(s, r), &i) in &at {
-        if let Some(&j) = at.get(&(s, r + 1)) {
-            er.push((v3(&pts[i as usize]) - v3(&pts[j as usize])).norm());
-        }
-        if let Some(&j) = at.get(&(s + 1, r)) {
-            es.push((v3(&pts[i as usize]) - v3(&pts[j as usize])).norm());
-        }
-    }
+    let grid = ScanGrid::new(pts, scan, ray);
+    let at = &grid.at;
     let max_edge = match p.max_edge {
         Some(m) if m > 0.0 && m.is_finite() => m,
         Some(m) => return Err(Error::invalid(format!("scan-grid: max_edge {m} must be > 0"))),
-        None => 3.0 * median(er).max(median(es)),
+        None => 3.0 * grid.ray_step.max(grid.scan_step),
     };
     let overlap = p.overlap.unwrap_or(0.5 * max_edge);
     // passes: where the sensor jumps between consecutive scans

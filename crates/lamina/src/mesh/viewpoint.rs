@@ -16,7 +16,7 @@
 
 use super::quadedge::Delaunay;
 use crate::error::{Error, Result};
-use crate::mesh::{median, TriMesh};
+use crate::mesh::{median, ScanGrid, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
@@ -68,21 +68,13 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
     let live: Vec<usize> = (0..pts.len())
         .filter(|&i| pts[i].iter().all(|c| c.is_finite()))
         .collect();
-    let mut at: FxHashMap<(u32, u32), usize> = FxHashMap::default();
-    for &i in &live {
-        at.insert((scan[i], ray[i]), i);
-    }
+    let grid = ScanGrid::new(pts, scan, ray);
+    let at = &grid.at;
     let mut scans: Vec<u32> = live.iter().map(|&i| scan[i]).collect();
     scans.sort_unstable();
     scans.dedup();
     // spacing along the rays of a scan, and between consecutive scans
-    let mut er = vec![];
-    for (&(s, r), &i) in &at {
-        if let Some(&j) = at.get(&(s, r + 1)) {
-            er.push((v3(i) - v3(j)).norm());
-        }
-    }
-    let ray_step = median(er).max(1e-9);
+    let ray_step = grid.ray_step.max(1e-9);
     let mut by_scan: FxHashMap<u32, Vec<usize>> = FxHashMap::default();
     for &i in &live {
         by_scan.entry(scan[i]).or_default().push(i);
@@ -95,7 +87,7 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
             let prev = scans[k - 1];
             let d: Vec<f64> = by_scan[&s]
                 .iter()
-                .filter_map(|&i| at.get(&(prev, ray[i])).map(|&j| (v3(i) - v3(j)).norm()))
+                .filter_map(|&i| at.get(&(prev, ray[i])).map(|&j| (v3(i) - v3(j as usize)).norm()))
                 .collect();
             let step = if d.is_empty() {
                 (Vector3::from(vp[by_scan[&s][0]]) - Vector3::from(vp[by_scan[&prev][0]])).norm()

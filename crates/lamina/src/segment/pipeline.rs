@@ -648,7 +648,13 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
     if let Some(p) = &cfg.cluster {
         let n = rest.len();
         let clusters = stage(&mut rep, "cluster", n, || {
-            let s = cfg.search(&c.select(&rest), 0)?;
+            // the search needs the candidates' points (and scan order for the graph) only
+            let sub = Cloud {
+                points: rest.iter().map(|&i| c.points[i]).collect(),
+                scan: c.scan.as_ref().map(|s| rest.iter().map(|&i| s[i]).collect()),
+                ..Default::default()
+            };
+            let s = cfg.search(&sub, 0)?;
             let cl = euclidean_clusters(&c.points, &rest, s.as_ref(), p)?;
             let m = cl.iter().map(Vec::len).sum();
             Ok((cl, m))
