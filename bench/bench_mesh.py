@@ -61,6 +61,10 @@ def run_methods(cloud, normals):
     t0 = time.perf_counter()
     q = quad_edge(cloud)
     out["lamina quad-edge"] = ((q.vertices, q.faces), time.perf_counter() - t0)
+    if q.info["passes"] > 1:  # the same without zippering the seams, to show what it does
+        t0 = time.perf_counter()
+        qo = quad_edge(cloud, zip=False)
+        out["lamina quad-edge, seams open"] = ((qo.vertices, qo.faces), time.perf_counter() - t0)
     t0 = time.perf_counter()
     pm = proximity(cloud)
     out["lamina proximity"] = ((pm.vertices, pm.faces), time.perf_counter() - t0)
@@ -116,6 +120,56 @@ def main() -> None:
                           f"{t['oriented']} | {t['watertight']} | {secs:.2f} |", flush=True)
     (HERE / "out").mkdir(exist_ok=True)
     (HERE / "out" / "mesh.json").write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1, default=float))
+    print("\n" + summary(rows))
+
+
+ORDER = ["lamina scan-grid", "lamina quad-edge", "lamina proximity", "lamina watertight", "Open3D Poisson d8",
+         "Open3D Poisson d10", "Open3D ball pivoting"]
+
+
+def summary(rows: list) -> str:
+    """The table of docs/benchmarks.md and the issue's targets, from the rows of one run."""
+    runs: dict = {}
+    for r in rows:
+        runs.setdefault((r["object"], r["passes"], r["points"]), {})[r["method"]] = r
+
+    def f2(r):
+        return r["metrics"]["fscore"][1]["f"] if r and r["metrics"] else 0.0
+
+    def cd(r):
+        return f"{1000 * r['metrics']['chamfer_l1']:.1f}" if r and r["metrics"] else "–"
+
+    out = ["| object | sweeps | points | F@2mm: scan-grid / quad-edge / proximity / watertight / Poisson d8 / d10 / BPA "
+           "| Chamfer-L1 mm: same order | s: scan-grid / quad-edge / proximity / watertight / d10 / BPA |",
+           "|---|---|---|---|---|---|"]
+    wins_p = wins_b = 0
+    best_of: dict = {}
+    for (obj, passes, n), m in runs.items():
+        get = [m.get(k) for k in ORDER]
+        secs = [m.get(k, {}).get("seconds", float("nan")) for k in ORDER[:4] + ORDER[5:]]
+        out.append(f"| {obj} | {passes} | {n} | " + " / ".join(f"{f2(r):.3f}" for r in get) + " | "
+                   + " / ".join(cd(r) for r in get) + " | " + " / ".join(f"{x:.3f}" for x in secs) + " |")
+        lam = {k: f2(m.get(k)) for k in ORDER[:4]}
+        best = max(lam, key=lam.get)
+        best_of[best] = best_of.get(best, 0) + 1
+        wins_p += lam[best] >= max(f2(m.get(ORDER[4])), f2(m.get(ORDER[5])))
+        wins_b += lam[best] >= f2(m.get(ORDER[6]))
+    mean_cd = {k: 1000 * np.mean([m[k]["metrics"]["chamfer_l1"] for m in runs.values() if m.get(k) and m[k]["metrics"]])
+               for k in ORDER}
+    zips = [(m["lamina quad-edge"], m["lamina quad-edge, seams open"]) for m in runs.values() if "lamina quad-edge, seams open" in m]
+    out += ["", f"best lamina F@2mm ≥ Poisson (d8 and d10) on {wins_p} of {len(runs)} runs, ≥ ball pivoting on {wins_b}; "
+            f"best method: {best_of}",
+            "mean Chamfer-L1 mm: " + ", ".join(f"{k} {v:.1f}" for k, v in mean_cd.items())]
+    if zips:
+        out.append("multi-pass quad-edge, zippered vs seams open: components "
+                   f"{np.mean([z['metrics']['topology']['components'] for z, _ in zips]):.1f} vs "
+                   f"{np.mean([o['metrics']['topology']['components'] for _, o in zips]):.1f}, boundary loops "
+                   f"{np.mean([z['metrics']['topology']['boundary_loops'] for z, _ in zips]):.1f} vs "
+                   f"{np.mean([o['metrics']['topology']['boundary_loops'] for _, o in zips]):.1f}, self-intersections "
+                   f"{np.mean([z['metrics']['topology']['self_intersections'] for z, _ in zips]):.0f} vs "
+                   f"{np.mean([o['metrics']['topology']['self_intersections'] for _, o in zips]):.0f}, F@2mm "
+                   f"{np.mean([f2(z) for z, _ in zips]):.3f} vs {np.mean([f2(o) for _, o in zips]):.3f}")
+    return "\n".join(out)
 
 
 if __name__ == "__main__":

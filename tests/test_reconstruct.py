@@ -149,3 +149,25 @@ def test_proximity_method(jug, cli, tmp_path):
     res.cloud.write(tmp_path / "c.ply")
     p = cli("reconstruct", str(tmp_path / "c.ply"), "--method", "proximity", "--out", str(tmp_path / "p.ply"))
     assert p.returncode == 0, p.stderr
+
+
+def test_two_pass_sweeps_are_merged_and_zippered(tmp_path):
+    """Both open meshers merge a two-pass sweep of the jug: the second pass gives way where
+    it overlaps the first, the seams are zippered (fewer components than with them open),
+    and the result stays edge-manifold, oriented and on the surface."""
+    from lamina.reconstruct import quad_edge
+
+    p = tmp_path / "jug.toml"
+    p.write_text('[[object]]\nbuiltin = "jug"\nposition = [0.0, 0.9]\n')
+    scene = lamina.load_scene(str(p))
+    res = lamina.simulate(scene, passes=2, spacing=0.002, noise=False)
+    for mesher in (scan_grid, quad_edge):
+        z, o = mesher(res.cloud), mesher(res.cloud, zip=False)
+        assert z.info["passes"] == 2 and set(np.unique(z.info["pass"])) == {0, 1}
+        assert z.info["rejected_overlap"] > 0 and z.info["zipped_seams"] > 0 and z.info["zip_triangles"] > 0
+        assert o.info["zipped_seams"] == 0
+        tz, to = topology(z.vertices, z.faces), topology(o.vertices, o.faces)
+        assert tz["edge_manifold"] and tz["oriented"], tz
+        assert tz["components"] < to["components"], (tz["components"], to["components"])
+        r = evaluate((z.vertices, z.faces), scene.ground_truth(), samples=20_000)
+        assert r["accuracy"] < 1e-3, r["accuracy"]

@@ -61,9 +61,12 @@ def _result(d: dict, method: str) -> Mesh:
 
 
 def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1, overlap: float | None = None,
-              pass_jump: float = 20.0) -> Mesh:
-    """The scan-grid mesher on a cloud that knows its scans, rays and viewpoints."""
-    d = _lamina.scan_grid_mesh(*_grid_arrays(cloud, "the scan-grid mesher"), max_edge, min_view_cos, overlap, pass_jump)
+              pass_jump: float = 20.0, zip: bool = True) -> Mesh:
+    """The scan-grid mesher on a cloud that knows its scans, rays and viewpoints; the
+    passes of a multi-pass sweep are merged (overlaps removed, seams zippered unless
+    ``zip=False``)."""
+    d = _lamina.scan_grid_mesh(*_grid_arrays(cloud, "the scan-grid mesher"), max_edge, min_view_cos, overlap, pass_jump,
+                               zip)
     return _result(d, "scangrid")
 
 
@@ -77,9 +80,12 @@ def smooth(cloud: Cloud, radius: float) -> Cloud:
     return Cloud(points=pts, viewpoints=pick(cloud.viewpoints), scan=pick(cloud.scan), ray=pick(cloud.ray))
 
 
-def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1) -> Mesh:
-    """The robust incremental viewpoint triangulation (docs/meshing.md)."""
-    d = _lamina.viewpoint_mesh(*_grid_arrays(cloud, "the viewpoint triangulation"), max_edge, min_view_cos)
+def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1, overlap: float | None = None,
+              pass_jump: float = 20.0, zip: bool = True) -> Mesh:
+    """The robust incremental viewpoint triangulation (docs/meshing.md); passes merged as
+    :func:`scan_grid` merges them."""
+    d = _lamina.viewpoint_mesh(*_grid_arrays(cloud, "the viewpoint triangulation"), max_edge, min_view_cos, overlap,
+                               pass_jump, zip)
     return _result(d, "quadedge")
 
 

@@ -37,10 +37,18 @@ fn grid_cloud(
     Ok(cloud)
 }
 
+/// What merging the passes did, into the result dict.
+fn merge_items(d: &Bound<'_, PyDict>, m: m::MergeStats) -> PyResult<()> {
+    d.set_item("rejected_overlap", m.rejected_overlap)?;
+    d.set_item("zipped_seams", m.zipped_seams)?;
+    d.set_item("zip_triangles", m.zip_triangles)?;
+    d.set_item("open_seams", m.open_seams)
+}
+
 /// The scan-grid mesher → dict(vertices, faces, source, pass, max_edge, passes,
-/// rejected_edge, rejected_view, rejected_overlap).
+/// rejected_edge, rejected_view, rejected_overlap, zipped_seams, zip_triangles, open_seams).
 #[pyfunction]
-#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0))]
+#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
 #[allow(clippy::too_many_arguments)]
 fn scan_grid_mesh<'py>(
     py: Python<'py>,
@@ -52,6 +60,7 @@ fn scan_grid_mesh<'py>(
     min_view_cos: f64,
     overlap: Option<f64>,
     pass_jump: f64,
+    zip: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
     let p = m::ScanGridParams {
@@ -59,6 +68,7 @@ fn scan_grid_mesh<'py>(
         min_view_cos,
         overlap,
         pass_jump,
+        zip,
     };
     let r = run(py, || m::scan_grid_mesh(&cloud, &p))?;
     let d = mesh_dict(py, r.mesh, r.source)?;
@@ -67,7 +77,7 @@ fn scan_grid_mesh<'py>(
     d.set_item("passes", r.passes)?;
     d.set_item("rejected_edge", r.rejected_edge)?;
     d.set_item("rejected_view", r.rejected_view)?;
-    d.set_item("rejected_overlap", r.rejected_overlap)?;
+    merge_items(&d, r.merge)?;
     Ok(d)
 }
 
@@ -103,9 +113,11 @@ fn watertight_mesh<'py>(
 }
 
 /// The robust incremental viewpoint triangulation (quad-edge Delaunay in the scanner's
-/// domain) → dict(vertices, faces, source, max_edge, rejected_edge, rejected_view).
+/// domain) → dict(vertices, faces, source, pass, passes, max_edge, rejected_edge,
+/// rejected_view, and the pass merging's counts as for the scan-grid mesher).
 #[pyfunction]
-#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1))]
+#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
+#[allow(clippy::too_many_arguments)]
 fn viewpoint_mesh<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
@@ -114,14 +126,26 @@ fn viewpoint_mesh<'py>(
     viewpoints: PyReadonlyArray2<'py, f64>,
     max_edge: Option<f64>,
     min_view_cos: f64,
+    overlap: Option<f64>,
+    pass_jump: f64,
+    zip: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
-    let p = m::ViewpointParams { max_edge, min_view_cos };
+    let p = m::ViewpointParams {
+        max_edge,
+        min_view_cos,
+        overlap,
+        pass_jump,
+        zip,
+    };
     let r = run(py, || m::viewpoint_mesh(&cloud, &p))?;
     let d = mesh_dict(py, r.mesh, r.source)?;
+    d.set_item("pass", vec_to_py(py, r.pass))?;
+    d.set_item("passes", r.passes)?;
     d.set_item("max_edge", r.max_edge)?;
     d.set_item("rejected_edge", r.rejected_edge)?;
     d.set_item("rejected_view", r.rejected_view)?;
+    merge_items(&d, r.merge)?;
     Ok(d)
 }
 

@@ -3,6 +3,7 @@
 //!
 //! This module holds geometry only; it must not read files (see `io`).
 
+mod passes;
 mod planarity;
 mod proximity;
 mod quadedge;
@@ -11,6 +12,7 @@ mod trimesh;
 mod viewpoint;
 mod watertight;
 
+pub use passes::MergeStats;
 pub use planarity::{planar_embedding, Embedding};
 pub use proximity::{proximity_mesh, ProximityMesh, ProximityParams};
 pub use quadedge::Delaunay;

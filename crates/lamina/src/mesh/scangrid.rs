@@ -9,7 +9,7 @@
 //!
 //! Multi-pass sweeps: scans are split into passes where the sensor jumps; each pass is
 //! meshed alone, then later passes drop the triangles that lie within `overlap` of the
-//! surface already meshed (their seams are left open: no zippering).
+//! surface already meshed, and the seams are zippered (`mesh::passes`).
 //!
 //! Guarantees: the output is edge-manifold (a grid edge lies in at most two quads, each
 //! giving it one triangle; diagonals lie in one quad), each pass is consistently oriented
@@ -19,10 +19,10 @@
 //! Must not: move points (smoothing belongs to the filters).
 
 use crate::error::{Error, Result};
-use crate::mesh::{median, ScanGrid, TriMesh};
+use crate::mesh::passes::{merge_passes, passes_of, MergeStats};
+use crate::mesh::{ScanGrid, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
-use rustc_hash::FxHashMap;
 
 /// Parameters of [`scan_grid_mesh`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,11 +34,13 @@ pub struct ScanGridParams {
     /// (0.1 ≈ triangles seen at up to 84° from head-on are kept).
     pub min_view_cos: f64,
     /// A later pass's triangle is dropped when its three vertices lie within this
-    /// distance of the surface meshed before (metres); `None`: `max_edge` / 2.
+    /// distance of the surface meshed before (metres); `None`: `max_edge` / 8 (about the noise after MLS).
     pub overlap: Option<f64>,
     /// A new pass starts where the sensor moves more than this many times its median
     /// step between scans.
     pub pass_jump: f64,
+    /// Zipper the seams between passes (strips up to 2 × `max_edge` wide).
+    pub zip: bool,
 }
 
 impl Default for ScanGridParams {
@@ -48,6 +50,7 @@ impl Default for ScanGridParams {
             min_view_cos: 0.1,
             overlap: None,
             pass_jump: 20.0,
+            zip: true,
         }
     }
 }
@@ -66,25 +69,12 @@ pub struct ScanGridMesh {
     pub rejected_edge: usize,
     pub rejected_view: usize,
     pub rejected_overlap: usize,
+    /// What merging the passes did (overlaps, zippered seams).
+    pub merge: MergeStats,
 }
 
 fn v3(p: &[f64; 3]) -> Vector3<f64> {
     Vector3::new(p[0], p[1], p[2])
-}
-
-/// For each point `ids[k]`, whether it lies within `r` of the triangles `tris` (over
-/// the vertices `pts`): exact point–triangle distances through parry's BVH.
-fn within(pts: &[[f64; 3]], tris: &[[u32; 3]], ids: &[u32], r: f64) -> Vec<bool> {
-    use parry3d_f64::query::PointQuery;
-    use rayon::prelude::*;
-    let v = pts.iter().map(|p| nalgebra::Point3::new(p[0], p[1], p[2])).collect();
-    let m = parry3d_f64::shape::TriMesh::new(v, tris.to_vec());
-    ids.par_iter()
-        .map(|&i| {
-            let q = nalgebra::Point3::new(pts[i as usize][0], pts[i as usize][1], pts[i as usize][2]);
-            m.distance_to_local_point(&q, false) <= r
-        })
-        .collect()
 }
 
 /// Meshes a cloud that knows its scans, rays and viewpoints (a `.carmen` log's cloud).
@@ -114,27 +104,8 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
         Some(m) => return Err(Error::invalid(format!("scan-grid: max_edge {m} must be > 0"))),
         None => 3.0 * grid.ray_step.max(grid.scan_step),
     };
-    let overlap = p.overlap.unwrap_or(0.5 * max_edge);
-    // passes: where the sensor jumps between consecutive scans
-    let mut scan_vp: Vec<(u32, [f64; 3])> = {
-        let mut m: FxHashMap<u32, [f64; 3]> = FxHashMap::default();
-        for i in 0..n {
-            m.entry(scan[i]).or_insert(vp[i]);
-        }
-        m.into_iter().collect()
-    };
-    scan_vp.sort_by_key(|x| x.0);
-    let steps: Vec<f64> = scan_vp.windows(2).map(|w| (v3(&w[1].1) - v3(&w[0].1)).norm()).collect();
-    let step = median(steps.clone()).max(1e-12);
-    let mut pass_of: FxHashMap<u32, u32> = FxHashMap::default();
-    let mut pass = 0u32;
-    for (k, &(s, _)) in scan_vp.iter().enumerate() {
-        if k > 0 && steps[k - 1] > p.pass_jump * step {
-            pass += 1;
-        }
-        pass_of.insert(s, pass);
-    }
-    let passes = pass as usize + 1;
+    let overlap = p.overlap.unwrap_or(max_edge / 8.0);
+    let (pass_of, passes) = passes_of(scan, vp, p.pass_jump);
     // candidates in the grid's winding (consistent across the whole grid), with the
     // cosine between their normal and the direction to the sensor
     let mut cand: Vec<([u32; 3], u32, f64)> = vec![];
@@ -211,29 +182,8 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
             tris.push((if flip { [t[0], t[2], t[1]] } else { t }, pa));
         }
     }
-    // later passes give way to earlier ones where they overlap
-    let mut rej_overlap = 0;
-    if passes > 1 {
-        let mut kept: Vec<([u32; 3], u32)> = vec![];
-        for pass in 0..passes as u32 {
-            let these: Vec<([u32; 3], u32)> = tris.iter().copied().filter(|t| t.1 == pass).collect();
-            if !kept.is_empty() && !these.is_empty() {
-                let before: Vec<[u32; 3]> = kept.iter().map(|t| t.0).collect();
-                let ids: Vec<u32> = these.iter().flat_map(|t| t.0).collect();
-                let near = within(pts, &before, &ids, overlap);
-                for (k, t) in these.iter().enumerate() {
-                    if near[3 * k] && near[3 * k + 1] && near[3 * k + 2] {
-                        rej_overlap += 1;
-                    } else {
-                        kept.push(*t);
-                    }
-                }
-            } else {
-                kept.extend(these);
-            }
-        }
-        tris = kept;
-    }
+    // later passes give way to earlier ones where they overlap; seams are zippered
+    let (tris, merge) = merge_passes(pts, tris, passes, overlap, p.zip.then_some(2.0 * max_edge));
     // compact the vertices to the used points
     let mut remap = vec![u32::MAX; n];
     let mut source = vec![];
@@ -262,6 +212,7 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &ScanGridParams) -> Result<ScanGridMesh>
         passes,
         rejected_edge: rej_edge,
         rejected_view: rej_view,
-        rejected_overlap: rej_overlap,
+        rejected_overlap: merge.rejected_overlap,
+        merge,
     })
 }

@@ -10,12 +10,14 @@
 //! sensor at least `min_view_cos` head-on (as the scan-grid mesher's tests). Guarantees:
 //! edge-manifold and consistently oriented (a subset of a planar triangulation, lifted
 //! by a map that keeps its orientation; the sign that faces the sensor is chosen by
-//! majority); it terminates (the triangulation's guarantees). Passes are not merged:
-//! each pass is its own band of the domain.
+//! majority, per pass); it terminates (the triangulation's guarantees). Each pass is its own band
+//! of the domain; the passes are merged as the scan-grid mesher's are (a later pass gives
+//! way where it overlaps, seams zippered: `mesh::passes`).
 //! Must not: move points.
 
 use super::quadedge::Delaunay;
 use crate::error::{Error, Result};
+use crate::mesh::passes::{merge_passes, passes_of, MergeStats};
 use crate::mesh::{median, ScanGrid, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
@@ -28,6 +30,12 @@ pub struct ViewpointParams {
     pub max_edge: Option<f64>,
     /// Smallest cosine between a triangle's normal and the direction to its sensor.
     pub min_view_cos: f64,
+    /// Later-pass triangles within this of an earlier pass are dropped; `None`: `max_edge` / 8 (about the noise after MLS).
+    pub overlap: Option<f64>,
+    /// A new pass starts where the sensor moves more than this × its median scan step.
+    pub pass_jump: f64,
+    /// Zipper the seams between passes.
+    pub zip: bool,
 }
 
 impl Default for ViewpointParams {
@@ -35,6 +43,9 @@ impl Default for ViewpointParams {
         ViewpointParams {
             max_edge: None,
             min_view_cos: 0.1,
+            overlap: None,
+            pass_jump: 20.0,
+            zip: true,
         }
     }
 }
@@ -47,6 +58,10 @@ pub struct ViewpointMesh {
     pub max_edge: f64,
     pub rejected_edge: usize,
     pub rejected_view: usize,
+    /// The pass of each triangle, and what merging the passes did.
+    pub pass: Vec<u32>,
+    pub passes: usize,
+    pub merge: MergeStats,
 }
 
 /// Triangulates a cloud that knows its scans, rays and viewpoints.
@@ -123,6 +138,9 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
         max_edge,
         rejected_edge: 0,
         rejected_view: 0,
+        pass: vec![],
+        passes: 0,
+        merge: MergeStats::default(),
     };
     if live.is_empty() {
         return Ok(out);
@@ -158,22 +176,46 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
         }
         cand.push((ids, n.dot(&view) / (ln * lv)));
     }
-    let flip = cand.iter().map(|c| if c.1 > 0.0 { 1i64 } else { -1 }).sum::<i64>() < 0;
-    let mut remap: FxHashMap<usize, u32> = FxHashMap::default();
+    // passes: a triangle belongs to its vertices' pass (one joining two passes is dropped
+    // with the long edges: it spans the jump); each pass takes the winding that faces
+    // the sensor for its majority (a pass swept the other way maps the domain mirrored)
+    let (pass_of, passes) = passes_of(scan, vp, p.pass_jump);
+    let mut votes = vec![0i64; passes];
+    let mut labelled: Vec<([usize; 3], f64, u32)> = Vec::with_capacity(cand.len());
     for (ids, cos) in cand {
+        let pa = ids.map(|i| pass_of[&scan[i]]);
+        if pa[0] != pa[1] || pa[1] != pa[2] {
+            out.rejected_edge += 1;
+            continue;
+        }
+        votes[pa[0] as usize] += if cos > 0.0 { 1 } else { -1 };
+        labelled.push((ids, cos, pa[0]));
+    }
+    let mut tris: Vec<([u32; 3], u32)> = Vec::with_capacity(labelled.len());
+    for (ids, cos, pa) in labelled {
+        let flip = votes[pa as usize] < 0;
         if (if flip { -cos } else { cos }) < p.min_view_cos {
             out.rejected_view += 1;
             continue;
         }
         let ids = if flip { [ids[0], ids[2], ids[1]] } else { ids };
+        tris.push((ids.map(|i| i as u32), pa));
+    }
+    let overlap = p.overlap.unwrap_or(max_edge / 8.0);
+    let (tris, merge) = merge_passes(pts, tris, passes, overlap, p.zip.then_some(2.0 * max_edge));
+    out.passes = passes;
+    out.merge = merge;
+    let mut remap: FxHashMap<u32, u32> = FxHashMap::default();
+    for (ids, pa) in tris {
         let t = ids.map(|i| {
             *remap.entry(i).or_insert_with(|| {
-                out.mesh.vertices.push(pts[i]);
-                out.source.push(i as u32);
+                out.mesh.vertices.push(pts[i as usize]);
+                out.source.push(i);
                 out.mesh.vertices.len() as u32 - 1
             })
         });
         out.mesh.triangles.push(t);
+        out.pass.push(pa);
     }
     Ok(out)
 }

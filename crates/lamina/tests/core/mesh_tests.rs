@@ -96,9 +96,17 @@ fn noisy_and_multi_pass_sweeps() {
         tn.edge_manifold && tn.oriented,
         "noise folds must not flip the winding: {tn:?}"
     );
-    // two passes: the second keeps only what the first did not cover
+    // two passes: the second keeps only what the first did not cover (without
+    // zippering: with it, the second pass's rim within `overlap` of the first goes too)
     let two = scan(&truth, 2, false);
-    let m2 = scan_grid_mesh(&two, &ScanGridParams::default()).expect("mesh");
+    let m2 = scan_grid_mesh(
+        &two,
+        &ScanGridParams {
+            zip: false,
+            ..Default::default()
+        },
+    )
+    .expect("mesh");
     assert_eq!(m2.passes, 2);
     assert!(m2.rejected_overlap > 0 && m2.pass.contains(&1));
     let t = topology(&m2.mesh);
@@ -294,4 +302,94 @@ fn the_proximity_mesher_on_a_swept_sphere() {
     assert!(t.edge_manifold && t.vertex_manifold && t.oriented, "{t:?}");
     assert_eq!((t.components, t.self_intersections), (1, 0), "{t:?}");
     assert!(out.kept_edges <= out.l_edges && out.kept_edges > out.sites);
+}
+
+/// Two passes over a plane z = 0 that overlap by 8 mm, the second swept the other way
+/// on a grid offset by 1.1 mm across the rays: scans, rays and viewpoints as a log has.
+fn two_pass_plane() -> Cloud {
+    let (mut pts, mut scan, mut ray, mut vp) = (vec![], vec![], vec![], vec![]);
+    let mut s = 0u32;
+    let mut pass = |xs: Vec<f64>, dy: f64| {
+        for x in xs {
+            for r in 0..60u32 {
+                let y = r as f64 * 0.0025 + dy;
+                pts.push([x, y, 0.0]);
+                scan.push(s);
+                ray.push(r);
+                vp.push([x, 0.075, 1.0]);
+            }
+            s += 1;
+        }
+    };
+    pass((0..50).map(|k| k as f64 * 0.002).collect(), 0.0);
+    pass((0..56).map(|k| 0.2 - k as f64 * 0.002).collect(), 0.0011);
+    Cloud {
+        points: pts,
+        scan: Some(scan),
+        ray: Some(ray),
+        viewpoints: Some(vp),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn passes_are_zippered_into_one_manifold_oriented_mesh() {
+    use lamina::mesh::{viewpoint_mesh, ViewpointParams};
+    let plane = two_pass_plane();
+    let union_area = 0.2 * (0.0025 * 59.0 + 0.0011);
+    for zip in [false, true] {
+        let sg = scan_grid_mesh(
+            &plane,
+            &ScanGridParams {
+                zip,
+                ..Default::default()
+            },
+        )
+        .expect("mesh");
+        let vt = viewpoint_mesh(
+            &plane,
+            &ViewpointParams {
+                zip,
+                ..Default::default()
+            },
+        )
+        .expect("mesh");
+        assert_eq!((sg.passes, vt.passes), (2, 2));
+        for (name, m, st) in [("scan-grid", &sg.mesh, sg.merge), ("viewpoint", &vt.mesh, vt.merge)] {
+            let t = topology(m);
+            assert!(t.edge_manifold && t.oriented, "{name} zip {zip}: {t:?}");
+            // open seams overlap by up to `overlap`, coplanar here: they intersect
+            assert_eq!(t.self_intersections == 0, zip, "{name} zip {zip}: {t:?}");
+            // every triangle faces the sensor (up), both passes
+            assert!(all_outward(m, [0.1, 0.075, -1.0]), "{name}");
+            assert!(st.rejected_overlap > 0, "{name}: {st:?}");
+            if zip {
+                // one sheet: one component, one boundary loop (the outline), and its
+                // area that of the union of the two strips
+                assert!(st.zipped_seams >= 1 && st.zip_triangles >= 59, "{name}: {st:?}");
+                assert_eq!((t.components, t.boundary_loops), (1, 1), "{name}: {t:?}");
+                let a = m.area();
+                assert!(
+                    (a - union_area).abs() < 0.01 * union_area,
+                    "{name}: area {a} vs {union_area}"
+                );
+            } else {
+                assert_eq!(t.components, 2, "{name}: {t:?}");
+                assert_eq!(st.zipped_seams, 0);
+            }
+        }
+    }
+    // zippering real sweeps (noise on) keeps every mesh edge-manifold and oriented
+    use lamina::sim::shapes::revolve;
+    let cylinder = placed(
+        revolve(&[(0.0, 0.0), (0.04, 0.0), (0.04, 0.12), (0.0, 0.12)], 64),
+        [0.0, 0.9, 0.0],
+    );
+    let two = scan(&cylinder, 2, true);
+    let sg = scan_grid_mesh(&two, &ScanGridParams::default()).expect("mesh");
+    let vt = viewpoint_mesh(&two, &ViewpointParams::default()).expect("mesh");
+    for (m, st) in [(&sg.mesh, sg.merge), (&vt.mesh, vt.merge)] {
+        let t = topology(m);
+        assert!(t.edge_manifold && t.oriented, "{t:?} {st:?}");
+    }
 }
