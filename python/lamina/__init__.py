@@ -37,6 +37,7 @@ from . import filter  # noqa: E402  (lamina.filter.*: PCL-style filters)
 from . import segmentation  # noqa: E402  (step functions)
 from . import neighbors  # noqa: E402  (graphs, kd-tree, knn)
 from . import evaluation  # noqa: E402  (a mesh against the truth)
+from . import calibration  # noqa: E402  (absolute orientation, hand-eye calibration)
 
 __all__ = [
     "LaminaError",

@@ -89,12 +89,22 @@ def _progress() -> Progress:
     )
 
 
-def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, hand_eye: Optional[Path], passes: int, spacing: float, detail: float):
+def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, hand_eye: Optional[Path], passes: int, spacing: float, detail: float,
+              calibration: Optional[int] = None, calibration_sweep: int = 30):
     from .sim import load_scene, simulate
 
     scene = load_scene(scene_spec, detail)
     he = _hand_eye(hand_eye)
     traj = Trajectory.read(path) if path is not None else None
+    if calibration is None and path is None and scene_spec == "builtin:calibration":
+        calibration = 300
+    if calibration:
+        if path is not None:
+            _fail("give --path or --calibration, not both")
+        from .calibration import calibration_trajectory
+
+        # the poses are planned with the nominal (thesis) hand-eye, as a robot would
+        traj = calibration_trajectory(scene, None, poses=calibration, sweep=calibration_sweep, seed=seed)
     with _progress() as prog:
         task = prog.add_task("scanning", total=None)
 
@@ -107,7 +117,7 @@ def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, ha
 @app.command()
 @_guard
 def simulate(
-    scene: str = typer.Option("builtin:tabletop", help="builtin:tabletop | builtin:NAME (doll, jug, horse, table, t) | scene.toml"),
+    scene: str = typer.Option("builtin:tabletop", help="builtin:tabletop | builtin:calibration (a sphere on the table) | builtin:NAME (doll, jug, horse, table, t) | scene.toml"),
     path: Optional[Path] = typer.Option(None, "--path", help="trajectory to follow (.path); default: the thesis sweep for the scene"),
     noise: Noise = typer.Option(Noise.lms400, help="LMS400 noise model, or off for exact geometry"),
     seed: int = typer.Option(0, help="noise seed"),
@@ -115,11 +125,13 @@ def simulate(
     passes: int = typer.Option(1, min=1, max=4, help="sweeps from 1–4 sides (generated trajectory only)"),
     spacing: float = typer.Option(0.002, help="scan spacing along the sweep, metres (generated trajectory only)"),
     detail: float = typer.Option(1.0, help="tessellation of built-in objects"),
+    calibration: Optional[int] = typer.Option(None, "--calibration", min=0, help="N tool orientations spread around the scene's target, each with a sweep across it (hand-eye calibration data); default 300 for builtin:calibration, else off"),
+    calibration_sweep: int = typer.Option(30, "--calibration-sweep", min=1, help="scans per calibration orientation"),
     out_dir: Path = typer.Option(..., "--out", help="output directory"),
 ) -> None:
     """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply, sweep.path and ground_truth.ply into --out."""
     t0 = time.perf_counter()
-    res = _simulate(scene, path, noise, seed, hand_eye, passes, spacing, detail)
+    res = _simulate(scene, path, noise, seed, hand_eye, passes, spacing, detail, calibration, calibration_sweep)
     files = res.write(out_dir)
     for w in res.warnings:
         err.print(f"[yellow]warning:[/] {w}", highlight=False)
@@ -263,6 +275,80 @@ def reconstruct(
     i = m.info
     more = f", max edge {1000 * i['max_edge']:.1f} mm" if "max_edge" in i else ""
     out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices{more} → {out_path}", highlight=False)
+
+
+def _target(spec: str) -> tuple[str, Optional[float]]:
+    if spec == "plane":
+        return "plane", None
+    if spec.startswith("sphere:"):
+        try:
+            r = float(spec.split(":", 1)[1])
+        except ValueError:
+            _fail(f"--target {spec}: the radius must be a number of metres, e.g. sphere:0.075")
+        if not 0.0 < r < 1.0:
+            _fail(f"--target {spec}: the radius must be in (0, 1) metres")
+        return "sphere", r
+    _fail(f"--target {spec}: give sphere:RADIUS (metres) or plane")
+
+
+@app.command()
+@_guard
+def calibrate(
+    log: Path = typer.Argument(..., help="scan log (.carmen) of the target seen from many tool poses"),
+    target: str = typer.Option(..., "--target", help="sphere:RADIUS (metres, e.g. sphere:0.075) or plane (the table)"),
+    initial: Optional[Path] = typer.Option(None, "--initial", help="initial hand-eye TOML; default: the thesis calibration"),
+    range_offset: bool = typer.Option(False, "--range-offset", help="also estimate a range offset of the scanner"),
+    huber: float = typer.Option(0.01, "--huber", help="robust loss threshold, metres"),
+    band: float = typer.Option(0.05, "--band", help="band around the target that the initial guess's error fits in, metres"),
+    json_out: bool = typer.Option(False, "--json", help="print the report as JSON"),
+    out_file: Path = typer.Option(..., "--out", help="hand-eye TOML to write (read by every --hand-eye)"),
+) -> None:
+    """Calibrate the laser → tool transform from scans of a sphere of known radius or of the table plane: robust Levenberg–Marquardt, with standard deviations and an observability report of the poses."""
+    import json
+    import math
+
+    from rich.table import Table
+
+    from .calibration import calibrate as run_calibration
+    from .log import ScanLog
+
+    kind, radius = _target(target)
+    res = run_calibration(ScanLog.read(log), kind, radius, _hand_eye(initial), range_offset=range_offset,
+                          huber=huber, initial_band=band)
+    res.write(out_file)
+    r = res.report
+    if json_out:
+        print(json.dumps(r, indent=1, default=str))
+        return
+    m = res.hand_eye.matrix
+    from ._lamina import matrix_to_zyz
+
+    zyz = [math.degrees(a) for a in matrix_to_zyz(m[:3, :3])]
+    t = Table(title=f"hand-eye: {kind}, {r['scans']} scans, {r['points']} points", title_justify="left")
+    t.add_column("parameter")
+    t.add_column("estimate", justify="right")
+    t.add_column("σ", justify="right")
+
+    def sd(x, f):
+        return "unobservable" if x is None else f(x)
+
+    for k, ax in enumerate("xyz"):
+        t.add_row(f"t{ax} (mm)", f"{1e3 * m[k, 3]:.3f}", sd(r["std_translation"][k], lambda v: f"{1e3 * v:.3f}"))
+    for k, name in enumerate(("α", "β", "γ")):
+        t.add_row(f"{name} ZYZ (°)", f"{zyz[k]:.4f}", "")
+    for k, ax in enumerate("xyz"):
+        t.add_row(f"rotation about tool {ax} (°)", "", sd(r["std_rotation"][k], lambda v: f"{math.degrees(v):.4f}"))
+    if range_offset:
+        t.add_row("range offset (mm)", f"{1e3 * res.hand_eye.range_offset:.3f}",
+                  sd(r["std_range_offset"], lambda v: f"{1e3 * v:.3f}"))
+    t.add_row("residual RMS (mm)", f"{1e3 * r['rms']:.3f}", f"was {1e3 * r['initial_rms']:.2f}")
+    t.add_row("condition number", f"{r['condition']:.1f}", "")
+    out.print(t)
+    for d in r["directions"]:
+        if d["kind"] != "observable":
+            s = "" if d["std"] is None else f" (σ {1e3 * d['std']:.2f} mm)"
+            out.print(f"[yellow]{d['kind']}:[/] {d['description']}{s} — {d['advice']}", highlight=False, soft_wrap=True)
+    out.print(f"wrote {out_file}", highlight=False)
 
 
 @app.command("eval")

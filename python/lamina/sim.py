@@ -22,11 +22,11 @@ from .log import ScanLog, Trajectory
 
 __all__ = ["Scene", "RayMesh", "load_scene", "sweep", "simulate", "SimResult"]
 
-BUILTIN_SCENES = ("tabletop", "doll", "jug", "horse", "table", "t")
+BUILTIN_SCENES = ("tabletop", "calibration", "doll", "jug", "horse", "table", "t")
 
 
 def load_scene(spec: str, detail: float = 1.0) -> Scene:
-    """``builtin:NAME`` (tabletop, doll, jug, horse, table, t) or a scene TOML path."""
+    """``builtin:NAME`` (tabletop, calibration, doll, jug, horse, table, t) or a scene TOML path."""
     if spec.startswith("builtin:"):
         return Scene.builtin(spec.split(":", 1)[1], detail)
     return Scene.load(os.fspath(spec))

@@ -60,16 +60,26 @@ pub struct PyHandEye {
 #[pymethods]
 impl PyHandEye {
     #[new]
-    #[pyo3(signature = (matrix=None))]
-    fn new(matrix: Option<PyReadonlyArray2<'_, f64>>) -> PyResult<Self> {
-        match matrix {
-            None => Ok(PyHandEye {
-                inner: f::HandEye::default(),
-            }),
-            Some(m) => Ok(PyHandEye {
-                inner: f::HandEye::from_matrix(&mat4_from(&m, "matrix")?).map_err(to_py)?,
-            }),
+    #[pyo3(signature = (matrix=None, range_offset=0.0))]
+    fn new(matrix: Option<PyReadonlyArray2<'_, f64>>, range_offset: f64) -> PyResult<Self> {
+        if !(range_offset.is_finite() && range_offset.abs() < 1.0) {
+            return Err(crate::errors::invalid(format!(
+                "range_offset must be finite and below 1 m, got {range_offset}"
+            )));
         }
+        let inner = match matrix {
+            None => f::HandEye::default(),
+            Some(m) => f::HandEye::from_matrix(&mat4_from(&m, "matrix")?).map_err(to_py)?,
+        };
+        Ok(PyHandEye {
+            inner: inner.with_range_offset(range_offset),
+        })
+    }
+
+    /// Added to every valid range reading (metres).
+    #[getter]
+    fn range_offset(&self) -> f64 {
+        self.inner.range_offset()
     }
 
     /// Reads a hand-eye TOML file.

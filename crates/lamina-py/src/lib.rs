@@ -4,6 +4,7 @@
 //! C-contiguous float64), calls the core with the GIL released and panics caught, and
 //! maps core errors to the `lamina` exception hierarchy. No algorithm lives here.
 
+mod calib;
 mod convert;
 mod errors;
 mod eval;
@@ -20,6 +21,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    calib::register(m)?;
     eval::register(m)?;
     frames::register(m)?;
     scan::register(m)?;

@@ -21,7 +21,8 @@ pub struct PyScene {
 
 #[pymethods]
 impl PyScene {
-    /// A built-in scene: "tabletop" or one of doll, jug, horse, table, t.
+    /// A built-in scene: "tabletop", "calibration" (a 7.5 cm sphere on the table) or one
+    /// of doll, jug, horse, table, t.
     #[staticmethod]
     #[pyo3(signature = (name, detail=1.0))]
     fn builtin(py: Python<'_>, name: String, detail: f64) -> PyResult<Self> {
@@ -94,6 +95,40 @@ fn sweep<'py>(
         ..Default::default()
     };
     let t = run(py, || s::thesis_sweep(&scene.inner, &he, &p))?;
+    traj_to_py(py, t)
+}
+
+/// Calibration poses spread in orientation around the scene's target, with a sweep of
+/// `sweep` scans at each → (poses P × 6 mm/deg, segments (P−1) × 3).
+#[pyfunction]
+#[pyo3(signature = (scene, hand_eye=None, poses=30, sweep=10, spread_deg=35.0, distance=(0.75, 1.4), fan_deg=25.0,
+                    offset=0.6, speed=20.0, seed=0))]
+#[allow(clippy::too_many_arguments)]
+fn calibration_trajectory<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    hand_eye: Option<PyHandEye>,
+    poses: usize,
+    sweep: usize,
+    spread_deg: f64,
+    distance: (f64, f64),
+    fan_deg: f64,
+    offset: f64,
+    speed: f64,
+    seed: u64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let he = hand_eye.map(|h| h.inner).unwrap_or_default();
+    let p = s::CalibPoses {
+        poses,
+        sweep,
+        spread: spread_deg.to_radians(),
+        distance,
+        fan: fan_deg.to_radians(),
+        offset,
+        speed,
+        seed,
+    };
+    let t = run(py, || s::calibration_trajectory(&scene.inner, &he, &p))?;
     traj_to_py(py, t)
 }
 
@@ -250,5 +285,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
     m.add_class::<PyRayMesh>()?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(calibration_trajectory, m)?)?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 //!
 //! Data flows one way: scans → cloud → segments → meshes → parts → grasps.
 //! Modules, one per pipeline stage (see ARCHITECTURE.md):
+//! - [`calib`]: absolute orientation and the hand-eye calibration of the laser;
 //! - [`frames`]: rotations (ZYZ, RPY, quaternions), rigid transforms, the hand-eye transform;
 //! - [`scan`]: the scanner model, scan logs, polar → base projection, point clouds;
 //! - [`io`]: `.path`, `.carmen`, OBJ, PLY, PCD, STL readers and writers;
@@ -11,6 +12,7 @@
 //! - [`filter`], [`segment`]: PCL's point processing and the configurable pipeline;
 //! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology.
 
+pub mod calib;
 pub mod error;
 pub mod eval;
 pub mod filter;

@@ -3,8 +3,9 @@
 //! The file's `matrix` key (4×4, row-major, metres, laser → tool) is authoritative;
 //! `translation_mm`, `rotation_zyz_deg` and `rotation_rpy_deg` are written beside it
 //! for people to read. A file without `matrix` may give `translation_mm` and
-//! `rotation_zyz_deg` instead. Other keys (later: calibration statistics) are kept
-//! by callers that want them and ignored here.
+//! `rotation_zyz_deg` instead. `range_offset_mm` (default 0), when given, is added to
+//! every valid range reading before projection (a calibrated zero offset of the
+//! scanner). Other keys (a `[calibration]` table with its statistics) are ignored here.
 
 use super::rotation::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
 use super::transform::pose_from_matrix4;
@@ -23,6 +24,8 @@ pub const THESIS_TRANSLATION_MM: [f64; 3] = [12.0, -105.3, 107.6];
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandEye {
     tool_from_laser: Matrix4<f64>,
+    /// Added to every valid range reading (metres).
+    range_offset: f64,
 }
 
 impl Default for HandEye {
@@ -39,7 +42,10 @@ impl Default for HandEye {
             -s, c, 0.0, d[2],
             0.0, 0.0, 0.0, 1.0,
         );
-        HandEye { tool_from_laser: m }
+        HandEye {
+            tool_from_laser: m,
+            range_offset: 0.0,
+        }
     }
 }
 
@@ -47,7 +53,10 @@ impl HandEye {
     /// From a 4×4 laser → tool matrix (metres), which must be rigid within 1e-6.
     pub fn from_matrix(m: &Matrix4<f64>) -> Result<Self> {
         pose_from_matrix4(m, 1e-6)?;
-        Ok(HandEye { tool_from_laser: *m })
+        Ok(HandEye {
+            tool_from_laser: *m,
+            range_offset: 0.0,
+        })
     }
 
     /// From a translation (metres) and ZYZ angles (radians).
@@ -58,7 +67,21 @@ impl HandEye {
         for (i, v) in t.iter().enumerate() {
             m[(i, 3)] = *v;
         }
-        HandEye { tool_from_laser: m }
+        HandEye {
+            tool_from_laser: m,
+            range_offset: 0.0,
+        }
+    }
+
+    /// The same transform with a range offset (metres, added to every valid reading).
+    pub fn with_range_offset(mut self, offset: f64) -> Self {
+        self.range_offset = offset;
+        self
+    }
+
+    /// The range offset (metres) added to every valid reading.
+    pub fn range_offset(&self) -> f64 {
+        self.range_offset
     }
 
     /// The 4×4 laser → tool matrix.
@@ -82,6 +105,21 @@ impl HandEye {
             msg,
         };
         let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
+        let offset = match v.get("range_offset_mm") {
+            None => 0.0,
+            Some(x) => match num(x) {
+                Some(mm) if mm.is_finite() && mm.abs() < 1000.0 => mm * 1e-3,
+                _ => {
+                    return Err(cfg(format!(
+                        "`range_offset_mm` must be a number of millimetres below 1 m, got {x}"
+                    )))
+                }
+            },
+        };
+        Self::parse_transform(&v, &cfg).map(|h| h.with_range_offset(offset))
+    }
+
+    fn parse_transform(v: &toml::Table, cfg: &dyn Fn(String) -> Error) -> Result<Self> {
         if let Some(m) = v.get("matrix") {
             let rows = m
                 .as_array()
@@ -108,8 +146,8 @@ impl HandEye {
             let m = Matrix4::from_row_slice(&flat);
             return HandEye::from_matrix(&m).map_err(|e| cfg(format!("`matrix`: {e}")));
         }
-        let t = array::<3>(&v, "translation_mm").map_err(cfg)?;
-        let a = array::<3>(&v, "rotation_zyz_deg").map_err(cfg)?;
+        let t = array::<3>(v, "translation_mm").map_err(cfg)?;
+        let a = array::<3>(v, "rotation_zyz_deg").map_err(cfg)?;
         match (t, a) {
             (Some(t), Some(a)) => Ok(HandEye::from_translation_zyz(
                 t.map(|x| x * 1e-3),
@@ -157,6 +195,12 @@ impl HandEye {
             "rotation_rpy_deg = [{:?}, {:?}, {:?}]\n",
             rpy[0], rpy[1], rpy[2]
         ));
+        if self.range_offset != 0.0 {
+            s.push_str(&format!(
+                "range_offset_mm = {:?}\n",
+                readable_mm(self.range_offset * 1e3)
+            ));
+        }
         s
     }
 

@@ -1,5 +1,6 @@
 //! Polar readings → base-frame points, one matrix product per scan (thesis §3.2.1):
-//! p_base = T_tool^base · T_laser^tool · (ρ sin θ, ρ cos θ, 0, 1)ᵀ.
+//! p_base = T_tool^base · T_laser^tool · (ρ sin θ, ρ cos θ, 0, 1)ᵀ, with ρ the reading
+//! plus the hand-eye file's range offset (0 unless calibrated).
 //!
 //! Since z = 0 in the scan plane, the 4×4 product with the 4×N matrix of scan-plane
 //! points reduces to the 3×2 block times the 2×N (x, y) rows plus the translation;
@@ -21,6 +22,7 @@ fn fill_scan(
     table: &[(f64, f64)],
     m: &Matrix4<f64>,
     scan_index: u32,
+    offset: f64,
     points: &mut [[f64; 3]],
     viewpoints: &mut [[f64; 3]],
     scan: &mut [u32],
@@ -33,6 +35,7 @@ fn fill_scan(
         if !scanner.is_valid(rho) {
             continue;
         }
+        let rho = rho + offset;
         let (x, y) = (rho * s, rho * c);
         points[j] = [
             r00 * x + r01 * y + vp[0],
@@ -139,6 +142,7 @@ pub fn transform_log(
                     &table,
                     &m,
                     si as u32,
+                    hand_eye.range_offset(),
                     &mut p[k..],
                     &mut v[k..],
                     &mut s[k..],

@@ -48,9 +48,11 @@ impl LaserSim<'_> {
             let reading = match self.bvh.cast(o, d, 0.0, reach) {
                 None => 0.0,
                 Some(hit) => {
+                    // a rig whose hand-eye carries a range offset reads that much short
+                    let t = hit.t - self.hand_eye.range_offset();
                     let r = match &self.noise {
-                        Some(nm) => hit.t + bias + z * nm.sigma(hit.t),
-                        None => hit.t,
+                        Some(nm) => t + bias + z * nm.sigma(hit.t),
+                        None => t,
                     };
                     if self.scanner.is_valid(r) {
                         r

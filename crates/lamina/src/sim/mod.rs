@@ -8,6 +8,7 @@
 //! must not filter or segment.
 
 mod bvh;
+mod calibration;
 mod laser;
 mod noise;
 mod rig;
@@ -16,6 +17,7 @@ pub mod shapes;
 mod sweep;
 
 pub use bvh::{Bvh, Hit};
+pub use calibration::{calibration_trajectory, CalibPoses};
 pub use laser::LaserSim;
 pub use noise::NoiseModel;
 pub use rig::{follow, Acquisitions, MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED};

@@ -162,8 +162,9 @@ impl Scene {
         m.bounds()
     }
 
-    /// A built-in scene: `tabletop` (all five objects on the table) or the name of one
-    /// built-in object, alone at the table's centre.
+    /// A built-in scene: `tabletop` (all five objects on the table), `calibration` (a
+    /// 7.5 cm sphere on the table, for `lamina calibrate`) or the name of one built-in
+    /// object, alone at the table's centre.
     pub fn builtin(name: &str, detail: f64) -> Result<Scene> {
         let mut s = Scene {
             table: Some(Table::default()),
@@ -176,6 +177,18 @@ impl Scene {
             position: [c[0] + x, c[1] + y],
             rotation_zyz: [yaw_deg.to_radians(), 0.0, 0.0],
         };
+        if name == "calibration" {
+            // a 7.5 cm sphere resting on the table's centre, finely faceted (chord error
+            // ≈ 3 µm) so that it is a sphere to the laser
+            let r = 0.075;
+            let z = s.table.as_ref().map_or(0.0, |t| t.height) + r;
+            let m = super::shapes::sphere([c[0], c[1], z], r, 8.0);
+            s.objects.push(SceneObject {
+                name: "sphere".into(),
+                mesh: m,
+            });
+            return Ok(s);
+        }
         if name == "tabletop" {
             let layout = [
                 ("doll", -0.3, 0.12, 0.0),
@@ -192,7 +205,7 @@ impl Scene {
         }
         let m = builtin(name, detail).ok_or_else(|| {
             Error::invalid(format!(
-                "unknown built-in scene '{name}' (known: tabletop, {})",
+                "unknown built-in scene '{name}' (known: tabletop, calibration, {})",
                 BUILTIN_OBJECTS.join(", ")
             ))
         })?;
