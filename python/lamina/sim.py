@@ -82,6 +82,7 @@ def simulate(
     trajectory: Trajectory | None = None,
     *,
     noise: bool = True,
+    noise_scale: float = 1.0,
     seed: int = 0,
     hand_eye: HandEye | None = None,
     measured_hand_eye: HandEye | None = None,
@@ -101,6 +102,8 @@ def simulate(
         The ``.path`` to follow; default: :func:`sweep` of the scene.
     noise : bool
         LMS400 noise model (``False``: exact geometry).
+    noise_scale : float
+        Every error of the model (bias, σ, jitter) times this (benchmarks).
     seed : int
         Noise seed; the same seed gives the same log.
     hand_eye : HandEye, optional
@@ -126,6 +129,7 @@ def simulate(
         hand_eye=hand_eye,
         noise=noise,
         seed=seed,
+        noise_scale=noise_scale,
     )
     n = sim.n_scans
     ranges = np.empty((n, sim.rays))

@@ -148,7 +148,7 @@ pub struct PySimulation {
 #[pymethods]
 impl PySimulation {
     #[new]
-    #[pyo3(signature = (scene, poses, segments, scanner=None, hand_eye=None, noise=true, seed=0))]
+    #[pyo3(signature = (scene, poses, segments, scanner=None, hand_eye=None, noise=true, seed=0, noise_scale=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -159,6 +159,7 @@ impl PySimulation {
         hand_eye: Option<PyHandEye>,
         noise: bool,
         seed: u64,
+        noise_scale: f64,
     ) -> PyResult<Self> {
         let traj = traj_from_py(&poses, &segments)?;
         let scanner = scanner.map_or_else(Scanner::default, |s| s.inner);
@@ -170,7 +171,7 @@ impl PySimulation {
             bvh,
             scanner,
             hand_eye: hand_eye.map(|h| h.inner).unwrap_or_default(),
-            noise: noise.then(NoiseModel::lms400),
+            noise: (noise && noise_scale > 0.0).then(|| NoiseModel::lms400().scaled(noise_scale)),
             seed,
             acq,
         })

@@ -42,6 +42,18 @@ impl NoiseModel {
         }
     }
 
+    /// Every error (bias, σ, angular jitter) multiplied by `s` (benchmarks of how results
+    /// degrade with noise).
+    pub fn scaled(&self, s: f64) -> Self {
+        NoiseModel {
+            bias_max: self.bias_max * s,
+            sigma_near: self.sigma_near * s,
+            sigma_far: self.sigma_far * s,
+            angular_max: self.angular_max * s,
+            ..*self
+        }
+    }
+
     /// Statistical σ at range `r`.
     pub fn sigma(&self, r: f64) -> f64 {
         let f = ((r - self.range_near) / (self.range_far - self.range_near)).clamp(0.0, 1.0);

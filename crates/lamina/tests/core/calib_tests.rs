@@ -126,14 +126,14 @@ fn calibration_from_the_table_plane() {
     assert!(c.condition.is_finite() && c.condition > 1.0);
     // the table is as thin as the sensor makes it: the RMS about the plane after
     // calibration is within 10 % of the RMS about the true table (z = 0) of the same
-    // log transformed with the true hand-eye, on the points within 1 cm of it
+    // log transformed with the true hand-eye, on the points within its final band (4 × RMS)
     let scanner = SimConfig::default().scanner;
     let true_cloud = lamina::scan::transform_log(&log.ranges, log.rays, &log.poses, &scanner, &truth).expect("tf");
     let near: Vec<f64> = true_cloud
         .points
         .iter()
         .map(|p| p[2])
-        .filter(|z| z.abs() < 0.01)
+        .filter(|z| z.abs() < 4.0 * c.rms)
         .collect();
     let sensor = (near.iter().map(|z| z * z).sum::<f64>() / near.len() as f64).sqrt();
     assert!(
