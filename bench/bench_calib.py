@@ -25,7 +25,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import lamina  # noqa: E402
-from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory  # noqa: E402
+from lamina.calibration import (absolute_orientation, calibrate, calibration_trajectory, difference,  # noqa: E402
+                                perturbed)
 
 from common import machine  # noqa: E402
 
@@ -40,16 +41,13 @@ def rot(axis, deg):
 
 
 def truth() -> lamina.HandEye:
-    m = lamina.HandEye().matrix.copy()
-    m[:3, :3] = rot([0.3, -0.5, 0.8], 2.0) @ m[:3, :3]
-    m[:3, 3] += 0.005 * np.array([0.6, 0.7, -0.4]) / np.linalg.norm([0.6, 0.7, -0.4])
-    return lamina.HandEye(m)
+    shift = 0.005 * np.array([0.6, 0.7, -0.4]) / np.linalg.norm([0.6, 0.7, -0.4])
+    return perturbed(lamina.HandEye(), shift, [0.3, -0.5, 0.8], math.radians(2.0))
 
 
 def errors(a, b):
-    ma, mb = a.matrix, b.matrix
-    c = (np.trace(ma[:3, :3].T @ mb[:3, :3]) - 1) / 2
-    return 1e3 * np.linalg.norm(ma[:3, 3] - mb[:3, 3]), math.degrees(math.acos(min(1.0, max(-1.0, c))))
+    dt, dr = difference(a, b)
+    return 1e3 * dt, math.degrees(dr)
 
 
 def run(target, poses, sweep, scale, seed, scene, he):

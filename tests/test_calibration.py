@@ -10,27 +10,37 @@ import numpy as np
 import pytest
 
 import lamina
-from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory
+from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory, difference, perturbed
 
 
 def _rot(axis, deg):
+    """Rodrigues' formula, written out here independently of the package."""
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     t = math.radians(deg)
     return np.eye(3) + math.sin(t) * k + (1 - math.cos(t)) * k @ k
 
 
+SHIFT = 0.005 * np.array([0.6, 0.7, -0.4]) / np.linalg.norm([0.6, 0.7, -0.4])
+
+
 def _truth() -> lamina.HandEye:
-    m = lamina.HandEye().matrix.copy()
-    m[:3, :3] = _rot([0.3, -0.5, 0.8], 2.0) @ m[:3, :3]
-    m[:3, 3] += 0.005 * np.array([0.6, 0.7, -0.4]) / np.linalg.norm([0.6, 0.7, -0.4])
-    return lamina.HandEye(m)
+    return perturbed(lamina.HandEye(), SHIFT, [0.3, -0.5, 0.8], math.radians(2.0))
 
 
 def _errors(a: lamina.HandEye, b: lamina.HandEye):
-    ma, mb = a.matrix, b.matrix
-    c = (np.trace(ma[:3, :3].T @ mb[:3, :3]) - 1) / 2
-    return np.linalg.norm(ma[:3, 3] - mb[:3, 3]), math.degrees(math.acos(min(1.0, max(-1.0, c))))
+    dt, dr = difference(a, b)
+    return dt, math.degrees(dr)
+
+
+def test_perturbed_and_difference():
+    he = lamina.HandEye()
+    p = _truth()
+    # by hand: the translation moved by SHIFT, the rotation turned by 2° on the left
+    assert np.allclose(p.matrix[:3, 3], he.matrix[:3, 3] + SHIFT, atol=1e-15)
+    assert np.allclose(p.matrix[:3, :3], _rot([0.3, -0.5, 0.8], 2.0) @ he.matrix[:3, :3], atol=1e-15)
+    dt, dr = difference(he, p)
+    assert abs(dt - 0.005) < 1e-12 and abs(math.degrees(dr) - 2.0) < 1e-9
 
 
 def test_absolute_orientation():

@@ -20,7 +20,33 @@ from . import _lamina
 from ._lamina import HandEye, Scanner
 from .log import ScanLog
 
-__all__ = ["Similarity", "absolute_orientation", "Calibration", "calibrate", "calibration_trajectory"]
+__all__ = ["Similarity", "absolute_orientation", "Calibration", "calibrate", "calibration_trajectory", "difference",
+           "perturbed"]
+
+
+def _axis_angle(axis, angle: float) -> np.ndarray:
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * k @ k
+
+
+def perturbed(hand_eye: HandEye, translation, axis, angle: float) -> HandEye:
+    """``hand_eye`` moved by ``translation`` (metres, tool frame) and turned by ``angle``
+    (radians) about ``axis`` (tool frame, applied on the left): a rig whose true transform
+    differs from the nominal one, for calibration experiments."""
+    m = hand_eye.matrix.copy()
+    m[:3, :3] = _axis_angle(axis, angle) @ m[:3, :3]
+    m[:3, 3] += np.asarray(translation, dtype=np.float64)
+    return HandEye(m, range_offset=hand_eye.range_offset)
+
+
+def difference(a: HandEye, b: HandEye) -> tuple[float, float]:
+    """How far apart two hand-eye transforms are: |t_a − t_b| (metres) and the angle of
+    R_aᵀ R_b (radians)."""
+    ma, mb = a.matrix, b.matrix
+    c = (np.trace(ma[:3, :3].T @ mb[:3, :3]) - 1.0) / 2.0
+    return float(np.linalg.norm(ma[:3, 3] - mb[:3, 3])), math.acos(min(1.0, max(-1.0, c)))
 
 
 @dataclass
