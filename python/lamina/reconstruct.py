@@ -101,16 +101,20 @@ def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
 
 
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,
-               shadow_depth: float = 0.03) -> Mesh:
+               shadow_depth: float = 0.03, min_component: float = 0.0) -> Mesh:
     """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
-    the rays saw is kept, what they never reached is closed (docs/meshing.md)."""
+    the rays saw is kept, what they never reached is closed (docs/meshing.md). The smallest
+    closed components, together under ``min_component`` of the total volume (bubbles from
+    stray readings), are dropped."""
     if cloud.viewpoints is None:
         raise ValueError("watertight closing needs each point's viewpoint")
     v, f = _lamina.watertight_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64),
                                    np.ascontiguousarray(cloud.viewpoints, dtype=np.float64), voxel, truncation, floor,
-                                   64_000_000, shadow_depth)
+                                   64_000_000, shadow_depth, min_component,
+                                   None if cloud.scan is None else np.ascontiguousarray(cloud.scan, dtype=np.uint32),
+                                   None if cloud.ray is None else np.ascontiguousarray(cloud.ray, dtype=np.uint32))
     return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor,
-                       "shadow_depth": shadow_depth})
+                       "shadow_depth": shadow_depth, "min_component": min_component})
 
 
 def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.015, **kw) -> Mesh:

@@ -9,9 +9,11 @@ mod convert;
 mod errors;
 mod eval;
 mod frames;
+mod grasp;
 mod io;
 mod mesh;
 mod neighbors;
+mod parts;
 mod scan;
 mod segment;
 mod sim;
@@ -24,11 +26,13 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     calib::register(m)?;
     eval::register(m)?;
     frames::register(m)?;
+    grasp::register(m)?;
     scan::register(m)?;
     segment::register(m)?;
     io::register(m)?;
     mesh::register(m)?;
     neighbors::register(m)?;
+    parts::register(m)?;
     sim::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

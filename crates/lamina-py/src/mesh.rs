@@ -84,7 +84,7 @@ fn scan_grid_mesh<'py>(
 /// Watertight closing (signed distance from the rays with free-space carving, marching
 /// tetrahedra) → (vertices, faces).
 #[pyfunction]
-#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03))]
+#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03, min_component=0.0, scan=None, ray=None))]
 #[allow(clippy::too_many_arguments)]
 fn watertight_mesh<'py>(
     py: Python<'py>,
@@ -95,18 +95,29 @@ fn watertight_mesh<'py>(
     floor: Option<f64>,
     max_vertices: usize,
     shadow_depth: f64,
+    min_component: f64,
+    scan: Option<PyReadonlyArray1<'py, u32>>,
+    ray: Option<PyReadonlyArray1<'py, u32>>,
 ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<u32>>)> {
     let cloud = Cloud {
         points: rows::<3>(&points, "points")?.into_owned(),
         viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
+        scan: scan.map(|s| flat1(&s).into_owned()),
+        ray: ray.map(|r| flat1(&r).into_owned()),
         ..Default::default()
     };
+    if cloud.scan.as_ref().is_some_and(|s| s.len() != cloud.len())
+        || cloud.ray.as_ref().is_some_and(|r| r.len() != cloud.len())
+    {
+        return Err(invalid("scan and ray need one entry per point"));
+    }
     let p = m::WatertightParams {
         voxel,
         truncation,
         floor,
         max_vertices,
         shadow_depth,
+        min_component,
     };
     let r = run(py, || m::watertight_mesh(&cloud, &p))?;
     crate::io::mesh_to_py(py, r)

@@ -10,16 +10,19 @@
 //! - [`sim`]: the simulated rig (arm following a `.path`, LMS400 ray casting with noise, scenes);
 //! - [`neighbors`]: neighbour search (kd-tree, the thesis's proximity graph, lamina's exact one);
 //! - [`filter`], [`segment`]: PCL's point processing and the configurable pipeline;
-//! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology.
+//! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology;
+//! - [`grasp`]: antipodal grasps for a parallel-jaw gripper, per part.
 
 pub mod calib;
 pub mod error;
 pub mod eval;
 pub mod filter;
 pub mod frames;
+pub mod grasp;
 pub mod io;
 pub mod mesh;
 pub mod neighbors;
+pub mod parts;
 pub mod scan;
 pub mod segment;
 pub mod sim;

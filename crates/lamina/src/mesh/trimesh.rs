@@ -117,4 +117,84 @@ impl TriMesh {
             })
             .sum()
     }
+
+    /// The connected components (faces sharing a vertex), each a list of face indices.
+    pub fn components(&self) -> Vec<Vec<usize>> {
+        let n = self.vertices.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for t in &self.triangles {
+            let a = find(&mut parent, t[0] as usize);
+            for &v in &t[1..] {
+                let b = find(&mut parent, v as usize);
+                if a != b {
+                    parent[b] = a;
+                }
+            }
+        }
+        let mut by_root: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        for (f, t) in self.triangles.iter().enumerate() {
+            by_root.entry(find(&mut parent, t[0] as usize)).or_default().push(f);
+        }
+        by_root.into_values().collect()
+    }
+
+    /// The mesh without its smallest components, as many as together make less than
+    /// `fraction` of the total size — |signed volume| for closed meshes, area otherwise
+    /// (`by_volume`); unused vertices are dropped. Removing whole components keeps a closed
+    /// mesh closed.
+    pub fn without_small_components(&self, fraction: f64, by_volume: bool) -> TriMesh {
+        let comps = self.components();
+        if comps.len() < 2 {
+            return self.clone();
+        }
+        let size = |c: &Vec<usize>| -> f64 {
+            let part = TriMesh {
+                vertices: self.vertices.clone(),
+                triangles: c.iter().map(|&f| self.triangles[f]).collect(),
+            };
+            if by_volume {
+                part.signed_volume().abs()
+            } else {
+                part.area()
+            }
+        };
+        let sizes: Vec<f64> = comps.iter().map(size).collect();
+        let total: f64 = sizes.iter().sum();
+        let mut order: Vec<usize> = (0..comps.len()).collect();
+        order.sort_by(|&a, &b| sizes[a].total_cmp(&sizes[b]));
+        let mut keep = vec![true; self.triangles.len()];
+        let mut dropped = 0.0;
+        for &c in &order[..order.len() - 1] {
+            if dropped + sizes[c] >= fraction * total {
+                break;
+            }
+            dropped += sizes[c];
+            for &f in &comps[c] {
+                keep[f] = false;
+            }
+        }
+        let mut remap = vec![u32::MAX; self.vertices.len()];
+        let mut out = TriMesh::default();
+        for (f, t) in self.triangles.iter().enumerate() {
+            if !keep[f] {
+                continue;
+            }
+            let nt = t.map(|v| {
+                if remap[v as usize] == u32::MAX {
+                    remap[v as usize] = out.vertices.len() as u32;
+                    out.vertices.push(self.vertices[v as usize]);
+                }
+                remap[v as usize]
+            });
+            out.triangles.push(nt);
+        }
+        out
+    }
 }

@@ -42,6 +42,10 @@ pub struct WatertightParams {
     /// closing gives what the scanner could not see (3 cm: on bench_mesh it halves the
     /// Chamfer distance of unbounded shadows).
     pub shadow_depth: f64,
+    /// The smallest closed components, together under this fraction of the total volume,
+    /// are dropped (bubbles from stray readings; 0, the default, keeps all: on the
+    /// benchmark, real parts of thin objects are among the small components).
+    pub min_component: f64,
 }
 
 impl Default for WatertightParams {
@@ -52,6 +56,7 @@ impl Default for WatertightParams {
             floor: None,
             max_vertices: 64_000_000,
             shadow_depth: 0.03,
+            min_component: 0.0,
         }
     }
 }
@@ -72,12 +77,46 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
     {
         return Err(Error::invalid("watertight: voxel and truncation must be > 0"));
     }
-    let pts: Vec<usize> = (0..cloud.len())
-        .filter(|&i| cloud.points[i].iter().chain(&vp[i]).all(|c| c.is_finite()))
-        .collect();
-    if pts.is_empty() {
+    // the rays: every reading, plus — when the cloud knows its scan grid — rays
+    // interpolated between neighbouring readings more than a voxel apart (the LMS400's
+    // rays are ≈ 9 mm apart at 1 m: without them the field would be a comb of per-ray
+    // ridges, broken between rays)
+    let mut points: Vec<[f64; 3]> = vec![];
+    let mut views: Vec<[f64; 3]> = vec![];
+    for i in 0..cloud.len() {
+        if cloud.points[i].iter().chain(&vp[i]).all(|c| c.is_finite()) {
+            points.push(cloud.points[i]);
+            views.push(vp[i]);
+        }
+    }
+    if points.is_empty() {
         return Err(Error::invalid("watertight: no finite reading"));
     }
+    // interpolated rays only fill in the surface and the shadow: they are marched from
+    // τ + a voxel in front of their point (the readings' own rays do the carving)
+    let real = points.len();
+    if let (Some(scan), Some(ray)) = (&cloud.scan, &cloud.ray) {
+        let grid = super::ScanGrid::new(&cloud.points, scan, ray);
+        let (rs, ss) = (grid.ray_step, grid.scan_step);
+        for &(i, j, len, along) in &grid.edges {
+            let limit = 3.0 * if along { rs } else { ss };
+            if !(len > p.voxel && len <= limit) {
+                continue;
+            }
+            let (a, b) = (
+                Vector3::from(cloud.points[i as usize]),
+                Vector3::from(cloud.points[j as usize]),
+            );
+            let (va, vb) = (Vector3::from(vp[i as usize]), Vector3::from(vp[j as usize]));
+            let k = (len / p.voxel).ceil() as usize;
+            for m in 1..k {
+                let t = m as f64 / k as f64;
+                points.push((a + (b - a) * t).into());
+                views.push((va + (vb - va) * t).into());
+            }
+        }
+    }
+    let pts: Vec<usize> = (0..points.len()).collect();
     let h = p.voxel;
     let tau = p.truncation;
     let pad = tau + 2.0 * h;
@@ -85,8 +124,8 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
     let mut hi = [f64::NEG_INFINITY; 3];
     for &i in &pts {
         for k in 0..3 {
-            lo[k] = lo[k].min(cloud.points[i][k] - pad);
-            hi[k] = hi[k].max(cloud.points[i][k] + pad);
+            lo[k] = lo[k].min(points[i][k] - pad);
+            hi[k] = hi[k].max(points[i][k] + pad);
         }
     }
     let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / h).ceil() as usize + 1);
@@ -106,8 +145,8 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
     let mut shadow = vec![false; nv];
     let mut stamp = vec![u32::MAX; nv];
     for (ray, &i) in pts.iter().enumerate() {
-        let o = Vector3::from(vp[i]);
-        let q = Vector3::from(cloud.points[i]);
+        let o = Vector3::from(views[i]);
+        let q = Vector3::from(points[i]);
         let len = (q - o).norm();
         if !(len > 0.0) {
             continue;
@@ -125,6 +164,9 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
                 t0 = t0.max(a.min(b));
                 t1 = t1.min(a.max(b));
             }
+        }
+        if i >= real {
+            t0 = t0.max(len - tau - h);
         }
         if t0 > t1 {
             continue;
@@ -189,7 +231,12 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
             }
         }
     }
-    Ok(marching_tetrahedra(&f, dims, lo, h, &idx))
+    let m = marching_tetrahedra(&f, dims, lo, h, &idx);
+    Ok(if p.min_component > 0.0 {
+        m.without_small_components(p.min_component, true)
+    } else {
+        m
+    })
 }
 
 /// The zero set of `f` on the grid, by the Freudenthal split of each cube.

@@ -1,0 +1,89 @@
+"""Grasps for a parallel-jaw gripper (default Schunk PG 70) on meshes, per part
+(``lamina grasps``). The planning runs in the Rust core (``lamina::grasp``); see
+docs/grasping.md for the method, the score and the gripper file.
+
+Each grasp is a dict: ``part``, ``score`` (0–1), the gripper's TCP frame at the grasp
+(``position`` m, ``quaternion_xyzw``, ``zyz_deg``, 4 × 4 ``matrix``; x closes, z approaches,
+origin midway between the contacts), ``closing_axis``, ``approach``, ``opening`` (m, to
+command before closing), ``width``, ``contacts``, ``normals``, ``friction_angle_deg``,
+``force`` (N, to hold the weight).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import _lamina
+
+__all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_dir", "write_json"]
+
+DEFAULT_GRIPPER = _lamina.default_gripper_toml()
+
+
+def _mesh(m):
+    if isinstance(m, (str, os.PathLike)):
+        return _lamina.read_mesh(os.fspath(m))
+    v, f = m
+    return np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.uint32)
+
+
+def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | None = None,
+                table_z: float | None = None, friction: float = 0.4, **kw) -> dict:
+    """Ranked grasps on ``mesh`` (a path or ``(V, F)``), per part (``parts``: one label per
+    face), avoiding ``obstacles`` (paths or ``(V, F)``) and the table plane ``z = table_z``.
+    ``gripper``: a gripper TOML file (default: the PG 70). Options: ``samples``,
+    ``approaches``, ``clearance``, ``density`` (kg/m³), ``mass`` (kg), ``per_part``, ``seed``."""
+    v, f = _mesh(mesh)
+    obs = [_mesh(o) for o in obstacles]
+    text = None if gripper is None else Path(gripper).read_text()
+    labels = None if parts is None else np.ascontiguousarray(parts, dtype=np.uint32)
+    return _lamina.plan_grasps(v, f, labels, obs, text, os.fspath(gripper) if gripper else "gripper",
+                               friction=friction, table_z=table_z, **kw)
+
+
+def _table_z(d: Path) -> float | None:
+    """The table height from a `lamina segment` summary in ``d``, if it has one."""
+    s = d / "summary.json"
+    if not s.exists():
+        return None
+    planes = json.loads(s.read_text()).get("planes") or []
+    if not planes:
+        return None
+    a, b, c, dd = planes[0]["coefficients"]
+    return None if abs(c) < 0.9 else -dd / c
+
+
+def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = None, **kw) -> dict:
+    """Grasps for every ``object_NN.ply`` of a directory, each avoiding the others (and the
+    table: ``table_z``, or the plane of a `lamina segment` summary there)."""
+    d = Path(d)
+    files = sorted(d.glob("object_*.ply"))
+    if not files:
+        raise FileNotFoundError(f"{d}: no object_NN.ply meshes")
+    meshes = [_mesh(p) for p in files]
+    tz = table_z if table_z is not None else _table_z(d)
+    out = {"table_z": tz, "objects": []}
+    for i, p in enumerate(files):
+        others = [m for j, m in enumerate(meshes) if j != i]
+        r = plan_grasps(meshes[i], None, others, gripper, tz, **kw)
+        out["gripper"] = r.pop("gripper")
+        out["objects"].append({"file": p.name, **r})
+    return out
+
+
+def write_json(result: dict, path: str | os.PathLike) -> None:
+    """Writes the result as JSON, atomically."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(result, fh, indent=1)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
