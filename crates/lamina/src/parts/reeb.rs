@@ -12,7 +12,8 @@
 //!    and one in the band above; chains of regular nodes between critical nodes are the
 //!    graph's arcs, one part each; a critical node joins the adjacent part it shares the
 //!    longest boundary with (a lone node is its own part). Parts under `min_area` of the
-//!    component's area are merged into the neighbour they share the longest boundary with.
+//!    component's area are merged into the neighbour they share the longest boundary with;
+//!    a whole component under `min_area` of the largest one (a stray bubble) is one part.
 //!
 //! Bounded: one Dijkstra per base vertex (O(bases · E log V); the farthest-point sampling's
 //! own searches are the geodesics used), linear passes otherwise;
@@ -419,6 +420,19 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         ca
     };
     let node_comp: Vec<u32> = first_face.iter().map(|&f| comp[m.triangles[f][0] as usize]).collect();
+    // a component smaller than `min_area` of the largest one (a stray bubble) is one part
+    let biggest = comp_area.values().copied().fold(0.0, f64::max);
+    let mut first_of_comp: FxHashMap<u32, u32> = FxHashMap::default();
+    for n in 0..nn as u32 {
+        let c = node_comp[n as usize];
+        if comp_area[&c] < opts.min_area * biggest {
+            let f = *first_of_comp.entry(c).or_insert(n);
+            let (x, y) = (find(&mut pp, f), find(&mut pp, n));
+            if x != y {
+                pp[y as usize] = x;
+            }
+        }
+    }
     let roots: Vec<u32> = (0..nn as u32).map(|n| find(&mut pp, n)).collect();
     let mut part_area = vec![0.0; nn];
     for n in 0..nn {
@@ -453,4 +467,22 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         nodes,
         arcs,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_small_merges_a_chain() {
+        // a chain of 10 regions of area 1 and one of 100: all small ones end in the big one
+        let mut area = vec![1.0; 11];
+        area[10] = 100.0;
+        let mut border = FxHashMap::default();
+        for i in 0..10u32 {
+            border.insert((i, i + 1), 1.0);
+        }
+        let m = merge_small(&area, &border, |_| 20.0);
+        assert!(m.iter().all(|&r| r == m[10]), "{m:?}");
+    }
 }
