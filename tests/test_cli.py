@@ -94,3 +94,11 @@ def test_demo(cli, tmp_path):
     objects = sorted((tmp_path / "d" / "segment").glob("object_*.ply"))
     assert len(meshes) == len(objects) >= 4
     assert "ground truth" in r.stdout and "F@2mm" in r.stdout
+    # grasps for every object, on its closed mesh
+    closed = sorted((tmp_path / "d" / "closed").glob("object_*.ply"))
+    assert len(closed) == len(objects)
+    import json
+
+    g = json.loads((tmp_path / "d" / "grasps.json").read_text())
+    assert len(g["objects"]) == len(objects) and all(o["grasps"] for o in g["objects"])
+    assert r.stdout.count("best grasp score") == len(objects)

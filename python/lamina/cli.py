@@ -446,6 +446,31 @@ def demo(
     _print_segmentation(seg)
     out.print(f"segmentation written to {Path(out_dir) / 'segment'}", highlight=False)
     _demo_meshes(res, Path(out_dir))
+    _demo_grasps(res, Path(out_dir))
+
+
+def _demo_grasps(res, out_dir: Path) -> None:
+    """Each object closed (watertight), then grasps for the PG 70 that avoid the other
+    objects and the table: one line per object."""
+    import numpy as np
+
+    from .grasping import grasps_for_dir, write_json
+    from .reconstruct import reconstruct_dir
+
+    t0 = time.perf_counter()
+    closed = reconstruct_dir(out_dir / "segment", out_dir / "closed", res.cloud, method="watertight", floor=0.0)
+    r = grasps_for_dir(out_dir / "closed", table_z=0.0, per_part=5)
+    write_json(r, out_dir / "grasps.json")
+    truths = [(name, v) for name, v, _ in res.scene.objects()]
+    for o, (name, m) in zip(r["objects"], closed.items()):
+        centre = m.vertices.mean(axis=0)
+        k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - centre[:2]) for _, v in truths]))
+        g = o["grasps"]
+        best = f"best grasp score {g[0]['score']:.3f} (opening {1e3 * g[0]['opening']:.1f} mm)" if g else "no grasp"
+        out.print(f"  object {name[7:9]} ({truths[k][0]}): {len(g)} grasps, {best}, mass {o['mass']:.3f} kg; "
+                  "parts, class and pick: not built yet", highlight=False)
+    out.print(f"closed meshes in {out_dir / 'closed'}, grasps for the {r['gripper']} in {out_dir / 'grasps.json'} "
+              f"({time.perf_counter() - t0:.1f} s)", highlight=False)
 
 
 def _demo_meshes(res, out_dir: Path) -> None:
