@@ -139,73 +139,95 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
     let idx = |x: usize, y: usize, z: usize| (z * dims[1] + y) * dims[0] + x;
     let pos =
         |x: usize, y: usize, z: usize| Vector3::new(lo[0] + x as f64 * h, lo[1] + y as f64 * h, lo[2] + z as f64 * h);
-    let mut sum = vec![0f32; nv];
-    let mut w = vec![0u16; nv];
-    let mut carved = vec![false; nv];
-    let mut shadow = vec![false; nv];
-    let mut stamp = vec![u32::MAX; nv];
-    for (ray, &i) in pts.iter().enumerate() {
-        let o = Vector3::from(views[i]);
-        let q = Vector3::from(points[i]);
-        let len = (q - o).norm();
-        if !(len > 0.0) {
-            continue;
-        }
-        let u = (q - o) / len;
-        // the part of the ray inside the grid, on through the shadow behind the point
-        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for k in 0..3 {
-            if u[k].abs() < 1e-300 {
-                if o[k] < lo[k] || o[k] > hi[k] {
-                    t1 = -1.0;
+    // rays in two-or-more chunks in parallel, each into its own accumulators (the
+    // vertices a ray touches are few; the sums are merged after)
+    use rayon::prelude::*;
+    let chunk = pts.len().div_ceil(rayon::current_num_threads().max(1)).max(1);
+    let accs: Vec<(Vec<f32>, Vec<u16>, Vec<bool>, Vec<bool>)> = pts
+        .par_chunks(chunk)
+        .map(|part| {
+            let mut sum = vec![0f32; nv];
+            let mut w = vec![0u16; nv];
+            let mut carved = vec![false; nv];
+            let mut shadow = vec![false; nv];
+            let mut stamp = vec![u32::MAX; nv];
+            for (ray, &i) in part.iter().enumerate() {
+                let o = Vector3::from(views[i]);
+                let q = Vector3::from(points[i]);
+                let len = (q - o).norm();
+                if !(len > 0.0) {
+                    continue;
                 }
-            } else {
-                let (a, b) = ((lo[k] - o[k]) / u[k], (hi[k] - o[k]) / u[k]);
-                t0 = t0.max(a.min(b));
-                t1 = t1.min(a.max(b));
-            }
-        }
-        if i >= real {
-            t0 = t0.max(len - tau - h);
-        }
-        if t0 > t1 {
-            continue;
-        }
-        // march in half-voxel steps; visit the vertices of the cell around each step
-        let steps = ((t1 - t0) / (0.5 * h)).ceil() as usize + 1;
-        for s in 0..=steps {
-            let t = (t0 + s as f64 * 0.5 * h).min(t1);
-            let c = o + u * t;
-            let base: [usize; 3] =
-                std::array::from_fn(|k| (((c[k] - lo[k]) / h).floor().max(0.0) as usize).min(dims[k] - 2));
-            for dz in 0..2 {
-                for dy in 0..2 {
-                    for dx in 0..2 {
-                        let (x, y, z) = (base[0] + dx, base[1] + dy, base[2] + dz);
-                        let j = idx(x, y, z);
-                        if stamp[j] == ray as u32 {
-                            continue;
+                let u = (q - o) / len;
+                // the part of the ray inside the grid, on through the shadow behind the point
+                let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+                for k in 0..3 {
+                    if u[k].abs() < 1e-300 {
+                        if o[k] < lo[k] || o[k] > hi[k] {
+                            t1 = -1.0;
                         }
-                        stamp[j] = ray as u32;
-                        let v = pos(x, y, z) - o;
-                        let along = v.dot(&u);
-                        if (v - u * along).norm() > h {
-                            continue;
-                        }
-                        let sd = len - along;
-                        if sd > tau {
-                            carved[j] = true;
-                        } else if sd >= -tau {
-                            if w[j] < u16::MAX {
-                                sum[j] += sd as f32;
-                                w[j] += 1;
+                    } else {
+                        let (a, b) = ((lo[k] - o[k]) / u[k], (hi[k] - o[k]) / u[k]);
+                        t0 = t0.max(a.min(b));
+                        t1 = t1.min(a.max(b));
+                    }
+                }
+                if i >= real {
+                    t0 = t0.max(len - tau - h);
+                }
+                if t0 > t1 {
+                    continue;
+                }
+                // march in half-voxel steps; visit the vertices of the cell around each step
+                let steps = ((t1 - t0) / (0.5 * h)).ceil() as usize + 1;
+                for s in 0..=steps {
+                    let t = (t0 + s as f64 * 0.5 * h).min(t1);
+                    let c = o + u * t;
+                    let base: [usize; 3] =
+                        std::array::from_fn(|k| (((c[k] - lo[k]) / h).floor().max(0.0) as usize).min(dims[k] - 2));
+                    for dz in 0..2 {
+                        for dy in 0..2 {
+                            for dx in 0..2 {
+                                let (x, y, z) = (base[0] + dx, base[1] + dy, base[2] + dz);
+                                let j = idx(x, y, z);
+                                if stamp[j] == ray as u32 {
+                                    continue;
+                                }
+                                stamp[j] = ray as u32;
+                                let v = pos(x, y, z) - o;
+                                let along = v.dot(&u);
+                                if (v - u * along).norm() > h {
+                                    continue;
+                                }
+                                let sd = len - along;
+                                if sd > tau {
+                                    carved[j] = true;
+                                } else if sd >= -tau {
+                                    if w[j] < u16::MAX {
+                                        sum[j] += sd as f32;
+                                        w[j] += 1;
+                                    }
+                                } else if -sd <= p.shadow_depth {
+                                    shadow[j] = true;
+                                }
                             }
-                        } else if -sd <= p.shadow_depth {
-                            shadow[j] = true;
                         }
                     }
                 }
             }
+            (sum, w, carved, shadow)
+        })
+        .collect();
+    let mut sum = vec![0f32; nv];
+    let mut w = vec![0u16; nv];
+    let mut carved = vec![false; nv];
+    let mut shadow = vec![false; nv];
+    for (s2, w2, c2, sh2) in accs {
+        for j in 0..nv {
+            sum[j] += s2[j];
+            w[j] = w[j].saturating_add(w2[j]);
+            carved[j] |= c2[j];
+            shadow[j] |= sh2[j];
         }
     }
     // the field: averaged distance where observed, outside where carved, inside where
