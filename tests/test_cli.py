@@ -101,4 +101,4 @@ def test_demo(cli, tmp_path):
 
     g = json.loads((tmp_path / "d" / "grasps.json").read_text())
     assert len(g["objects"]) == len(objects) and all(o["grasps"] for o in g["objects"])
-    assert r.stdout.count("best grasp score") == len(objects)
+    assert r.stdout.count("best grasp score") == len(objects) and r.stdout.count("class ") >= len(objects)

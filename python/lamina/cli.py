@@ -20,6 +20,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from . import _lamina
 from ._errors import LaminaError
 from ._lamina import HandEye
+from ._lamina import read_mesh as lamina_read_mesh
 from .log import ScanLog, Trajectory
 
 app = typer.Typer(
@@ -389,6 +390,48 @@ def grasps(
     out.print(f"wrote {out_file}", highlight=False)
 
 
+@app.command()
+@_guard
+def classify(
+    input: Optional[Path] = typer.Argument(None, help="a closed mesh, or a directory of object_NN.ply"),
+    db: Path = typer.Option(..., "--db", help="class database (JSON); made by --build-db"),
+    build_db: bool = typer.Option(False, "--build-db", help="build --db from the built-in objects (simulated noisy scans, 4 poses each) and exit"),
+    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+) -> None:
+    """Recognise objects: nearest example in a database of shape descriptors (geodesic-integral histogram, D2 shape distribution, size), with a score."""
+    import json
+
+    from .classify import Database, builtin_database, classify as run_classify
+
+    if build_db:
+        t0 = time.perf_counter()
+        d = builtin_database()
+        d.save(db)
+        out.print(f"wrote {db}: {len(d.examples)} examples of {', '.join(d.labels())} ({time.perf_counter() - t0:.1f} s)",
+                  highlight=False)
+        return
+    if input is None:
+        _fail("give a mesh or a directory to classify (or --build-db)")
+    if not db.exists():
+        raise FileNotFoundError(2, "no such file", str(db))
+    d = Database.load(db)
+    files = sorted(input.glob("object_*.ply")) if input.is_dir() else [input]
+    if input.is_dir() and not files:
+        raise FileNotFoundError(f"{input}: no object_NN.ply meshes")
+    results = []
+    for f in files:
+        if not f.exists():
+            raise FileNotFoundError(2, "no such file", str(f))
+        v, fc = lamina_read_mesh(str(f))
+        r = run_classify(v, fc, d)
+        results.append({"file": f.name, **r})
+    if json_out:
+        print(json.dumps(results, indent=1))
+        return
+    for r in results:
+        out.print(f"{r['file']}: {r['label']} (score {r['score']:.3f}, distance {r['distance']:.3f})", highlight=False)
+
+
 @app.command("eval")
 @_guard
 def eval_(
@@ -450,8 +493,9 @@ def demo(
 
 
 def _demo_grasps(res, out_dir: Path) -> None:
-    """Each object closed (watertight), then grasps for the PG 70 that avoid the other
-    objects and the table: one line per object."""
+    """Each object closed (watertight), classified against the built-in database, and
+    given grasps for the PG 70 that avoid the other objects and the table: one line per
+    object."""
     import numpy as np
 
     from .grasping import grasps_for_dir, write_json
@@ -461,15 +505,21 @@ def _demo_grasps(res, out_dir: Path) -> None:
     closed = reconstruct_dir(out_dir / "segment", out_dir / "closed", res.cloud, method="watertight", floor=0.0)
     r = grasps_for_dir(out_dir / "closed", table_z=0.0, per_part=5)
     write_json(r, out_dir / "grasps.json")
+    from .classify import builtin_database, classify
+
+    db = builtin_database()
+    db.save(out_dir / "classes.json")
     truths = [(name, v) for name, v, _ in res.scene.objects()]
     for o, (name, m) in zip(r["objects"], closed.items()):
         centre = m.vertices.mean(axis=0)
         k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - centre[:2]) for _, v in truths]))
         g = o["grasps"]
+        c = classify(m.vertices, m.faces, db)
         best = f"best grasp score {g[0]['score']:.3f} (opening {1e3 * g[0]['opening']:.1f} mm)" if g else "no grasp"
-        out.print(f"  object {name[7:9]} ({truths[k][0]}): {len(g)} grasps, {best}, mass {o['mass']:.3f} kg; "
-                  "parts, class and pick: not built yet", highlight=False)
-    out.print(f"closed meshes in {out_dir / 'closed'}, grasps for the {r['gripper']} in {out_dir / 'grasps.json'} "
+        out.print(f"  object {name[7:9]} ({truths[k][0]}): class {c['label']} (score {c['score']:.2f}), {len(g)} grasps, "
+                  f"{best}, mass {o['mass']:.3f} kg; parts and pick: not built yet", highlight=False)
+    out.print(f"closed meshes in {out_dir / 'closed'}, grasps for the {r['gripper']} in {out_dir / 'grasps.json'}, "
+              f"classes from {out_dir / 'classes.json'} "
               f"({time.perf_counter() - t0:.1f} s)", highlight=False)
 
 
