@@ -432,6 +432,26 @@ def classify(
         out.print(f"{r['file']}: {r['label']} (score {r['score']:.3f}, distance {r['distance']:.3f})", highlight=False)
 
 
+@app.command()
+@_guard
+def parts(
+    mesh: Path = typer.Argument(..., help="a closed mesh (.ply/.obj/.stl)"),
+    out_dir: Path = typer.Option(..., "--out", help="output directory"),
+    levels: int = typer.Option(16, "--levels", min=2, max=1000, help="bands of the geodesic integral μ"),
+    min_area: float = typer.Option(0.03, "--min-area", help="parts below this fraction of the area are merged"),
+) -> None:
+    """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Started: it over-segments noisy meshes (docs/parts.md)."""
+    from .parts import segment_parts, write_parts
+
+    if not mesh.exists():
+        raise FileNotFoundError(2, "no such file", str(mesh))
+    v, f = lamina_read_mesh(str(mesh))
+    r = segment_parts(v, f, levels=levels, min_area=min_area)
+    files = write_parts(v, f, r, out_dir)
+    out.print(f"{mesh}: {r['parts']} parts, Reeb graph of {len(r['nodes'])} nodes and {len(r['arcs'])} arcs; "
+              f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)
+
+
 @app.command("eval")
 @_guard
 def eval_(

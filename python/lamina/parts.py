@@ -1,0 +1,74 @@
+"""Parts of a mesh from the Reeb graph of its geodesic integral (``lamina parts``); the
+core's ``parts`` module does the work (docs/parts.md — started: it over-segments noisy
+closings). Outputs: the mesh with a per-face ``part`` property (PLY), one mesh per part,
+and the Reeb graph as JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import _lamina
+
+__all__ = ["segment_parts", "write_labelled_ply", "write_parts"]
+
+
+def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> dict:
+    """``{"mu", "face_part", "parts", "nodes", "arcs"}`` for a mesh (see docs/parts.md)."""
+    return _lamina.segment_parts(np.ascontiguousarray(vertices, dtype=np.float64),
+                                 np.ascontiguousarray(faces, dtype=np.uint32), bases, levels, min_area)
+
+
+def write_labelled_ply(path: str | os.PathLike, vertices, faces, part) -> None:
+    """Binary little-endian PLY: float64 x y z per vertex; per face the vertex list and a
+    ``uint part`` property."""
+    v = np.ascontiguousarray(vertices, dtype="<f8")
+    f = np.ascontiguousarray(faces, dtype="<u4")
+    head = ("ply\nformat binary_little_endian 1.0\ncomment lamina parts\n"
+            f"element vertex {len(v)}\nproperty double x\nproperty double y\nproperty double z\n"
+            f"element face {len(f)}\nproperty list uchar uint vertex_indices\nproperty uint part\nend_header\n")
+    rec = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<u4", (3,)), ("part", "<u4")])
+    rec["n"], rec["i"], rec["part"] = 3, f, np.asarray(part, dtype="<u4")
+    with open(path, "wb") as fh:
+        fh.write(head.encode())
+        fh.write(v.tobytes())
+        fh.write(rec.tobytes())
+
+
+def write_parts(vertices, faces, result: dict, out_dir: str | os.PathLike) -> dict:
+    """Writes ``labelled.ply``, ``part_NN.ply`` and ``reeb.json`` into ``out_dir`` (all or
+    nothing: staged beside it, then moved in)."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    v, f = np.asarray(vertices), np.asarray(faces)
+    fp = np.asarray(result["face_part"])
+    stage = Path(tempfile.mkdtemp(dir=out_dir.parent, prefix=f".{out_dir.name}."))
+    try:
+        write_labelled_ply(stage / "labelled.ply", v, f, fp)
+        names = []
+        for k in range(result["parts"]):
+            sub = f[fp == k]
+            used, inv = np.unique(sub, return_inverse=True)
+            name = f"part_{k:02d}.ply"
+            _lamina.write_mesh(os.fspath(stage / name), np.ascontiguousarray(v[used]),
+                               np.ascontiguousarray(inv.reshape(-1, 3).astype(np.uint32)))
+            names.append(name)
+        graph = {"nodes": [{"id": i, "mu": list(n["mu"]), "band": n["band"], "area": n["area"],
+                            "position": list(n["centroid"]), "part": n["part"]} for i, n in enumerate(result["nodes"])],
+                 "arcs": [{"from": int(a), "to": int(b), "part": int(result["nodes"][a]["part"])
+                           if result["nodes"][a]["part"] == result["nodes"][b]["part"] else None}
+                          for a, b in result["arcs"]],
+                 "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum())} for k in range(result["parts"])]}
+        (stage / "reeb.json").write_text(json.dumps(graph, indent=1))
+        out_dir.mkdir(exist_ok=True)
+        for p in stage.iterdir():
+            os.replace(p, out_dir / p.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return {"labelled": out_dir / "labelled.ply", "parts": [out_dir / n for n in names], "graph": out_dir / "reeb.json"}
