@@ -64,3 +64,18 @@ def test_parts_cli_files_agree(cli, tmp_path):
     (tmp_path / "bad.ply").write_text("not a mesh")
     p = cli("parts", str(tmp_path / "bad.ply"), "--out", str(tmp_path / "bad"))
     assert p.returncode == 1 and len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()
+    # grasps per part from the labelled mesh
+    p = cli("grasps", str(tmp_path / "out" / "labelled.ply"), "--out", str(tmp_path / "g.json"))
+    assert p.returncode == 0, p.stderr
+    gr = json.loads((tmp_path / "g.json").read_text())["objects"][0]["grasps"]
+    assert gr and {x["part"] for x in gr} <= set(range(k))
+    from lamina.parts import read_labelled_ply
+
+    rv, rf, rp = read_labelled_ply(tmp_path / "out" / "labelled.ply")
+    assert np.array_equal(rp, part) and np.array_equal(rf, f)
+    (tmp_path / "trunc.ply").write_bytes((tmp_path / "out" / "labelled.ply").read_bytes()[:-7])
+    try:
+        read_labelled_ply(tmp_path / "trunc.ply")
+        raise AssertionError("a truncated file was read")
+    except ValueError as e:
+        assert "truncated" in str(e)

@@ -355,7 +355,7 @@ def calibrate(
 @app.command()
 @_guard
 def grasps(
-    input: Path = typer.Argument(..., help="a mesh (.ply/.obj/.stl), or a directory of object_NN.ply (each avoids the others)"),
+    input: Path = typer.Argument(..., help="a mesh (.ply/.obj/.stl; a `lamina parts` labelled.ply gives grasps per part), or a directory of object_NN.ply (each avoids the others)"),
     out_file: Optional[Path] = typer.Option(None, "--out", help="grasps.json to write"),
     gripper: Optional[Path] = typer.Option(None, "--gripper", help="gripper TOML (default: Schunk PG 70; see --print-gripper)"),
     friction: float = typer.Option(0.4, "--friction", help="Coulomb friction coefficient μ"),
@@ -379,7 +379,13 @@ def grasps(
     else:
         if not input.exists():
             raise FileNotFoundError(2, "no such file", str(input))
-        r = plan_grasps(input, None, (), gripper, table_z, **kw)
+        mesh, labels = input, None
+        if input.suffix == ".ply" and b"comment lamina parts" in input.read_bytes()[:200]:
+            from .parts import read_labelled_ply
+
+            v, f, labels = read_labelled_ply(input)
+            mesh = (v, f)
+        r = plan_grasps(mesh, labels, (), gripper, table_z, **kw)
         res = {"table_z": table_z, "gripper": r.pop("gripper"), "objects": [{"file": input.name, **r}]}
     write_json(res, out_file)
     for o in res["objects"]:

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _lamina
 
-__all__ = ["segment_parts", "write_labelled_ply", "write_parts"]
+__all__ = ["segment_parts", "write_labelled_ply", "read_labelled_ply", "write_parts"]
 
 
 def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> dict:
@@ -39,6 +39,30 @@ def write_labelled_ply(path: str | os.PathLike, vertices, faces, part) -> None:
         fh.write(head.encode())
         fh.write(v.tobytes())
         fh.write(rec.tobytes())
+
+
+def read_labelled_ply(path: str | os.PathLike):
+    """The mesh and per-face parts of a ``labelled.ply`` written by :func:`write_labelled_ply`
+    → ``(V, F, part)``; a clear error for any other file."""
+    data = Path(path).read_bytes()
+    if b"end_header\n" not in data[:4096]:
+        raise ValueError(f"{path}: not a PLY file")
+    head, body = data.split(b"end_header\n", 1)
+    if b"comment lamina parts" not in head or b"property uint part" not in head:
+        raise ValueError(f"{path}: not a labelled mesh of `lamina parts` (no per-face part property)")
+    try:
+        nv = int(head.split(b"element vertex ")[1].split()[0])
+        nf = int(head.split(b"element face ")[1].split()[0])
+    except (IndexError, ValueError):
+        raise ValueError(f"{path}: a malformed PLY header") from None
+    rec_t = np.dtype([("n", "u1"), ("i", "<u4", (3,)), ("part", "<u4")])
+    if len(body) != 24 * nv + rec_t.itemsize * nf:
+        raise ValueError(f"{path}: the file is truncated or has extra bytes")
+    v = np.frombuffer(body[: 24 * nv], dtype="<f8").reshape(nv, 3).copy()
+    rec = np.frombuffer(body[24 * nv:], dtype=rec_t, count=nf)
+    if (rec["n"] != 3).any() or (rec["i"] >= nv).any():
+        raise ValueError(f"{path}: faces must be triangles over the file's vertices")
+    return v, rec["i"].astype(np.uint32), rec["part"].astype(np.uint32)
 
 
 def write_parts(vertices, faces, result: dict, out_dir: str | os.PathLike) -> dict:
