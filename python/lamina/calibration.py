@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from . import _lamina
+from ._files import write_text_atomic
 from ._lamina import HandEye, Scanner
 from .log import ScanLog
 
@@ -127,16 +126,8 @@ class Calibration:
         return "\n".join(lines) + "\n"
 
     def write(self, path: str | os.PathLike) -> None:
-        """The hand-eye TOML, atomically (a temporary file beside it, then renamed)."""
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(self.to_toml())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        """The hand-eye TOML, atomically."""
+        write_text_atomic(path, self.to_toml())
 
 
 def calibrate(log: ScanLog, target: str = "plane", radius: float | None = None, initial: HandEye | None = None,

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._files import write_text_atomic
 
 __all__ = ["descriptor", "distance", "Database", "classify"]
 
@@ -88,10 +89,7 @@ class Database:
         return sorted({e["label"] for e in self.examples})
 
     def save(self, path: str | os.PathLike) -> None:
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps({"examples": self.examples}, indent=1))
-        os.replace(tmp, path)
+        write_text_atomic(path, json.dumps({"examples": self.examples}, indent=1))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Database":

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import _lamina
+from ._files import write_text_atomic
 
 __all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_dir", "write_json"]
 
@@ -78,12 +78,4 @@ def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = N
 
 def write_json(result: dict, path: str | os.PathLike) -> None:
     """Writes the result as JSON, atomically."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(result, fh, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, json.dumps(result, indent=1))
