@@ -14,8 +14,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
@@ -82,11 +80,8 @@ def main() -> None:
             seg.write(out)
             meshes = reconstruct_dir(out, Path(d) / f"closed{seed}", res.cloud, method="watertight", floor=0.0,
                                      min_component=0.02)
-            truths = [(n, v) for n, v, _ in res.scene.objects()]
             for _, m in meshes.items():
-                c = m.vertices.mean(axis=0)
-                k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - c[:2]) for _, v in truths]))
-                table_q.append((truths[k][0], C.descriptor(m.vertices, m.faces)))
+                table_q.append((res.object_under(m.vertices)[0], C.descriptor(m.vertices, m.faces)))
     t_all = time.perf_counter() - t0
     results = {}
     for drop in (None, "size", "mu", "d2"):

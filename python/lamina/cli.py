@@ -522,28 +522,22 @@ def _demo_grasps(res, out_dir: Path) -> None:
     """Each object closed (watertight), classified against the built-in database, and
     given grasps for the PG 70 that avoid the other objects and the table: one line per
     object."""
-    import numpy as np
-
-    from .grasping import grasps_for_dir, write_json
+    from .classify import builtin_database, classify
+    from .grasping import grasps_for_meshes, write_json
     from .reconstruct import reconstruct_dir
 
     t0 = time.perf_counter()
     closed = reconstruct_dir(out_dir / "segment", out_dir / "closed", res.cloud, method="watertight", floor=0.0)
-    r = grasps_for_dir(out_dir / "closed", table_z=0.0, per_part=5)
+    r = grasps_for_meshes({n: (m.vertices, m.faces) for n, m in closed.items()}, table_z=0.0, per_part=5)
     write_json(r, out_dir / "grasps.json")
-    from .classify import builtin_database, classify
-
     db = builtin_database()
     db.save(out_dir / "classes.json")
-    truths = [(name, v) for name, v, _ in res.scene.objects()]
     for o, (name, m) in zip(r["objects"], closed.items()):
-        centre = m.vertices.mean(axis=0)
-        k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - centre[:2]) for _, v in truths]))
         g = o["grasps"]
         c = classify(m.vertices, m.faces, db)
         best = f"best grasp score {g[0]['score']:.3f} (opening {1e3 * g[0]['opening']:.1f} mm)" if g else "no grasp"
-        out.print(f"  object {name[7:9]} ({truths[k][0]}): class {c['label']} (score {c['score']:.2f}), {len(g)} grasps, "
-                  f"{best}, mass {o['mass']:.3f} kg; parts and pick: not built yet", highlight=False)
+        out.print(f"  object {name[7:9]} ({res.object_under(m.vertices)[0]}): class {c['label']} (score {c['score']:.2f}), "
+                  f"{len(g)} grasps, {best}, mass {o['mass']:.3f} kg; parts and pick: not built yet", highlight=False)
     out.print(f"closed meshes in {out_dir / 'closed'}, grasps for the {r['gripper']} in {out_dir / 'grasps.json'}, "
               f"classes from {out_dir / 'classes.json'} "
               f"({time.perf_counter() - t0:.1f} s)", highlight=False)
@@ -552,23 +546,20 @@ def _demo_grasps(res, out_dir: Path) -> None:
 def _demo_meshes(res, out_dir: Path) -> None:
     """Each segmented object → a mesh (the default mesher, from its raw readings), scored against
     the scene object it lies on."""
-    import numpy as np
     from rich.table import Table
 
     from .evaluation import evaluate
     from .reconstruct import reconstruct_dir
 
     meshes = reconstruct_dir(out_dir / "segment", out_dir / "meshes", res.cloud)
-    truths = [(name, v, f) for name, v, f in res.scene.objects()]
     t = Table(title="meshes (viewpoint triangulation) against the scene's ground truth", title_justify="left")
     for c in ("NN", "object", "tris", "CD mm", "acc mm", "F@2mm", "F@5mm", "manifold", "oriented", "closed"):
         t.add_column(c, justify="left" if c in ("NN", "object") else "right")
     for name, m in meshes.items():
-        centre = m.vertices.mean(axis=0)
-        k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - centre[:2]) for _, v, _ in truths]))
-        r = evaluate((m.vertices, m.faces), (truths[k][1], truths[k][2]), samples=20_000)
+        obj, tv, tf = res.object_under(m.vertices)
+        r = evaluate((m.vertices, m.faces), (tv, tf), samples=20_000)
         tp = r["topology"]
-        t.add_row(name[7:9], truths[k][0], str(len(m.faces)), f"{1000 * r['chamfer_l1']:.2f}", f"{1000 * r['accuracy']:.2f}",
+        t.add_row(name[7:9], obj, str(len(m.faces)), f"{1000 * r['chamfer_l1']:.2f}", f"{1000 * r['accuracy']:.2f}",
                   f"{r['fscore'][1]['f']:.3f}", f"{r['fscore'][2]['f']:.3f}", str(tp["edge_manifold"]), str(tp["oriented"]),
                   str(tp["watertight"]))
     out.print(t)

@@ -20,7 +20,7 @@ import numpy as np
 from . import _lamina
 from ._files import write_text_atomic
 
-__all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_dir", "write_json"]
+__all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_meshes", "grasps_for_dir", "write_json"]
 
 DEFAULT_GRIPPER = _lamina.default_gripper_toml()
 
@@ -58,6 +58,19 @@ def _table_z(d: Path) -> float | None:
     return None if abs(c) < 0.9 else -dd / c
 
 
+def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, **kw) -> dict:
+    """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
+    the table plane ``z = table_z``."""
+    out = {"table_z": table_z, "objects": []}
+    items = list(meshes.items())
+    for i, (name, m) in enumerate(items):
+        others = [o for j, (_, o) in enumerate(items) if j != i]
+        r = plan_grasps(m, None, others, gripper, table_z, **kw)
+        out["gripper"] = r.pop("gripper")
+        out["objects"].append({"file": name, **r})
+    return out
+
+
 def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every ``object_NN.ply`` of a directory, each avoiding the others (and the
     table: ``table_z``, or the plane of a `lamina segment` summary there)."""
@@ -65,15 +78,8 @@ def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = N
     files = sorted(d.glob("object_*.ply"))
     if not files:
         raise FileNotFoundError(f"{d}: no object_NN.ply meshes")
-    meshes = [_mesh(p) for p in files]
     tz = table_z if table_z is not None else _table_z(d)
-    out = {"table_z": tz, "objects": []}
-    for i, p in enumerate(files):
-        others = [m for j, m in enumerate(meshes) if j != i]
-        r = plan_grasps(meshes[i], None, others, gripper, tz, **kw)
-        out["gripper"] = r.pop("gripper")
-        out["objects"].append({"file": p.name, **r})
-    return out
+    return grasps_for_meshes({p.name: _mesh(p) for p in files}, gripper, tz, **kw)
 
 
 def write_json(result: dict, path: str | os.PathLike) -> None:

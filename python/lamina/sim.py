@@ -49,6 +49,14 @@ class SimResult:
     hand_eye: HandEye
     warnings: list[str] = field(default_factory=list)
 
+    def object_under(self, points) -> tuple[str, np.ndarray, np.ndarray]:
+        """The scene object (name, V, F) whose centre is nearest, in x and y, to the centre
+        of ``points`` (n × 3) — which object a segmented cluster or its mesh is."""
+        c = np.asarray(points).mean(axis=0)[:2]
+        objs = self.scene.objects()
+        k = int(np.argmin([np.linalg.norm(v.mean(axis=0)[:2] - c) for _, v, _ in objs]))
+        return objs[k]
+
     def write(self, out_dir: str | os.PathLike) -> dict[str, Path]:
         """Writes ``scan.carmen``, ``cloud.obj``, ``cloud.ply``, ``sweep.path`` and
         ``ground_truth.ply`` into ``out_dir``. The files are made in a staging folder

@@ -37,12 +37,31 @@ fn grid_cloud(
     Ok(cloud)
 }
 
-/// What merging the passes did, into the result dict.
-fn merge_items(d: &Bound<'_, PyDict>, m: m::MergeStats) -> PyResult<()> {
-    d.set_item("rejected_overlap", m.rejected_overlap)?;
-    d.set_item("zipped_seams", m.zipped_seams)?;
-    d.set_item("zip_triangles", m.zip_triangles)?;
-    d.set_item("open_seams", m.open_seams)
+/// A grid mesher's result as a dict: the mesh, the pass of each triangle and what the
+/// tests and the pass merging did.
+#[allow(clippy::too_many_arguments)]
+fn grid_mesher<'py>(
+    py: Python<'py>,
+    mesher: fn(&Cloud, &m::GridMeshParams) -> lamina::Result<m::GridMesh>,
+    points: PyReadonlyArray2<'py, f64>,
+    scan: PyReadonlyArray1<'py, u32>,
+    ray: PyReadonlyArray1<'py, u32>,
+    viewpoints: PyReadonlyArray2<'py, f64>,
+    p: m::GridMeshParams,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
+    let r = run(py, || mesher(&cloud, &p))?;
+    let d = mesh_dict(py, r.mesh, r.source)?;
+    d.set_item("pass", vec_to_py(py, r.pass))?;
+    d.set_item("max_edge", r.max_edge)?;
+    d.set_item("passes", r.passes)?;
+    d.set_item("rejected_edge", r.rejected_edge)?;
+    d.set_item("rejected_view", r.rejected_view)?;
+    d.set_item("rejected_overlap", r.merge.rejected_overlap)?;
+    d.set_item("zipped_seams", r.merge.zipped_seams)?;
+    d.set_item("zip_triangles", r.merge.zip_triangles)?;
+    d.set_item("open_seams", r.merge.open_seams)?;
+    Ok(d)
 }
 
 /// The scan-grid mesher → dict(vertices, faces, source, pass, max_edge, passes,
@@ -62,23 +81,14 @@ fn scan_grid_mesh<'py>(
     pass_jump: f64,
     zip: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
-    let p = m::ScanGridParams {
+    let p = m::GridMeshParams {
         max_edge,
         min_view_cos,
         overlap,
         pass_jump,
         zip,
     };
-    let r = run(py, || m::scan_grid_mesh(&cloud, &p))?;
-    let d = mesh_dict(py, r.mesh, r.source)?;
-    d.set_item("pass", vec_to_py(py, r.pass))?;
-    d.set_item("max_edge", r.max_edge)?;
-    d.set_item("passes", r.passes)?;
-    d.set_item("rejected_edge", r.rejected_edge)?;
-    d.set_item("rejected_view", r.rejected_view)?;
-    merge_items(&d, r.merge)?;
-    Ok(d)
+    grid_mesher(py, m::scan_grid_mesh, points, scan, ray, viewpoints, p)
 }
 
 /// Watertight closing (signed distance from the rays with free-space carving, marching
@@ -124,8 +134,7 @@ fn watertight_mesh<'py>(
 }
 
 /// The robust incremental viewpoint triangulation (quad-edge Delaunay in the scanner's
-/// domain) → dict(vertices, faces, source, pass, passes, max_edge, rejected_edge,
-/// rejected_view, and the pass merging's counts as for the scan-grid mesher).
+/// domain) → the same dict as the scan-grid mesher's.
 #[pyfunction]
 #[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
 #[allow(clippy::too_many_arguments)]
@@ -141,23 +150,14 @@ fn viewpoint_mesh<'py>(
     pass_jump: f64,
     zip: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
-    let p = m::ViewpointParams {
+    let p = m::GridMeshParams {
         max_edge,
         min_view_cos,
         overlap,
         pass_jump,
         zip,
     };
-    let r = run(py, || m::viewpoint_mesh(&cloud, &p))?;
-    let d = mesh_dict(py, r.mesh, r.source)?;
-    d.set_item("pass", vec_to_py(py, r.pass))?;
-    d.set_item("passes", r.passes)?;
-    d.set_item("max_edge", r.max_edge)?;
-    d.set_item("rejected_edge", r.rejected_edge)?;
-    d.set_item("rejected_view", r.rejected_view)?;
-    merge_items(&d, r.merge)?;
-    Ok(d)
+    grid_mesher(py, m::viewpoint_mesh, points, scan, ray, viewpoints, p)
 }
 
 /// The proximity mesher (MIS, graph Voronoi diagram, planar embedding) → dict(vertices,

@@ -31,9 +31,9 @@
 
 use super::lm::{self, Huber};
 use crate::error::{Error, Result};
-use crate::frames::{zyz_to_matrix, HandEye};
-use crate::scan::{transform_log, ScanLog, Scanner};
-use crate::segment::{ransac_plane, PlaneParams};
+use crate::frames::{perpendicular_pair, zyz_to_matrix, HandEye};
+use crate::scan::{ScanLog, Scanner};
+use crate::segment::{ransac_plane, Plane, PlaneParams};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -172,13 +172,6 @@ impl State {
     }
 }
 
-/// Two unit vectors spanning the plane orthogonal to the unit vector `n`.
-fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let h = if n.x.abs() < 0.7 { Vector3::x() } else { Vector3::y() };
-    let a = n.cross(&h).normalize();
-    (a, n.cross(&a))
-}
-
 /// The problem: which readings, which target, which unknowns.
 struct Problem<'a> {
     obs: &'a [Obs],
@@ -217,7 +210,7 @@ impl<'a> Problem<'a> {
         let nh = self.n_he();
         let mut r = DVector::zeros(self.obs.len());
         let mut j = DMatrix::zeros(self.obs.len(), n);
-        let (ta, tb) = tangent_basis(&st.v);
+        let (ta, tb) = perpendicular_pair(&st.v);
         for (i, o) in self.obs.iter().enumerate() {
             let q = st.r * ((o.rho + st.b) * o.u);
             let p = o.rot * (q + st.t) + o.pos;
@@ -269,7 +262,7 @@ impl<'a> Problem<'a> {
         match self.target {
             Target::Sphere { .. } => out.v += Vector3::new(dx[nh], dx[nh + 1], dx[nh + 2]),
             Target::Plane => {
-                let (ta, tb) = tangent_basis(&st.v);
+                let (ta, tb) = perpendicular_pair(&st.v);
                 out.v = (st.v + dx[nh] * ta + dx[nh + 1] * tb).normalize();
                 out.d += dx[nh + 2];
             }
@@ -313,27 +306,11 @@ fn sphere4(p: [Vector3<f64>; 4]) -> Option<(Vector3<f64>, f64)> {
     (r2 > 0.0 && r2.is_finite()).then(|| (c, r2.sqrt()))
 }
 
-/// The initial target from the points computed with the initial guess, and the points
-/// to leave out of the first round (the table's, when the target is a sphere on it).
-fn detect(points: &[[f64; 3]], opts: &CalibOptions) -> Result<(State, Vec<bool>)> {
-    let all: Vec<usize> = (0..points.len()).collect();
-    let plane = ransac_plane(
-        points,
-        &all,
-        &PlaneParams {
-            threshold: opts.initial_band / 2.0,
-            iterations: 2000,
-            seed: opts.seed,
-            ..Default::default()
-        },
-    )?;
-    let zero = State {
-        r: Matrix3::identity(),
-        t: Vector3::zeros(),
-        b: 0.0,
-        v: Vector3::zeros(),
-        d: 0.0,
-    };
+/// The initial target (sphere centre, or plane normal and d) from the points computed with
+/// the initial guess, and the points to leave out of the first round (the table's, when
+/// the target is a sphere on it).
+fn detect(points: &[[f64; 3]], opts: &CalibOptions) -> Result<(Vector3<f64>, f64, Vec<bool>)> {
+    let plane = table(points, opts.initial_band, 2000, opts.seed)?;
     match opts.target {
         Target::Plane => {
             let (pl, inl) = plane.ok_or_else(|| Error::invalid("calibration: no plane found in the scans"))?;
@@ -343,20 +320,15 @@ fn detect(points: &[[f64; 3]], opts: &CalibOptions) -> Result<(State, Vec<bool>)
                     inl.len()
                 )));
             }
-            Ok((
-                State {
-                    v: Vector3::from(pl.normal),
-                    d: pl.d,
-                    ..zero
-                },
-                vec![false; points.len()],
-            ))
+            Ok((Vector3::from(pl.normal), pl.d, vec![false; points.len()]))
         }
         Target::Sphere { radius } => {
-            let on_plane: std::collections::HashSet<usize> =
-                plane.map(|p| p.1).unwrap_or_default().into_iter().collect();
+            let mut on_plane = vec![false; points.len()];
+            for &i in plane.iter().flat_map(|p| &p.1) {
+                on_plane[i] = true;
+            }
             let rest: Vec<Vector3<f64>> = (0..points.len())
-                .filter(|i| !on_plane.contains(i))
+                .filter(|&i| !on_plane[i])
                 .map(|i| Vector3::from(points[i]))
                 .collect();
             if rest.len() < 20 {
@@ -393,28 +365,32 @@ fn detect(points: &[[f64; 3]], opts: &CalibOptions) -> Result<(State, Vec<bool>)
                     radius * 1e3
                 )));
             }
-            Ok((State { v: c, ..zero }, off_table(points, opts.initial_band, opts.seed)?))
+            Ok((c, 0.0, near_table(points, &plane, opts.initial_band)))
         }
     }
 }
 
-/// Which points lie within `band` of the dominant plane (the table), found by RANSAC.
-fn off_table(points: &[[f64; 3]], band: f64, seed: u64) -> Result<Vec<bool>> {
+/// The dominant plane (the table) by RANSAC with inliers within half the band.
+fn table(points: &[[f64; 3]], band: f64, iterations: usize, seed: u64) -> Result<Option<(Plane, Vec<usize>)>> {
     let all: Vec<usize> = (0..points.len()).collect();
-    let plane = ransac_plane(
+    ransac_plane(
         points,
         &all,
         &PlaneParams {
             threshold: band / 2.0,
-            iterations: 1000,
+            iterations,
             seed,
             ..Default::default()
         },
-    )?;
-    Ok(match plane {
+    )
+}
+
+/// Which points lie within `band` of the table (none when it holds fewer than 50 points).
+fn near_table(points: &[[f64; 3]], table: &Option<(Plane, Vec<usize>)>, band: f64) -> Vec<bool> {
+    match table {
         Some((pl, inl)) if inl.len() >= 50 => points.iter().map(|p| pl.distance(p).abs() < band).collect(),
         _ => vec![false; points.len()],
-    })
+    }
 }
 
 fn rms(p: &Problem<'_>, st: &State) -> f64 {
@@ -442,23 +418,33 @@ pub fn calibrate(log: &ScanLog, scanner: &Scanner, initial: &HandEye, opts: &Cal
             "calibration: huber, initial_band and weak_std must be > 0, max_iterations ≥ 1",
         ));
     }
-    let cloud = transform_log(&log.ranges, log.rays, &log.poses, scanner, initial)?;
-    if cloud.len() < 50 {
+    if log.rays != scanner.rays() {
         return Err(Error::invalid(format!(
-            "calibration: the log has only {} valid readings",
-            cloud.len()
+            "calibration: the log has {} readings per scan, the scanner model {} rays",
+            log.rays,
+            scanner.rays()
         )));
     }
     let all = observations(log, scanner);
+    if all.len() < 50 {
+        return Err(Error::invalid(format!(
+            "calibration: the log has only {} valid readings",
+            all.len()
+        )));
+    }
     let m0 = initial.matrix();
     let t0 = initial.translation();
-    let (det, skip) = detect(&cloud.points, opts)?;
     let mut st = State {
         r: m0.fixed_view::<3, 3>(0, 0).into_owned(),
         t: Vector3::from(t0),
         b: initial.range_offset(),
-        ..det
+        v: Vector3::zeros(),
+        d: 0.0,
     };
+    // the target, found among the readings projected with the initial guess
+    let pts: Vec<[f64; 3]> = all.iter().map(|o| st.point(o).into()).collect();
+    let (v, d, skip) = detect(&pts, opts)?;
+    (st.v, st.d) = (v, d);
     let loss = Huber { delta: opts.huber };
     let mut band = opts.initial_band;
     let mut chosen: Vec<usize> = vec![];
@@ -471,7 +457,7 @@ pub fn calibrate(log: &ScanLog, scanner: &Scanner, initial: &HandEye, opts: &Cal
         if round > 0 && matches!(opts.target, Target::Sphere { .. }) {
             // the table, found again with the current estimate, is left out
             let pts: Vec<[f64; 3]> = all.iter().map(|o| st.point(o).into()).collect();
-            skip = off_table(&pts, band, opts.seed)?;
+            skip = near_table(&pts, &table(&pts, band, 1000, opts.seed)?, band);
         }
         let pick: Vec<usize> = (0..all.len())
             .filter(|&i| !skip[i] && full.residual(&st, &all[i]).abs() < band)

@@ -12,7 +12,7 @@ mod transform;
 
 pub use hand_eye::HandEye;
 pub use rotation::{
-    matrix_to_quaternion, matrix_to_rpy, matrix_to_zyz, quaternion_to_matrix, rot_x, rot_y, rot_z, rpy_to_matrix,
-    zyz_to_matrix,
+    matrix_to_quaternion, matrix_to_rpy, matrix_to_zyz, perpendicular_pair, quaternion_to_matrix, rot_x, rot_y, rot_z,
+    rpy_to_matrix, zyz_to_matrix,
 };
 pub use transform::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, pose_to_zyz, Pose};

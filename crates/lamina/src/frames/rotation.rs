@@ -87,3 +87,16 @@ pub fn matrix_to_quaternion(r: &Matrix3<f64>) -> [f64; 4] {
     let s = if q.w < 0.0 { -1.0 } else { 1.0 };
     [s * q.i, s * q.j, s * q.k, s * q.w]
 }
+
+/// Two unit vectors that make a right-handed orthonormal frame (a, b, d) with the unit
+/// vector `d`: a = d × h / |d × h| with h the x axis (the y axis when d is within ≈ 26° of
+/// x), b = d × a.
+pub fn perpendicular_pair(d: &nalgebra::Vector3<f64>) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
+    let h = if d.x.abs() < 0.9 {
+        nalgebra::Vector3::x()
+    } else {
+        nalgebra::Vector3::y()
+    };
+    let a = d.cross(&h).normalize();
+    (a, d.cross(&a))
+}

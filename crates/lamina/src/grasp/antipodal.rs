@@ -28,6 +28,7 @@
 
 use super::gripper::Gripper;
 use crate::error::{Error, Result};
+use crate::frames::perpendicular_pair;
 use crate::mesh::TriMesh;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::query::{intersection_test, Ray, RayCast};
@@ -234,12 +235,6 @@ fn mass_properties(m: &TriMesh) -> (f64, Vector3<f64>) {
     }
 }
 
-fn perpendicular(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let h = if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-    let e1 = a.cross(&h).normalize();
-    (e1, a.cross(&e1))
-}
-
 /// Plans grasps on `object` (faces labelled by `parts`, or all part 0), avoiding
 /// `obstacles` and the table.
 ///
@@ -320,7 +315,7 @@ pub fn plan_grasps(
         }
         let p1 = a + u * (b - a) + v * (c - a);
         let n1 = body.normal(f);
-        let (e1, e2) = perpendicular(&n1);
+        let (e1, e2) = perpendicular_pair(&n1);
         for k in 0..opts.rays {
             // k = 0 straight in; then tilted within 80 % of the cone, in random azimuths
             let dir = if k == 0 {
@@ -358,7 +353,7 @@ pub fn plan_grasps(
             let w = (p2 - p1).norm();
             let ax = (p2 - p1) / w;
             let centre = (p1 + p2) / 2.0;
-            let (e1, e2) = perpendicular(&ax);
+            let (e1, e2) = perpendicular_pair(&ax);
             let opening = w + 2.0 * opts.clearance;
             let boxes = gripper.boxes(opening, opts.approach_distance);
             let d_com = (com - centre - ax * ax.dot(&(com - centre))).norm();

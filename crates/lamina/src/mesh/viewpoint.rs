@@ -17,58 +17,18 @@
 
 use super::quadedge::Delaunay;
 use crate::error::{Error, Result};
+use crate::mesh::grid::{candidate, compact, orient_passes, Candidate, GridMesh, GridMeshParams};
 use crate::mesh::passes::{merge_passes, passes_of, MergeStats};
 use crate::mesh::{median, ScanGrid, TriMesh};
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
 
-/// Parameters of [`viewpoint_mesh`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ViewpointParams {
-    /// Longest edge kept (metres); `None`: 3 × the larger of the median ray and scan spacing.
-    pub max_edge: Option<f64>,
-    /// Smallest cosine between a triangle's normal and the direction to its sensor.
-    pub min_view_cos: f64,
-    /// Later-pass triangles within this of an earlier pass are dropped; `None`: `max_edge` / 8 (about the noise after MLS).
-    pub overlap: Option<f64>,
-    /// A new pass starts where the sensor moves more than this × its median scan step.
-    pub pass_jump: f64,
-    /// Zipper the seams between passes.
-    pub zip: bool,
-}
-
-impl Default for ViewpointParams {
-    fn default() -> Self {
-        ViewpointParams {
-            max_edge: None,
-            min_view_cos: 0.1,
-            overlap: None,
-            pass_jump: 20.0,
-            zip: true,
-        }
-    }
-}
-
-/// The lifted triangulation: `mesh` over the used points, `source` their cloud indices.
-#[derive(Debug, Clone)]
-pub struct ViewpointMesh {
-    pub mesh: TriMesh,
-    pub source: Vec<u32>,
-    pub max_edge: f64,
-    pub rejected_edge: usize,
-    pub rejected_view: usize,
-    /// The pass of each triangle, and what merging the passes did.
-    pub pass: Vec<u32>,
-    pub passes: usize,
-    pub merge: MergeStats,
-}
-
 /// Triangulates a cloud that knows its scans, rays and viewpoints.
 ///
 /// # Errors
 /// `Error::Invalid` without those attributes or with parameters out of range.
-pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMesh> {
+pub fn viewpoint_mesh(cloud: &Cloud, p: &GridMeshParams) -> Result<GridMesh> {
     let (Some(scan), Some(ray), Some(vp)) = (&cloud.scan, &cloud.ray, &cloud.viewpoints) else {
         return Err(Error::invalid(
             "the viewpoint triangulation needs each point's scan, ray and viewpoint (a .carmen log's cloud)",
@@ -132,7 +92,7 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
             hi[k] = hi[k].max(q[k]);
         }
     }
-    let mut out = ViewpointMesh {
+    let mut out = GridMesh {
         mesh: TriMesh::default(),
         source: vec![],
         max_edge,
@@ -153,69 +113,33 @@ pub fn viewpoint_mesh(cloud: &Cloud, p: &ViewpointParams) -> Result<ViewpointMes
             point_of.push(live[k]);
         }
     }
-    // lift, test, orient by majority
-    let max2 = max_edge * max_edge;
-    let mut cand: Vec<([usize; 3], f64)> = vec![];
-    for t in d.triangles() {
-        let ids = t.map(|v| point_of[v as usize]);
-        let q = ids.map(v3);
-        if (q[0] - q[1]).norm_squared() > max2
-            || (q[1] - q[2]).norm_squared() > max2
-            || (q[2] - q[0]).norm_squared() > max2
-        {
-            out.rejected_edge += 1;
-            continue;
-        }
-        let n = (q[1] - q[0]).cross(&(q[2] - q[0]));
-        let eye = (Vector3::from(vp[ids[0]]) + Vector3::from(vp[ids[1]]) + Vector3::from(vp[ids[2]])) / 3.0;
-        let view = eye - (q[0] + q[1] + q[2]) / 3.0;
-        let (ln, lv) = (n.norm(), view.norm());
-        if !(ln > 0.0 && lv > 0.0) {
-            out.rejected_view += 1;
-            continue;
-        }
-        cand.push((ids, n.dot(&view) / (ln * lv)));
-    }
-    // passes: a triangle belongs to its vertices' pass (one joining two passes is dropped
-    // with the long edges: it spans the jump); each pass takes the winding that faces
-    // the sensor for its majority (a pass swept the other way maps the domain mirrored)
+    // lift and test; a triangle belongs to its vertices' pass (one joining two passes
+    // spans the jump and is dropped with the long edges); each pass takes the winding
+    // that faces the sensor for its majority (a pass swept the other way maps the
+    // domain mirrored)
     let (pass_of, passes) = passes_of(scan, vp, p.pass_jump);
-    let mut votes = vec![0i64; passes];
-    let mut labelled: Vec<([usize; 3], f64, u32)> = Vec::with_capacity(cand.len());
-    for (ids, cos) in cand {
-        let pa = ids.map(|i| pass_of[&scan[i]]);
-        if pa[0] != pa[1] || pa[1] != pa[2] {
-            out.rejected_edge += 1;
-            continue;
+    let mut cand: Vec<([u32; 3], u32, f64)> = vec![];
+    for t in d.triangles() {
+        let ids = t.map(|v| point_of[v as usize] as u32);
+        match candidate(pts, vp, ids, max_edge) {
+            Candidate::Long => out.rejected_edge += 1,
+            Candidate::Degenerate => out.rejected_view += 1,
+            Candidate::Facing(cos) => {
+                let pa = ids.map(|i| pass_of[&scan[i as usize]]);
+                if pa[0] != pa[1] || pa[1] != pa[2] {
+                    out.rejected_edge += 1;
+                } else {
+                    cand.push((ids, pa[0], cos));
+                }
+            }
         }
-        votes[pa[0] as usize] += if cos > 0.0 { 1 } else { -1 };
-        labelled.push((ids, cos, pa[0]));
     }
-    let mut tris: Vec<([u32; 3], u32)> = Vec::with_capacity(labelled.len());
-    for (ids, cos, pa) in labelled {
-        let flip = votes[pa as usize] < 0;
-        if (if flip { -cos } else { cos }) < p.min_view_cos {
-            out.rejected_view += 1;
-            continue;
-        }
-        let ids = if flip { [ids[0], ids[2], ids[1]] } else { ids };
-        tris.push((ids.map(|i| i as u32), pa));
-    }
+    let (tris, dropped) = orient_passes(&cand, passes, p.min_view_cos);
+    out.rejected_view += dropped;
     let overlap = p.overlap.unwrap_or(max_edge / 8.0);
     let (tris, merge) = merge_passes(pts, tris, passes, overlap, p.zip.then_some(2.0 * max_edge));
+    (out.mesh, out.source, out.pass) = compact(pts, &tris);
     out.passes = passes;
     out.merge = merge;
-    let mut remap: FxHashMap<u32, u32> = FxHashMap::default();
-    for (ids, pa) in tris {
-        let t = ids.map(|i| {
-            *remap.entry(i).or_insert_with(|| {
-                out.mesh.vertices.push(pts[i as usize]);
-                out.source.push(i);
-                out.mesh.vertices.len() as u32 - 1
-            })
-        });
-        out.mesh.triangles.push(t);
-        out.pass.push(pa);
-    }
     Ok(out)
 }

@@ -15,7 +15,7 @@
 
 use super::scene::Scene;
 use crate::error::{Error, Result};
-use crate::frames::{matrix_to_zyz, HandEye};
+use crate::frames::{matrix_to_zyz, perpendicular_pair, HandEye};
 use crate::io::{PathSegment, Trajectory};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -119,9 +119,7 @@ pub fn calibration_trajectory(scene: &Scene, hand_eye: &HandEye, p: &CalibPoses)
         let az = rng.random::<f64>() * std::f64::consts::TAU;
         let sz = (1.0 - cz * cz).max(0.0).sqrt();
         let x_l = -Vector3::new(sz * az.cos(), sz * az.sin(), cz);
-        let h = if x_l.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-        let a = x_l.cross(&h).normalize();
-        let b = x_l.cross(&a);
+        let (a, b) = perpendicular_pair(&x_l);
         let roll = rng.random::<f64>() * std::f64::consts::TAU;
         let y_l = roll.cos() * a + roll.sin() * b;
         let z_l = x_l.cross(&y_l);

@@ -108,7 +108,7 @@ fn noisy_and_multi_pass_sweeps() {
     )
     .expect("mesh");
     assert_eq!(m2.passes, 2);
-    assert!(m2.rejected_overlap > 0 && m2.pass.contains(&1));
+    assert!(m2.merge.rejected_overlap > 0 && m2.pass.contains(&1));
     let t = topology(&m2.mesh);
     assert!(t.edge_manifold && t.oriented);
     let a2 = accuracy(&m2.mesh, &Truth::Mesh(truth.clone()), 20_000, 3, &[0.001]).expect("eval");
