@@ -143,10 +143,19 @@ def main() -> None:
     print("\n".join(table(rows, "scans")))
     print("\n" + head.format("noise × LMS400 (3000 scans)") + "\n|" + "---|" * 10)
     print("\n".join(table(noise_rows, "noise")))
+    # the spread over noise seeds, for another perturbation (the README's: 5.4 mm, 2°)
+    other = perturbed(lamina.HandEye(), [0.003, 0.004, -0.002], [0.3, -0.5, 0.8], math.radians(2.0))
+    spread = [run("sphere", 300, 30, 1.0, seed, scene, other) for seed in range(8)]
+    dts, drs = [r["dt_mm"] for r in spread], [r["dr_deg"] for r in spread]
+    ok = sum(t < 0.5 and a < 0.05 for t, a in zip(dts, drs))
+    print(f"\nsphere, 9000 scans, README perturbation, seeds 0–7: |Δt| mm " + ", ".join(f"{t:.3f}" for t in dts)
+          + f" (mean {np.mean(dts):.2f}, worst {max(dts):.2f}); angle ° worst {max(drs):.3f}; "
+          f"within 0.5 mm and 0.05°: {ok} of 8")
     ao = absolute_orientation_peers()
     print("\n" + "\n".join(ao))
     (HERE / "out").mkdir(exist_ok=True)
-    (HERE / "out" / "calib.json").write_text(json.dumps({"machine": machine(), "scans": rows, "noise": noise_rows},
+    (HERE / "out" / "calib.json").write_text(json.dumps({"machine": machine(), "scans": rows, "noise": noise_rows,
+                                                        "spread": spread},
                                                         indent=1, default=float))
 
 
