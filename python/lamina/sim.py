@@ -58,8 +58,8 @@ class SimResult:
         return objs[k]
 
     def write(self, out_dir: str | os.PathLike) -> dict[str, Path]:
-        """Writes ``scan.carmen``, ``cloud.obj``, ``cloud.ply``, ``sweep.path`` and
-        ``ground_truth.ply`` into ``out_dir``. The files are made in a staging folder
+        """Writes ``scan.carmen``, ``cloud.obj``, ``cloud.ply``, ``sweep.path``,
+        ``ground_truth.ply`` and ``truth/NN_name.ply`` (each object) into ``out_dir``. The files are made in a staging folder
         and moved in only when all are written, so a failure leaves nothing partial."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -78,8 +78,13 @@ class SimResult:
             self.trajectory.write(stage / names["path"])
             v, f = self.scene.ground_truth()
             _lamina.write_mesh(os.fspath(stage / names["ground_truth"]), v, f)
+            (stage / "truth").mkdir()
+            for k, (name, v, f) in enumerate(self.scene.objects()):
+                _lamina.write_mesh(os.fspath(stage / "truth" / f"{k:02d}_{name}.ply"), v, f)
             for n in names.values():
                 os.replace(stage / n, out / n)
+            shutil.rmtree(out / "truth", ignore_errors=True)
+            os.replace(stage / "truth", out / "truth")
         finally:
             shutil.rmtree(stage, ignore_errors=True)
         return {k: out / n for k, n in names.items()}

@@ -12,6 +12,7 @@ mod frames;
 mod grasp;
 mod io;
 mod mesh;
+mod motion;
 mod neighbors;
 mod parts;
 mod scan;
@@ -31,6 +32,7 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     segment::register(m)?;
     io::register(m)?;
     mesh::register(m)?;
+    motion::register(m)?;
     neighbors::register(m)?;
     parts::register(m)?;
     sim::register(m)?;

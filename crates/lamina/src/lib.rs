@@ -11,7 +11,8 @@
 //! - [`neighbors`]: neighbour search (kd-tree, the thesis's proximity graph, lamina's exact one);
 //! - [`filter`], [`segment`]: PCL's point processing and the configurable pipeline;
 //! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology;
-//! - [`grasp`]: antipodal grasps for a parallel-jaw gripper, per part.
+//! - [`grasp`]: antipodal grasps for a parallel-jaw gripper, per part;
+//! - [`motion`]: the arm (kinematics, IK), collisions, RRT-Connect and the five-phase pick plan.
 
 pub mod calib;
 pub mod error;
@@ -21,6 +22,7 @@ pub mod frames;
 pub mod grasp;
 pub mod io;
 pub mod mesh;
+pub mod motion;
 pub mod neighbors;
 pub mod parts;
 pub mod scan;

@@ -12,6 +12,7 @@ mod graph_tests;
 mod grasp_tests;
 mod io_tests;
 mod mesh_tests;
+mod motion_tests;
 mod neighbors_tests;
 mod parts_tests;
 mod pcl_tests;

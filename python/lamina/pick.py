@@ -1,0 +1,467 @@
+"""Pick and place in simulation (``lamina pick``): the arm's plan comes from the Rust core
+(``lamina::motion``: closed-form IK, RRT-Connect, the five phases of the thesis timed into
+a joint trajectory); this module builds the physics world in MuJoCo, lets the objects
+settle, runs the trajectory through position servos as a controller would, and judges
+the result. docs/pick.md has the model, the trajectory format and the success rule.
+
+The physics objects are the reconstructed meshes: each is cut into convex pieces for
+collision (k-means patches of its surface, thickened inward), with the mass, centre of
+mass and inertia of the closed mesh. Must not: plan (the core does) or reconstruct.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _lamina
+from ._files import write_text_atomic
+from .grasping import DEFAULT_GRIPPER, plan_grasps
+
+__all__ = ["ARM", "convex_pieces", "mass_properties", "PickResult", "pick", "pick_scene_dir",
+           "write_trajectory_csv", "read_trajectory_csv", "scene_meshes"]
+
+ARM = _lamina.arm_model()
+TRAJECTORY_HEADER = "t,q1,q2,q3,q4,q5,q6,gripper,phase"
+PHASES = {1: "fast approach", 2: "pre-grasp and close", 3: "lift", 4: "fast transfer", 5: "lower, open, back off"}
+
+
+# ---------------------------------------------------------------- the object's physics
+def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
+    """(mass kg, centre of mass, 3 × 3 inertia about it) of a closed mesh (signed tetrahedra)."""
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    vol6 = np.einsum("ij,ij->i", a, np.cross(b, c))
+    vol = vol6.sum() / 6.0
+    if not vol > 1e-9:
+        raise ValueError("the mesh encloses no volume (is it closed and outward-oriented?)")
+    com = ((a + b + c) * vol6[:, None]).sum(0) / (24.0 * vol)
+    a, b, c = a - com, b - com, c - com
+    # second moments of each tetrahedron (origin at the COM), Tonon 2004
+    s = a + b + c
+    cov = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            t = (a[:, i] * a[:, j] + b[:, i] * b[:, j] + c[:, i] * c[:, j] + s[:, i] * s[:, j])
+            cov[i, j] = (vol6 * t).sum() / 120.0
+    m = density * vol
+    inertia = density * (np.trace(cov) * np.eye(3) - cov)
+    return m, com, inertia
+
+
+def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: float = 0.006, seed: int = 0,
+                  samples: int = 8000) -> list[np.ndarray]:
+    """The surface cut into ``pieces`` compact patches — k-means (12 rounds) of points
+    sampled on it by area, each mesh vertex joining its nearest patch — every patch
+    thickened ``thickness`` inward along the face normals: point sets whose convex hulls
+    (MuJoCo builds them) cover the surface, which is all contacts need."""
+    rng = np.random.default_rng(seed)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    fn = np.cross(b - a, c - a)
+    area = np.linalg.norm(fn, axis=1)
+    keep = area > 0
+    if not keep.any():
+        raise ValueError("the mesh has no area")
+    fi = rng.choice(np.flatnonzero(keep), size=samples, p=area[keep] / area[keep].sum())
+    r1, r2 = rng.random(samples), rng.random(samples)
+    flip = r1 + r2 > 1
+    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
+    pts = a[fi] + r1[:, None] * (b[fi] - a[fi]) + r2[:, None] * (c[fi] - a[fi])
+    nrm = fn[fi] / area[fi, None]
+    vn = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(vn, f[:, k], fn)
+    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-12)
+    pts, nrm = np.vstack([pts, v]), np.vstack([nrm, vn])
+    k = min(pieces, samples)
+    centres = pts[rng.choice(samples, size=k, replace=False)]
+
+    def nearest(p):
+        out = np.empty(len(p), dtype=np.int64)
+        for s in range(0, len(p), 20000):
+            out[s:s + 20000] = np.argmin(((p[s:s + 20000, None, :] - centres[None]) ** 2).sum(-1), axis=1)
+        return out
+
+    for _ in range(12):
+        lab = nearest(pts[:samples])
+        for j in range(k):
+            if np.any(lab == j):
+                centres[j] = pts[:samples][lab == j].mean(0)
+    lab = nearest(pts)
+    out = []
+    for j in range(k):
+        idx = np.flatnonzero(lab == j)
+        if len(idx) < 4:
+            continue
+        p = np.vstack([pts[idx], pts[idx] - thickness * nrm[idx]])
+        if len(p) > 400:  # the hull needs only the extremes: keep a subsample
+            p = p[rng.choice(len(p), size=400, replace=False)]
+        out.append(p)
+    return out
+
+
+# ---------------------------------------------------------------- the MJCF world
+def _gripper_dims(text: str | None) -> dict:
+    g = tomllib.loads(DEFAULT_GRIPPER)
+    if text:
+        g.update(tomllib.loads(text))
+    return g
+
+
+def _f(x) -> str:
+    return " ".join(f"{float(a):.9g}" for a in np.ravel(x))
+
+
+def _quat_rx_rz(alpha: float, rz: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of Rx(alpha) · Rz(rz)."""
+    qx = np.array([np.cos(alpha / 2), np.sin(alpha / 2), 0.0, 0.0])
+    qz = np.array([np.cos(rz / 2), 0.0, 0.0, np.sin(rz / 2)])
+    w1, x1, y1, z1 = qx
+    w2, x2, y2, z2 = qz
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
+    """The arm (six hinges, standard DH frames, link capsules, gravity compensated) with
+    the parallel gripper on its flange (two slide jaws), as MJCF bodies; its actuators
+    follow in ``_actuators``."""
+    g = _gripper_dims(gripper_text)
+    dh, lim, radii = ARM["dh"], ARM["limits"], ARM["radii"]
+    masses = [20.0, 12.0, 6.0, 5.0, 2.5, 1.0]
+    xml, close = [], []
+    # body i carries joint i; its frame is frame i−1 turned by the DH offset
+    for i in range(6):
+        a, alpha, d, off = dh[i]
+        if i == 0:
+            pos, quat = np.zeros(3), _quat_rx_rz(0.0, off)
+        else:
+            pa, palpha, pd, _ = dh[i - 1]
+            pos, quat = np.array([pa, 0.0, pd]), _quat_rx_rz(palpha, off)
+        # the capsule of this link: its origin to the next frame's origin
+        tip = np.array([a, 0.0, d])
+        r = [0.1, radii[0], radii[1], radii[2], radii[3], radii[3]][i]
+        length = np.linalg.norm(tip)
+        col = 'contype="0" conaffinity="0"' if i == 0 else 'contype="2" conaffinity="1"'
+        geom = (f'<geom type="capsule" fromto="0 0 0 {_f(tip)}" size="{r:.4g}" {col} rgba=".9 .5 .1 1"/>'
+                if length > 1e-6 else "")
+        inertia = masses[i] * max(length, 0.1) ** 2 / 12.0
+        xml.append(f'<body name="link{i + 1}" pos="{_f(pos)}" quat="{_f(quat)}" gravcomp="1">'
+                   f'<joint name="j{i + 1}" axis="0 0 1" range="{lim[i][0]:.9g} {lim[i][1]:.9g}" damping="50" armature="0.5"/>'
+                   f'<inertial pos="{_f(tip / 2)}" mass="{masses[i]}" diaginertia="{inertia:.4g} {inertia:.4g} {inertia:.4g}"/>'
+                   f'{geom}')
+        close.append("</body>")
+    a6, alpha6, d6, _ = dh[5]
+    depth = float(_lamina.tcp_depth(gripper_text))
+    t, w, fl, pad = g["finger_thickness"], g["finger_width"], g["finger_length"], g["pad"]
+    px, py, pz = g["palm"]
+    # gripper frame (x closes, z approaches) origin at the TCP = flange + depth·z
+    base = depth + pad / 2 - fl  # the fingers' bases, along the flange's z
+    fz = base + fl / 2
+    half = g["max_opening"] / 2
+    fingers = "".join(
+        f'<body name="finger{k}" pos="0 0 0" gravcomp="1">'
+        f'<joint name="f{k}" type="slide" axis="{sgn} 0 0" range="0 {half:.6g}" damping="40" armature="0.05"/>'
+        f'<inertial pos="{sgn * t / 2:.6g} 0 {fz:.6g}" mass="0.1" diaginertia="1e-4 1e-4 1e-4"/>'
+        f'<geom name="finger{k}" type="box" pos="{sgn * t / 2:.6g} 0 {fz:.6g}" size="{t / 2:.6g} {w / 2:.6g} {fl / 2:.6g}" '
+        f'contype="4" conaffinity="1" friction="1.0 0.02 0.001" condim="6" rgba=".3 .3 .3 1"/></body>'
+        for k, sgn in ((1, -1), (2, 1)))
+    tool = (f'<body name="flange" pos="{_f([a6, 0.0, d6])}" quat="{_f(_quat_rx_rz(alpha6, 0.0))}">'
+            f'<inertial pos="0 0 {pz / 2:.6g}" mass="1.4" diaginertia="2e-3 2e-3 2e-3"/>'
+            f'<geom name="palm" type="box" pos="0 0 {pz / 2:.6g}" size="{px / 2:.6g} {py / 2:.6g} {pz / 2:.6g}" '
+            f'contype="2" conaffinity="1" rgba=".5 .5 .55 1"/>'
+            f'<site name="tcp" pos="0 0 {depth:.9g}" size="0.005"/>{fingers}</body>')
+    return "".join(xml) + tool + "".join(reversed(close))
+
+
+def _actuators(force: float) -> str:
+    kp = [30000, 30000, 20000, 5000, 5000, 2000]
+    a = "".join(f'<position name="a{i + 1}" joint="j{i + 1}" kp="{kp[i]}" kv="{kp[i] / 20:.6g}" '
+                f'ctrlrange="{ARM["limits"][i][0]:.9g} {ARM["limits"][i][1]:.9g}"/>' for i in range(6))
+    # the PG 70's jaws are coupled (one drive, both jaws symmetric): f2 = f1, one actuator
+    # whose force is shared by the two jaws (each pushes with `force`)
+    a += f'<position name="grip" joint="f1" kp="40000" forcerange="{-2 * force:.6g} {2 * force:.6g}" ctrlrange="0 0.1"/>'
+    return a
+
+
+def world_mjcf(meshes: list[tuple[np.ndarray, np.ndarray]], table_z: float, table_box: tuple, gripper_text=None,
+               force: float = 100.0, density: float = 500.0, friction: float = 0.4, pieces: int = 24) -> str:
+    """The whole MJCF: table box, the arm with the gripper, each object a free body of
+    convex pieces with its closed mesh's mass properties."""
+    assets, bodies = [], []
+    for i, (v, f) in enumerate(meshes):
+        m, com, inertia = mass_properties(v, f, density)
+        geoms = []
+        for j, p in enumerate(convex_pieces(v, f, pieces, seed=i)):
+            assets.append(f'<mesh name="o{i}p{j}" vertex="{_f(p - com)}"/>')
+            geoms.append(f'<geom type="mesh" mesh="o{i}p{j}" contype="1" conaffinity="7" '
+                         f'friction="{friction} 0.02 0.001" condim="6" rgba=".2 .6 .9 1" mass="0"/>')
+        full = _f([inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]])
+        bodies.append(f'<body name="object{i}" pos="{_f(com)}"><freejoint name="object{i}"/>'
+                      f'<inertial pos="0 0 0" mass="{m:.9g}" fullinertia="{full}"/>{"".join(geoms)}</body>')
+    (x0, y0, x1, y1) = table_box
+    table = (f'<geom name="table" type="box" pos="{_f([(x0 + x1) / 2, (y0 + y1) / 2, table_z - 0.02])}" '
+             f'size="{_f([(x1 - x0) / 2, (y1 - y0) / 2, 0.02])}" contype="1" conaffinity="7" friction="{friction} 0.02 0.001" '
+             f'rgba=".8 .75 .6 1"/>')
+    return (f'<mujoco model="lamina pick"><compiler angle="radian" autolimits="true"/>'
+            f'<option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="4"/>'
+            f'<asset>{"".join(assets)}</asset>'
+            f'<worldbody><light pos="0 0 3" dir="0 0 -1"/>{table}{arm_mjcf(gripper_text, force)}{"".join(bodies)}</worldbody>'
+            f'<equality><joint joint1="f2" joint2="f1" polycoef="0 1 0 0 0"/></equality>'
+            f'<actuator>{_actuators(force)}</actuator></mujoco>')
+
+
+# ---------------------------------------------------------------- trajectory file
+def write_trajectory_csv(path, samples: np.ndarray) -> None:
+    """``t,q1…q6,gripper,phase``: seconds, radians (lamina's joint zero, docs/pick.md),
+    commanded jaw opening in metres, phase 1–5; one row per controller period."""
+    rows = [TRAJECTORY_HEADER] + [",".join([f"{r[0]:.4f}"] + [f"{x:.6f}" for x in r[1:7]] + [f"{r[7]:.5f}", str(int(r[8]))])
+                                  for r in samples]
+    write_text_atomic(path, "\n".join(rows) + "\n")
+
+
+def read_trajectory_csv(path) -> np.ndarray:
+    """The rows of a trajectory CSV (n × 9); a wrong header or row is a ValueError naming the line."""
+    lines = Path(path).read_text().splitlines()
+    if not lines or lines[0].strip() != TRAJECTORY_HEADER:
+        raise ValueError(f"{path}:1: expected the header '{TRAJECTORY_HEADER}'")
+    out = []
+    for k, line in enumerate(lines[1:], start=2):
+        parts = line.split(",")
+        if len(parts) != 9:
+            raise ValueError(f"{path}:{k}: expected 9 values, got {len(parts)}")
+        try:
+            out.append([float(p) for p in parts])
+        except ValueError as e:
+            raise ValueError(f"{path}:{k}: {e}") from None
+    return np.array(out).reshape(-1, 9)
+
+
+# ---------------------------------------------------------------- running it
+@dataclass
+class PickResult:
+    success: bool
+    report: dict
+    samples: np.ndarray
+    mjcf: str
+    plan: dict = field(default_factory=dict)
+
+
+def _body_pose(data, bid):
+    return data.xpos[bid].copy(), data.xmat[bid].reshape(3, 3).copy()
+
+
+def _on_table(v: np.ndarray, table_z: float, flat: float = 0.004) -> tuple:
+    """The reconstruction set down on the table: lowered (or raised) until its lowest
+    point touches the plane — the scanner does not see what holds an object up (legs
+    under a table top) — and the vertices within ``flat`` of it flattened onto it, the
+    unseen contact patch an object stands on."""
+    v = v.copy()
+    v[:, 2] -= v[:, 2].min() - table_z
+    v[v[:, 2] < table_z + flat, 2] = table_z
+    return (v,)
+
+
+def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | os.PathLike | None = None,
+         physics: list | None = None, physics_target: int | None = None, table_box: tuple | None = None,
+         density: float = 500.0, friction: float = 0.4, force: float | None = None, seed: int = 0,
+         rate: float = 100.0, tolerance: float = 0.02, settle: float = 1.5,
+         speeds: tuple = (0.4, 0.04, 0.05, 0.4, 0.04)) -> PickResult:
+    """Picks ``meshes[target]`` (closed reconstructions ``(V, F)``, base frame, resting on
+    the table ``z = table_z``) and places it so that its reference point — its centre of
+    mass in x, y; the table's height in z — ends at ``goal``.
+
+    ``physics``: the meshes the physics runs on (e.g. the scene's true objects, with
+    ``physics_target`` the one picked); default: the reconstructions themselves, set down
+    on the table and settled before planning. Returns the success, a report and the
+    trajectory (n × 9). Success: lifted by half the lift height or more, never slipping
+    more than ``tolerance`` in the gripper before the jaws open, and at rest with the
+    reference point within ``tolerance`` of ``goal`` after the arm has backed off."""
+    import mujoco
+
+    gtext = Path(gripper).read_text() if gripper else None
+    meshes = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in meshes]
+    if not 0 <= target < len(meshes):
+        raise ValueError(f"object {target} does not exist ({len(meshes)} objects)")
+    goal = np.asarray(goal, dtype=np.float64)
+    if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+        raise ValueError("the goal must be three finite numbers x, y, z (m)")
+    gdims = _gripper_dims(gtext)
+    truth = physics is not None
+    if truth:
+        phys = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in physics]
+        pt = physics_target
+        if pt is None or not 0 <= pt < len(phys):
+            raise ValueError("physics_target must name one of the physics meshes")
+    else:
+        phys = [_on_table(v, table_z) + (f,) for v, f in meshes]
+        pt = target
+    if table_box is None:
+        pts = np.vstack([v for v, _ in phys] + [goal[None]])
+        lo, hi = pts[:, :2].min(0) - 0.25, pts[:, :2].max(0) + 0.25
+        table_box = (lo[0], lo[1], hi[0], hi[1])
+    props = [mass_properties(v, f, density) for v, f in phys]
+    mass = props[pt][0]
+    if mass > gdims["payload"]:
+        raise ValueError(f"object {target} weighs {mass:.2f} kg, above the gripper's payload {gdims['payload']} kg")
+    if force is None:  # holds it three times over by friction, within the PG 70's range
+        need = 3.0 * mass * 9.81 / (2 * friction)
+        force = float(np.clip(max(need, 0.5 * gdims["force"][1]), gdims["force"][0], gdims["force"][1]))
+    xml = world_mjcf(phys, table_z, table_box, gtext, force, density, friction)
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    home = np.array(ARM["home"])
+    data.qpos[[model.jnt_qposadr[model.joint(f"j{i + 1}").id] for i in range(6)]] = home
+    data.qpos[[model.jnt_qposadr[model.joint(f"f{k}").id] for k in (1, 2)]] = gdims["max_opening"] / 2
+    data.ctrl[:6] = home
+    data.ctrl[6] = gdims["max_opening"] / 2
+    mujoco.mj_forward(model, data)
+    bodies = [model.body(f"object{i}").id for i in range(len(phys))]
+    start = [data.xpos[b].copy() for b in bodies]
+    for _ in range(int(settle / model.opt.timestep)):  # the objects come to rest
+        mujoco.mj_step(model, data)
+    moved = [float(np.linalg.norm(data.xpos[b] - s)) for b, s in zip(bodies, start)]
+
+    def posed(i):  # physics mesh i where it is now
+        p, r = _body_pose(data, bodies[i])
+        return (phys[i][0] - props[i][1]) @ r.T + p
+
+    # plan on what the robot knows: the reconstructions (settled, when they are the physics)
+    seen = meshes if truth else [(posed(i), f) for i, (_, f) in enumerate(phys)]
+    v, f = seen[target]
+    others = [m for i, m in enumerate(seen) if i != target]
+    gp = plan_grasps((v, f), None, others, gripper, table_z, friction=friction, density=density, per_part=20, seed=seed)
+    grasps = sorted(gp["grasps"], key=lambda g: -g["score"])
+    if not grasps:
+        raise ValueError(f"object {target}: no collision-free antipodal grasp for the gripper")
+    com_seen = np.asarray(gp["centre_of_mass"])
+    reference = np.array([com_seen[0], com_seen[1], table_z])
+    plan = _lamina.plan_pick([(np.ascontiguousarray(a), np.ascontiguousarray(b)) for a, b in seen], target,
+                             [(np.array(g["matrix"]).tolist(), g["opening"]) for g in grasps],
+                             reference.tolist(), goal.tolist(), table_z=table_z, start=home.tolist(),
+                             gripper_toml=gtext, rate=rate, seed=seed, speeds=tuple(speeds))
+    samples = plan["samples"]
+    # execute: the controller interpolates the trajectory's rows at the physics rate
+    bt = bodies[pt]
+    tcp = model.site("tcp").id
+    arm_bodies = {model.body(f"link{i}").id for i in range(2, 7)} | {model.body("flange").id}
+    arm_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] in arm_bodies}
+    hit = set()
+    t_end, ph_end = samples[-1, 0], plan["phase_end"]
+    open_t = samples[(samples[:, 8] == 5) & (samples[:, 7] > 0)][0, 0]
+    rel0 = z0 = z_lift = None
+    max_slip = 0.0
+    for k in range(int(np.ceil((t_end + 1.0) / model.opt.timestep))):
+        t = k * model.opt.timestep
+        row = [np.interp(t, samples[:, 0], samples[:, c]) for c in range(1, 8)]
+        data.ctrl[:6] = row[:6]
+        data.ctrl[6] = row[6] / 2
+        mujoco.mj_step(model, data)
+        in_tcp = data.site_xmat[tcp].reshape(3, 3).T @ (data.xpos[bt] - data.site_xpos[tcp])
+        if rel0 is None and t >= ph_end[1]:
+            rel0, z0 = in_tcp, data.xpos[bt][2]
+        if rel0 is not None and t < open_t:
+            max_slip = max(max_slip, float(np.linalg.norm(in_tcp - rel0)))
+        if z_lift is None and t >= ph_end[2]:
+            z_lift = data.xpos[bt][2]
+        for c in data.contact[:data.ncon]:
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in arm_geoms and model.geom_bodyid[b] != bt:
+                    hit.add(model.geom(b).name or model.body(model.geom_bodyid[b]).name)
+    final = posed(pt)
+    ref_now = np.array([data.xpos[bt][0], data.xpos[bt][1], final[:, 2].min()])
+    err = float(np.linalg.norm(ref_now - goal))
+    lift = None if z_lift is None or z0 is None else float(z_lift - z0)
+    lifted = lift is not None and lift > 0.05
+    held = max_slip <= tolerance
+    placed = err <= tolerance
+    success = bool(lifted and held and placed)
+    g = grasps[plan["grasp"]]
+    report = {
+        "success": success, "lifted": bool(lifted), "held": bool(held), "placed": bool(placed),
+        "goal": goal.tolist(), "final_reference": ref_now.tolist(), "placement_error_m": err,
+        "largest_slip_in_gripper_m": max_slip, "lift_m": lift, "tolerance_m": tolerance,
+        "arm_contacts_with_other_things": sorted(hit),
+        "physics_objects": "given meshes (truth)" if truth else "the reconstructions, settled",
+        "object": target, "mass_kg": mass, "grip_force_n": force, "settling_displacement_m": moved,
+        "grasp": {"index": plan["grasp"], "turned_180": plan["flipped"], "score": g["score"], "part": g["part"],
+                  "opening_m": g["opening"], "tcp_matrix": plan["grasp_tcp"]},
+        "grasps_passed_over": plan["rejected"], "place_tcp_matrix": plan["place_tcp"],
+        "phases": [{"phase": i + 1, "name": PHASES[i + 1], "ends_s": ph_end[i]} for i in range(5)],
+        "duration_s": float(t_end), "samples": int(len(samples)), "rate_hz": rate,
+        "arm": ARM["name"], "gripper": gdims["name"], "physics": f"MuJoCo {mujoco.__version__}",
+    }
+    return PickResult(success, report, samples, xml, {k: plan[k] for k in ("grasp", "flipped", "phase_end")})
+
+
+def scene_meshes(d: str | os.PathLike) -> tuple[list[Path], float | None]:
+    """The closed object meshes of a scene directory (``closed/object_NN.ply`` as ``lamina
+    demo`` writes them, or ``object_NN.ply`` in it) and the table height of its ``lamina
+    segment`` summary (``segment/summary.json`` or ``summary.json``), if any."""
+    from .grasping import _table_z
+
+    d = Path(d)
+    if not d.is_dir():
+        raise FileNotFoundError(f"{d}: not a directory")
+    for sub in (d / "closed", d):
+        files = sorted(sub.glob("object_*.ply"))
+        if files:
+            break
+    else:
+        raise FileNotFoundError(f"{d}: no closed/object_NN.ply or object_NN.ply meshes")
+    tz = None
+    for s in (d / "segment", d):
+        tz = _table_z(s)
+        if tz is not None:
+            break
+    return files, tz
+
+
+def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, physics: str = "reconstructed",
+                   **kw) -> PickResult:
+    """``lamina pick``: picks ``object_NN`` of the scene directory ``d`` to ``goal`` and
+    writes ``trajectory.csv``, ``report.json`` and ``world.xml`` (the MJCF) into
+    ``out_dir`` — all or nothing. ``physics="truth"`` runs the physics on the scene's true
+    objects (``truth/*.ply``, written by ``lamina simulate``/``demo``), the reconstructions
+    being what the planner sees."""
+    files, tz = scene_meshes(d)
+    names = [p.stem for p in files]
+    key = f"object_{obj:02d}"
+    if key not in names:
+        raise ValueError(f"{d}: no {key}.ply (objects: {', '.join(names)})")
+    meshes = [_lamina.read_mesh(os.fspath(p)) for p in files]
+    tz = table_z if table_z is not None else (tz if tz is not None else 0.0)
+    target = names.index(key)
+    if physics == "truth":
+        tfiles = sorted(Path(d, "truth").glob("*.ply"))
+        if not tfiles:
+            raise FileNotFoundError(f"{d}: no truth/*.ply (written by lamina simulate and lamina demo)")
+        true = [_lamina.read_mesh(os.fspath(p)) for p in tfiles]
+        c = meshes[target][0].mean(0)[:2]
+        pt = int(np.argmin([np.linalg.norm(v.mean(0)[:2] - c) for v, _ in true]))
+        r = pick(meshes, target, goal, tz, physics=true, physics_target=pt, **kw)
+        r.report["physics_object_file"] = os.fspath(tfiles[pt])
+    elif physics == "reconstructed":
+        r = pick(meshes, target, goal, tz, **kw)
+    else:
+        raise ValueError(f"physics must be 'reconstructed' or 'truth', not {physics!r}")
+    r.report["scene"] = os.fspath(d)
+    r.report["object_file"] = os.fspath(files[target])
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
+    try:
+        write_trajectory_csv(stage / "trajectory.csv", r.samples)
+        write_text_atomic(stage / "report.json", json.dumps(r.report, indent=1))
+        write_text_atomic(stage / "world.xml", r.mjcf)
+        for n in ("trajectory.csv", "report.json", "world.xml"):
+            os.replace(stage / n, out / n)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return r
