@@ -92,3 +92,14 @@ def ray_hits(o: np.ndarray, d: np.ndarray, a, b, c, eps=1e-12) -> np.ndarray:
         t = (e2 * qv).sum(1) * inv
     ok = (np.abs(det) > eps) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
     return np.where(ok, t, np.inf)
+
+
+def box_mesh(lo, hi):
+    """A closed, outward-oriented box (8 vertices, 12 triangles)."""
+    x0, y0, z0 = lo
+    x1, y1, z1 = hi
+    v = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
+                  [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]], float)
+    f = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+                  [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]], np.uint32)
+    return v, f

@@ -101,4 +101,11 @@ def test_demo(cli, tmp_path):
 
     g = json.loads((tmp_path / "d" / "grasps.json").read_text())
     assert len(g["objects"]) == len(objects) and all(o["grasps"] for o in g["objects"])
-    assert r.stdout.count("best grasp score") == len(objects) and r.stdout.count("class ") >= len(objects)
+    assert r.stdout.count("best grasp ") == len(objects) and r.stdout.count("class ") >= len(objects)
+    assert r.stdout.count(" parts, ") == len(objects)
+    # a pick per object: each report's verdict is the one printed, and most succeed
+    reports = sorted((tmp_path / "d" / "pick").glob("object_*/report.json"))
+    verdicts = [json.loads(p.read_text())["success"] for p in reports]
+    assert r.stdout.count(": success (") == sum(verdicts) >= 3
+    for p in reports:
+        assert (p.parent / "trajectory.csv").exists() and (p.parent / "world.xml").exists()

@@ -12,15 +12,7 @@ import pytest
 import lamina
 from lamina.grasping import DEFAULT_GRIPPER, plan_grasps
 
-
-def _box_mesh(lo, hi):
-    x0, y0, z0 = lo
-    x1, y1, z1 = hi
-    v = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
-                  [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]], float)
-    f = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
-                  [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]], np.uint32)
-    return v, f
+from conftest import box_mesh as _box_mesh
 
 
 def _gripper_boxes(opening, behind=0.05):

@@ -354,6 +354,45 @@ def calibrate(
 
 @app.command()
 @_guard
+def pick(
+    scene_dir: Path = typer.Argument(..., help="a scene directory: closed/object_NN.ply (or object_NN.ply) and a segment summary, as `lamina demo` writes"),
+    obj: int = typer.Option(..., "--object", min=0, help="NN of the object_NN.ply to pick"),
+    goal: str = typer.Option(..., "--goal", help="x,y,z (base frame, m): where the object's centre of mass goes (x, y) and the surface it is set on (z)"),
+    out_dir: Path = typer.Option(..., "--out", help="directory for trajectory.csv, report.json and world.xml"),
+    physics: str = typer.Option("reconstructed", "--physics", help="what the physics runs on: reconstructed (the meshes, settled) or truth (the scene's true objects, truth/*.ply)"),
+    gripper: Optional[Path] = typer.Option(None, "--gripper", help="gripper TOML (default: Schunk PG 70)"),
+    table_z: Optional[float] = typer.Option(None, "--table-z", help="table height (m); default: from the segment summary, else 0"),
+    friction: float = typer.Option(0.4, "--friction", help="Coulomb friction coefficient μ (grasps and physics)"),
+    rate: float = typer.Option(100.0, "--rate", help="trajectory rows per second (the controller's period)"),
+    seed: int = typer.Option(0, "--seed", help="grasp sampling and RRT seed"),
+) -> None:
+    """Pick and place in simulation: grasp, IK, RRT-Connect in the five phases of the thesis, run in MuJoCo on a Smart SiX-class arm with the PG 70. Writes trajectory.csv (time, six joints, gripper, phase: what a controller is sent) and report.json (success, placement error, slip)."""
+    from .pick import pick_scene_dir
+
+    try:
+        g = [float(x) for x in goal.split(",")]
+    except ValueError:
+        g = []
+    if len(g) != 3:
+        _fail(f"--goal must be x,y,z in metres, not {goal!r}")
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        _fail("lamina pick needs MuJoCo: pip install 'mujoco==3.3.7' (make venv installs it)")
+    r = pick_scene_dir(scene_dir, obj, g, out_dir, table_z=table_z, physics=physics, gripper=gripper,
+                       friction=friction, rate=rate, seed=seed)
+    rep = r.report
+    verdict = "[green]success[/]" if r.success else "[red]failed[/]"
+    out.print(f"object {obj:02d} → {goal}: {verdict} (lifted {rep['lifted']}, held {rep['held']}, placed {rep['placed']}); "
+              f"placement error {1e3 * rep['placement_error_m']:.1f} mm, largest slip {1e3 * rep['largest_slip_in_gripper_m']:.1f} mm, "
+              f"grasp score {rep['grasp']['score']:.3f}, {rep['duration_s']:.1f} s of motion", highlight=False)
+    out.print(f"wrote {out_dir / 'trajectory.csv'}, {out_dir / 'report.json'}, {out_dir / 'world.xml'}", highlight=False)
+    if not r.success:
+        raise typer.Exit(3)
+
+
+@app.command()
+@_guard
 def grasps(
     input: Path = typer.Argument(..., help="a mesh (.ply/.obj/.stl; a `lamina parts` labelled.ply gives grasps per part), or a directory of object_NN.ply (each avoids the others)"),
     out_file: Optional[Path] = typer.Option(None, "--out", help="grasps.json to write"),
@@ -518,12 +557,18 @@ def demo(
     _demo_grasps(res, Path(out_dir))
 
 
+# free spots of the built-in tabletop's table, one goal per object (base frame, m)
+DEMO_GOALS = [(-0.45, 0.6, 0.0), (0.5, 0.8, 0.0), (0.0, 0.6, 0.0), (0.45, 0.6, 0.0), (-0.5, 0.85, 0.0)]
+
+
 def _demo_grasps(res, out_dir: Path) -> None:
-    """Each object closed (watertight), classified against the built-in database, and
-    given grasps for the PG 70 that avoid the other objects and the table: one line per
-    object."""
+    """Each object closed (watertight), classified against the built-in database, split
+    into parts, given grasps for the PG 70 that avoid the other objects and the table, and
+    picked (each from the scene as scanned) to a free spot of the table in MuJoCo: one
+    line per object."""
     from .classify import builtin_database, classify
     from .grasping import grasps_for_meshes, write_json
+    from .parts import segment_parts
     from .reconstruct import reconstruct_dir
 
     t0 = time.perf_counter()
@@ -532,14 +577,34 @@ def _demo_grasps(res, out_dir: Path) -> None:
     write_json(r, out_dir / "grasps.json")
     db = builtin_database()
     db.save(out_dir / "classes.json")
-    for o, (name, m) in zip(r["objects"], closed.items()):
+    try:
+        import mujoco  # noqa: F401
+
+        from .pick import pick_scene_dir
+    except ImportError:
+        pick_scene_dir = None
+    for k, (o, (name, m)) in enumerate(zip(r["objects"], closed.items())):
         g = o["grasps"]
         c = classify(m.vertices, m.faces, db)
-        best = f"best grasp score {g[0]['score']:.3f} (opening {1e3 * g[0]['opening']:.1f} mm)" if g else "no grasp"
-        out.print(f"  object {name[7:9]} ({res.object_under(m.vertices)[0]}): class {c['label']} (score {c['score']:.2f}), "
-                  f"{len(g)} grasps, {best}, mass {o['mass']:.3f} kg; parts and pick: not built yet", highlight=False)
+        n_parts = segment_parts(m.vertices, m.faces)["parts"]
+        best = f"best grasp {g[0]['score']:.3f}" if g else "no grasp"
+        nn = int(name[7:9])
+        goal = DEMO_GOALS[k % len(DEMO_GOALS)]
+        if pick_scene_dir is None:
+            picked = "pick: needs MuJoCo (pip install mujoco==3.3.7)"
+        else:
+            try:
+                p = pick_scene_dir(out_dir, nn, goal, out_dir / "pick" / f"object_{nn:02d}", table_z=0.0)
+                rep = p.report
+                picked = (f"pick to ({goal[0]:+.2f}, {goal[1]:.2f}): {'success' if p.success else 'failed'} "
+                          f"({1e3 * rep['release_error_m']:.0f} mm at release{'' if rep['stays_put'] else ', then it topples'})")
+            except (ValueError, LaminaError) as e:
+                why = str(e).split(": ", 1)[-1] if str(e).startswith("object ") else str(e)
+                picked = f"pick: failed ({why[:90]})"
+        out.print(f"  object {name[7:9]} ({res.object_under(m.vertices)[0]}): class {c['label']} ({c['score']:.2f}), "
+                  f"{n_parts} parts, {len(g)} grasps, {best}, {o['mass']:.3f} kg; {picked}", highlight=False)
     out.print(f"closed meshes in {out_dir / 'closed'}, grasps for the {r['gripper']} in {out_dir / 'grasps.json'}, "
-              f"classes from {out_dir / 'classes.json'} "
+              f"classes from {out_dir / 'classes.json'}, picks (trajectory.csv, report.json) in {out_dir / 'pick'} "
               f"({time.perf_counter() - t0:.1f} s)", highlight=False)
 
 

@@ -99,10 +99,15 @@ def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: flo
         idx = np.flatnonzero(lab == j)
         if len(idx) < 4:
             continue
-        p = np.vstack([pts[idx], pts[idx] - thickness * nrm[idx]])
-        if len(p) > 400:  # the hull needs only the extremes: keep a subsample
-            p = p[rng.choice(len(p), size=400, replace=False)]
-        out.append(p)
+        # the hull needs only the extremes: the mesh vertices (the corners) and at most
+        # 200 of the samples
+        verts, smp = idx[idx >= samples], idx[idx < samples]
+        if len(verts) > 400:
+            verts = rng.choice(verts, size=400, replace=False)
+        if len(smp) > 200:
+            smp = rng.choice(smp, size=200, replace=False)
+        sel = np.concatenate([verts, smp])
+        out.append(np.vstack([pts[sel], pts[sel] - thickness * nrm[sel]]))
     return out
 
 
@@ -272,7 +277,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
          physics: list | None = None, physics_target: int | None = None, table_box: tuple | None = None,
          density: float = 500.0, friction: float = 0.4, force: float | None = None, seed: int = 0,
          rate: float = 100.0, tolerance: float = 0.02, settle: float = 1.5,
-         speeds: tuple = (0.4, 0.04, 0.05, 0.4, 0.04)) -> PickResult:
+         speeds: tuple = (0.4, 0.04, 0.05, 0.4, 0.04), release_gap: float = 0.0) -> PickResult:
     """Picks ``meshes[target]`` (closed reconstructions ``(V, F)``, base frame, resting on
     the table ``z = table_z``) and places it so that its reference point — its centre of
     mass in x, y; the table's height in z — ends at ``goal``.
@@ -280,9 +285,12 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     ``physics``: the meshes the physics runs on (e.g. the scene's true objects, with
     ``physics_target`` the one picked); default: the reconstructions themselves, set down
     on the table and settled before planning. Returns the success, a report and the
-    trajectory (n × 9). Success: lifted by half the lift height or more, never slipping
-    more than ``tolerance`` in the gripper before the jaws open, and at rest with the
-    reference point within ``tolerance`` of ``goal`` after the arm has backed off."""
+    trajectory (n × 9). Success (the issue's rule): lifted by half the lift height or
+    more, held — both jaws on it from the close to the release (no gap over 50 ms) — and
+    released with the reference point within ``tolerance`` of ``goal``. The largest slip
+    of its centre of mass in the gripper's frame is reported too. Also reported:
+    ``stays_put`` — still within ``tolerance`` at rest, 1 s after the arm has backed off
+    (an object that topples once let go fails it)."""
     import mujoco
 
     gtext = Path(gripper).read_text() if gripper else None
@@ -345,17 +353,21 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     plan = _lamina.plan_pick([(np.ascontiguousarray(a), np.ascontiguousarray(b)) for a, b in seen], target,
                              [(np.array(g["matrix"]).tolist(), g["opening"]) for g in grasps],
                              reference.tolist(), goal.tolist(), table_z=table_z, start=home.tolist(),
-                             gripper_toml=gtext, rate=rate, seed=seed, speeds=tuple(speeds))
+                             gripper_toml=gtext, rate=rate, seed=seed, speeds=tuple(speeds),
+                             release_gap=release_gap)
     samples = plan["samples"]
     # execute: the controller interpolates the trajectory's rows at the physics rate
     bt = bodies[pt]
     tcp = model.site("tcp").id
     arm_bodies = {model.body(f"link{i}").id for i in range(2, 7)} | {model.body("flange").id}
     arm_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] in arm_bodies}
+    fingers = {model.geom("finger1").id, model.geom("finger2").id}
     hit = set()
+    lost = longest_lost = 0  # steps in a row without both jaws on the object
     t_end, ph_end = samples[-1, 0], plan["phase_end"]
     open_t = samples[(samples[:, 8] == 5) & (samples[:, 7] > 0)][0, 0]
-    rel0 = z0 = z_lift = None
+    r_start = data.xmat[bt].reshape(3, 3).copy()
+    rel0 = z0 = z_lift = at_release = tilt = None
     max_slip = 0.0
     for k in range(int(np.ceil((t_end + 1.0) / model.opt.timestep))):
         t = k * model.opt.timestep
@@ -368,25 +380,42 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
             rel0, z0 = in_tcp, data.xpos[bt][2]
         if rel0 is not None and t < open_t:
             max_slip = max(max_slip, float(np.linalg.norm(in_tcp - rel0)))
+        if at_release is None and t >= open_t:
+            # where it is let go: the reference point, and how far it turned since it stood
+            p_now = posed(pt)
+            at_release = np.array([data.xpos[bt][0], data.xpos[bt][1], p_now[:, 2].min()])
+            c = (np.trace(r_start.T @ data.xmat[bt].reshape(3, 3)) - 1) / 2
+            tilt = float(np.degrees(np.arccos(np.clip(c, -1, 1))))
         if z_lift is None and t >= ph_end[2]:
             z_lift = data.xpos[bt][2]
+        touching = set()
         for c in data.contact[:data.ncon]:
             for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
                 if a in arm_geoms and model.geom_bodyid[b] != bt:
                     hit.add(model.geom(b).name or model.body(model.geom_bodyid[b]).name)
+                if a in fingers and model.geom_bodyid[b] == bt:
+                    touching.add(a)
+        if rel0 is not None and t < open_t:
+            lost = 0 if touching == fingers else lost + 1
+            longest_lost = max(longest_lost, lost)
     final = posed(pt)
     ref_now = np.array([data.xpos[bt][0], data.xpos[bt][1], final[:, 2].min()])
     err = float(np.linalg.norm(ref_now - goal))
+    release_err = float(np.linalg.norm(at_release - goal)) if at_release is not None else float("inf")
     lift = None if z_lift is None or z0 is None else float(z_lift - z0)
     lifted = lift is not None and lift > 0.05
-    held = max_slip <= tolerance
-    placed = err <= tolerance
+    held = longest_lost * model.opt.timestep <= 0.05  # never dropped: both jaws on it
+    placed = release_err <= tolerance
+    stays = err <= tolerance
     success = bool(lifted and held and placed)
     g = grasps[plan["grasp"]]
     report = {
         "success": success, "lifted": bool(lifted), "held": bool(held), "placed": bool(placed),
-        "goal": goal.tolist(), "final_reference": ref_now.tolist(), "placement_error_m": err,
-        "largest_slip_in_gripper_m": max_slip, "lift_m": lift, "tolerance_m": tolerance,
+        "stays_put": bool(stays), "goal": goal.tolist(),
+        "reference_at_release": None if at_release is None else at_release.tolist(), "release_error_m": release_err,
+        "tilt_at_release_deg": tilt, "final_reference": ref_now.tolist(), "placement_error_m": err,
+        "largest_slip_in_gripper_m": max_slip, "longest_without_both_jaws_s": longest_lost * model.opt.timestep,
+        "lift_m": lift, "tolerance_m": tolerance,
         "arm_contacts_with_other_things": sorted(hit),
         "physics_objects": "given meshes (truth)" if truth else "the reconstructions, settled",
         "object": target, "mass_kg": mass, "grip_force_n": force, "settling_displacement_m": moved,

@@ -69,8 +69,8 @@ fn tcp_depth(gripper_toml: Option<String>) -> PyResult<f64> {
 /// phase_end, rejected).
 #[pyfunction]
 #[pyo3(signature = (objects, target, grasps, reference, goal, table_z=None, start=None, gripper_toml=None,
-                    approach=0.08, lift=0.10, release_gap=0.005, rate=100.0, margin=0.01,
-                    speeds=(0.4, 0.02, 0.05, 0.4, 0.02), seed=0, max_iterations=4000, max_grasps=12))]
+                    approach=0.08, lift=0.10, release_gap=0.0, rate=100.0, margin=0.01,
+                    speeds=(0.4, 0.04, 0.05, 0.4, 0.04), seed=0, max_iterations=4000, max_grasps=12))]
 #[allow(clippy::too_many_arguments)]
 fn plan_pick<'py>(
     py: Python<'py>,

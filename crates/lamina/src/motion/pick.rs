@@ -41,10 +41,10 @@ impl Default for PhaseSpeeds {
     fn default() -> Self {
         PhaseSpeeds {
             approach: 0.4,
-            pregrasp: 0.02,
+            pregrasp: 0.04,
             lift: 0.05,
             transfer: 0.4,
-            lower: 0.02,
+            lower: 0.04,
         }
     }
 }
@@ -55,7 +55,7 @@ pub struct PickOptions {
     pub approach: f64,
     /// Lift height, and the height above the place pose the transfer ends at (m).
     pub lift: f64,
-    /// Height above the goal at which the jaws open (m).
+    /// Height above the goal at which the jaws open (m; 0: set down onto it).
     pub release_gap: f64,
     /// Time the jaws hold still after closing and after opening (s).
     pub settle: f64,
@@ -78,7 +78,7 @@ impl Default for PickOptions {
         PickOptions {
             approach: 0.08,
             lift: 0.10,
-            release_gap: 0.005,
+            release_gap: 0.0,
             settle: 0.4,
             rate: 100.0,
             max_jump: 0.15,

@@ -1,0 +1,332 @@
+"""ROS bags in (``lamina import``): sensor_msgs/LaserScan and tf2 (tf2_msgs/TFMessage on
+/tf and /tf_static) from ROS 1 (.bag) and ROS 2 (a directory, sqlite3 or MCAP) bags,
+read with the pure-Python ``rosbags`` library. docs/formats.md ("ROS bags") has the
+conventions.
+
+For every scan: the flange pose in the base frame at the scan's middle ray (the
+``.carmen`` ODOM line), the laser's pose at every ray — interpolated between the poses at
+the first and the last ray, as laser_geometry's transformLaserScanToPointCloud does — for a
+motion-compensated cloud, and the LaserScan's rays mapped onto lamina's scanner model:
+ROS measures the angle φ counter-clockwise about +z from +x, lamina's θ from +y toward +x
+in the same plane, so θ = 90° − φ and lamina's ray k is ROS's ray N−1−k.
+Must not: filter or segment (the cloud goes on to ``lamina segment``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from collections import defaultdict, deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._files import write_text_atomic
+from ._lamina import HandEye, Scanner
+from .cloud import Cloud
+from .log import ScanLog
+
+__all__ = ["TfBuffer", "BagScans", "read_bag", "import_bag", "write_scanner", "read_scanner"]
+
+
+# ---------------------------------------------------------------- quaternions (x, y, z, w)
+def _qmul(a, b):
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+
+
+def _qconj(q):
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def _qrot(q, v):
+    p = _qmul(_qmul(q, np.array([v[0], v[1], v[2], 0.0])), _qconj(q))
+    return p[:3]
+
+
+def _slerp(a, b, t):
+    d = float(np.dot(a, b))
+    if d < 0:
+        b, d = -b, -d
+    if d > 0.9995:
+        q = a + t * (b - a)
+        return q / np.linalg.norm(q)
+    th = math.acos(min(1.0, d))
+    return (math.sin((1 - t) * th) * a + math.sin(t * th) * b) / math.sin(th)
+
+
+@dataclass(frozen=True)
+class Tf:
+    """A rigid transform: p_parent = R(q) · p_child + t."""
+
+    t: np.ndarray
+    q: np.ndarray
+
+    def __mul__(self, o: "Tf") -> "Tf":
+        return Tf(self.t + _qrot(self.q, o.t), _qmul(self.q, o.q))
+
+    def inverse(self) -> "Tf":
+        qi = _qconj(self.q)
+        return Tf(-_qrot(qi, self.t), qi)
+
+    def matrix(self) -> np.ndarray:
+        x, y, z, w = self.q
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        m = np.eye(4)
+        m[:3, :3], m[:3, 3] = r, self.t
+        return m
+
+    @staticmethod
+    def lerp(a: "Tf", b: "Tf", s: float) -> "Tf":
+        return Tf(a.t + s * (b.t - a.t), _slerp(a.q, b.q, s))
+
+
+class TfBuffer:
+    """The tf tree of a bag: per (parent, child) edge a time series (or one static
+    transform); ``lookup(target, source, t)`` gives target ← source at t, interpolating
+    each dynamic edge between its samples (translation linear, rotation slerp) and
+    refusing to extrapolate beyond ``tolerance`` seconds, as tf2 does."""
+
+    def __init__(self, tolerance: float = 0.0):
+        self.static: dict[tuple[str, str], Tf] = {}
+        self.dynamic: dict[tuple[str, str], list[tuple[float, Tf]]] = defaultdict(list)
+        self.parent: dict[str, str] = {}
+        self.tolerance = tolerance
+        self._sorted = True
+
+    def add(self, parent: str, child: str, stamp: float, tf: Tf, static: bool) -> None:
+        parent, child = parent.lstrip("/"), child.lstrip("/")
+        if self.parent.setdefault(child, parent) != parent:
+            raise ValueError(f"frame '{child}' has two parents ('{self.parent[child]}' and '{parent}')")
+        if static:
+            self.static[(parent, child)] = tf
+        else:
+            self.dynamic[(parent, child)].append((stamp, tf))
+            self._sorted = False
+
+    def _edge(self, parent: str, child: str, t: float) -> Tf:
+        if (parent, child) in self.static:
+            return self.static[(parent, child)]
+        s = self.dynamic[(parent, child)]
+        if not self._sorted:
+            for v in self.dynamic.values():
+                v.sort(key=lambda x: x[0])
+            self._sorted = True
+        times = [x[0] for x in s]
+        if t < times[0] - self.tolerance or t > times[-1] + self.tolerance:
+            raise ValueError(f"no transform {parent} → {child} at t = {t:.6f} s (known from {times[0]:.6f} to "
+                             f"{times[-1]:.6f} s): the bag's tf does not cover this scan")
+        i = int(np.searchsorted(times, t))
+        if i <= 0:
+            return s[0][1]
+        if i >= len(s):
+            return s[-1][1]
+        (t0, a), (t1, b) = s[i - 1], s[i]
+        return Tf.lerp(a, b, 0.0 if t1 == t0 else (t - t0) / (t1 - t0))
+
+    def _chain(self, frame: str) -> list[str]:
+        out = [frame]
+        seen = {frame}
+        while out[-1] in self.parent:
+            p = self.parent[out[-1]]
+            if p in seen:
+                raise ValueError(f"the tf tree has a cycle through '{p}'")
+            seen.add(p)
+            out.append(p)
+        return out
+
+    def frames(self) -> set[str]:
+        return set(self.parent) | set(self.parent.values())
+
+    def lookup(self, target: str, source: str, t: float) -> Tf:
+        """target ← source at time t."""
+        target, source = target.lstrip("/"), source.lstrip("/")
+        for f in (target, source):
+            if f not in self.frames():
+                raise ValueError(f"frame '{f}' is not in the bag's tf (frames: {', '.join(sorted(self.frames()))})")
+        up_s, up_t = self._chain(source), self._chain(target)
+        common = next((f for f in up_s if f in set(up_t)), None)
+        if common is None:
+            raise ValueError(f"frames '{target}' and '{source}' are not connected in the bag's tf")
+        ident = Tf(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+
+        def down(chain):  # common ancestor ← the chain's first frame
+
+            tf = ident
+            path = chain[:chain.index(common)]
+            for child in reversed(path):
+                tf = tf * self._edge(self.parent[child], child, t)
+            return tf
+        root_from_source = down(up_s)
+        root_from_target = down(up_t)
+        return root_from_target.inverse() * root_from_source
+
+    def parent_of(self, frame: str) -> str | None:
+        return self.parent.get(frame.lstrip("/"))
+
+
+@dataclass
+class BagScans:
+    """What a bag holds for lamina: S scans of N rays in lamina's ray order."""
+
+    ranges: np.ndarray          # S × N (m; invalid readings as the bag has them, NaN for inf)
+    stamps: np.ndarray          # S (s): the first ray's time
+    time_increment: np.ndarray  # S (s between rays)
+    scanner: Scanner
+    frame: str                  # the LaserScan's frame_id
+    tf: TfBuffer
+    bag_version: int            # 1 or 2
+
+
+def _stamp(h) -> float:
+    s = h.stamp
+    return float(s.sec) + 1e-9 * float(s.nanosec)
+
+
+def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
+    """Reads the LaserScans of ``scan_topic`` and all of /tf and /tf_static."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.typesys import Stores, get_typestore
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(2, "no such file", str(path))
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    try:
+        reader = AnyReader([path], default_typestore=store)
+        reader.open()
+    except (AnyReaderError, Exception) as e:  # rosbags raises several kinds for damaged bags
+        raise ValueError(f"{path}: not a readable ROS 1 or ROS 2 bag ({e})") from None
+    tf = TfBuffer()
+    scans = []
+    try:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        if scan_topic not in topics:
+            raise ValueError(f"{path}: no topic '{scan_topic}' (topics: {', '.join(sorted(topics))})")
+        if topics[scan_topic] != "sensor_msgs/msg/LaserScan":
+            raise ValueError(f"{path}: '{scan_topic}' carries {topics[scan_topic]}, not sensor_msgs/LaserScan")
+        conns = [c for c in reader.connections if c.topic in (scan_topic, "/tf", "/tf_static", "tf", "tf_static")]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == scan_topic:
+                scans.append(msg)
+            elif conn.msgtype == "tf2_msgs/msg/TFMessage":
+                static = conn.topic.lstrip("/") == "tf_static"
+                for ts in msg.transforms:
+                    tr, ro = ts.transform.translation, ts.transform.rotation
+                    q = np.array([ro.x, ro.y, ro.z, ro.w], dtype=float)
+                    n = np.linalg.norm(q)
+                    if not n > 0:
+                        raise ValueError(f"{path}: a zero quaternion in {conn.topic} ({ts.header.frame_id} → {ts.child_frame_id})")
+                    tf.add(ts.header.frame_id, ts.child_frame_id, _stamp(ts.header),
+                           Tf(np.array([tr.x, tr.y, tr.z], dtype=float), q / n), static)
+        version = 2 if reader.is2 else 1
+    finally:
+        reader.close()
+    if not scans:
+        raise ValueError(f"{path}: no messages on '{scan_topic}'")
+    first = scans[0]
+    n = len(first.ranges)
+    for k, s in enumerate(scans):
+        if len(s.ranges) != n or not math.isclose(s.angle_min, first.angle_min, abs_tol=1e-9) \
+                or not math.isclose(s.angle_increment, first.angle_increment, abs_tol=1e-12):
+            raise ValueError(f"{path}: scan {k} on '{scan_topic}' has another geometry (rays or angles) than scan 0")
+    if not first.angle_increment > 0 or n < 2:
+        raise ValueError(f"{path}: LaserScan angle_increment must be > 0 with ≥ 2 rays")
+    inc = math.degrees(first.angle_increment)
+    amax = math.degrees(first.angle_min) + (n - 1) * inc
+    rate = 1.0 / first.scan_time if first.scan_time > 0 else 190.0
+    scanner = Scanner(start_deg=90.0 - amax, end_deg=90.0 - math.degrees(first.angle_min), step_deg=inc,
+                      range_min=float(first.range_min), range_max=float(first.range_max), rate_hz=rate)
+    ranges = np.array([np.asarray(s.ranges, dtype=np.float64)[::-1] for s in scans])
+    ranges[~np.isfinite(ranges)] = np.nan
+    return BagScans(ranges, np.array([_stamp(s.header) for s in scans]), np.array([float(s.time_increment) for s in scans]),
+                    scanner, first.header.frame_id.lstrip("/"), tf, version)
+
+
+def write_scanner(path, s: Scanner) -> None:
+    write_text_atomic(path, "# lamina scanner model (docs/formats.md): degrees, metres, hertz\n"
+                      f"start_deg = {s.start_deg!r}\nend_deg = {s.end_deg!r}\nstep_deg = {s.step_deg!r}\n"
+                      f"range_min = {s.range_min!r}\nrange_max = {s.range_max!r}\nrate_hz = {s.rate_hz!r}\n")
+
+
+def read_scanner(path) -> Scanner:
+    import tomllib
+
+    try:
+        d = tomllib.loads(Path(path).read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: {e}") from None
+    keys = {"start_deg", "end_deg", "step_deg", "range_min", "range_max", "rate_hz"}
+    if bad := set(d) - keys:
+        raise ValueError(f"{path}: unknown key(s) {', '.join(sorted(bad))}")
+    return Scanner(**{k: float(v) for k, v in d.items()})
+
+
+def _pose_zyz(tf: Tf) -> list[float]:
+    from ._lamina import matrix_to_zyz
+
+    return [*tf.t.tolist(), *matrix_to_zyz(tf.matrix()[:3, :3].tolist())]
+
+
+def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None = None,
+               flange_frame: str | None = None, out: str | os.PathLike = "scan.carmen") -> dict:
+    """``lamina import``: writes ``out`` (.carmen: lamina-ordered ranges, the flange pose at
+    each scan's middle ray), and beside it ``<stem>.hand_eye.toml`` (flange → laser from
+    the bag's tf), ``<stem>.scanner.toml`` (the LaserScan's geometry) and ``<stem>.ply``
+    (the cloud, every ray placed by the laser pose interpolated between its first and last
+    ray). All or nothing."""
+    b = read_bag(path, scan_topic)
+    laser = (laser_frame or b.frame).lstrip("/")
+    if laser_frame and laser != b.frame:
+        raise ValueError(f"{path}: the scans on '{scan_topic}' are in frame '{b.frame}', not '{laser}'")
+    flange = (flange_frame or b.tf.parent_of(laser) or "").lstrip("/")
+    if not flange:
+        raise ValueError(f"{path}: frame '{laser}' has no parent in the bag's tf; name the flange with --flange-frame")
+    s, n = b.ranges.shape
+    t_mid = b.stamps + b.time_increment * (n - 1) / 2
+    flange_laser = b.tf.lookup(flange, laser, float(t_mid[0]))
+    poses = np.array([_pose_zyz(b.tf.lookup(base_frame, flange, float(t))) for t in t_mid])
+    # the motion-compensated cloud: ROS ray j at stamp + j·dt; lamina's ray k = ROS ray N−1−k
+    ang = np.radians(b.scanner.start_deg + b.scanner.step_deg * np.arange(n))
+    pts, vps, scan_i, ray_i = [], [], [], []
+    lo, hi = b.scanner.range_min, b.scanner.range_max
+    for i in range(s):
+        t0, t1 = float(b.stamps[i]), float(b.stamps[i] + b.time_increment[i] * (n - 1))
+        a, c = b.tf.lookup(base_frame, laser, t0), b.tf.lookup(base_frame, laser, t1)
+        r = b.ranges[i]
+        ok = np.isfinite(r) & (r >= lo) & (r <= hi)
+        for k in np.flatnonzero(ok):
+            j = n - 1 - k  # its ROS index: the fraction of the sweep at which it was taken
+            tf = Tf.lerp(a, c, j / (n - 1))
+            p = np.array([r[k] * math.sin(ang[k]), r[k] * math.cos(ang[k]), 0.0])
+            pts.append(tf.t + _qrot(tf.q, p))
+            vps.append(tf.t)
+            scan_i.append(i)
+            ray_i.append(k)
+    out = Path(out)
+    stem = out.with_suffix("")
+    files = {"log": out, "hand_eye": Path(f"{stem}.hand_eye.toml"), "scanner": Path(f"{stem}.scanner.toml"),
+             "cloud": Path(f"{stem}.ply")}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out.parent))
+    try:
+        ScanLog(b.ranges, poses, b.stamps).write(stage / "log.carmen")
+        HandEye(flange_laser.matrix()).save(stage / "he.toml")
+        write_scanner(stage / "sc.toml", b.scanner)
+        cloud = Cloud(points=np.array(pts).reshape(-1, 3), viewpoints=np.array(vps).reshape(-1, 3),
+                      scan=np.array(scan_i, dtype=np.uint32), ray=np.array(ray_i, dtype=np.uint32))
+        cloud.write(stage / "cloud.ply")
+        for src, key in (("log.carmen", "log"), ("he.toml", "hand_eye"), ("sc.toml", "scanner"), ("cloud.ply", "cloud")):
+            os.replace(stage / src, files[key])
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return {"files": files, "scans": s, "rays": n, "points": len(pts), "bag_version": b.bag_version,
+            "laser_frame": laser, "flange_frame": flange, "base_frame": base_frame, "scanner": b.scanner}
