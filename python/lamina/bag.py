@@ -273,7 +273,7 @@ def read_scanner(path) -> Scanner:
 def _pose_zyz(tf: Tf) -> list[float]:
     from ._lamina import matrix_to_zyz
 
-    return [*tf.t.tolist(), *matrix_to_zyz(tf.matrix()[:3, :3].tolist())]
+    return [*tf.t.tolist(), *matrix_to_zyz(np.ascontiguousarray(tf.matrix()[:3, :3]))]
 
 
 def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None = None,

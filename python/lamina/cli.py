@@ -146,14 +146,22 @@ def simulate(
 def transform(
     log: Path = typer.Argument(..., help="scan log (.carmen)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
+    scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML, as `lamina import` writes it); default: the thesis's LMS400 set-up"),
     out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
 ) -> None:
     """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by scan, ray by ray)."""
     if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):
         _fail(f"{out_file}: output must end in .ply, .obj or .pcd")
     he = _hand_eye(hand_eye)
+    sc = None
+    if scanner is not None:
+        from .bag import read_scanner
+
+        sc = read_scanner(scanner)
     lg = ScanLog.read(log)
-    cloud = lg.to_cloud(None, he)
+    if sc is not None and lg.ranges.shape[1] != sc.rays:
+        _fail(f"{log}: {lg.ranges.shape[1]} readings per scan, but {scanner} describes {sc.rays} rays")
+    cloud = lg.to_cloud(sc, he)
     cloud.write(out_file)
     out.print(f"{len(lg)} scans → {len(cloud)} points → {out_file}", highlight=False)
 
@@ -350,6 +358,28 @@ def calibrate(
             s = "" if d["std"] is None else f" (σ {1e3 * d['std']:.2f} mm)"
             out.print(f"[yellow]{d['kind']}:[/] {d['description']}{s} — {d['advice']}", highlight=False, soft_wrap=True)
     out.print(f"wrote {out_file}", highlight=False)
+
+
+@app.command("import")
+@_guard
+def import_(
+    bag: Path = typer.Argument(..., help="a ROS 1 .bag file or a ROS 2 bag directory (sqlite3 or MCAP)"),
+    scan_topic: str = typer.Option(..., "--scan-topic", help="the sensor_msgs/LaserScan topic"),
+    base_frame: str = typer.Option(..., "--base-frame", help="the robot's base frame in the bag's tf"),
+    laser_frame: Optional[str] = typer.Option(None, "--laser-frame", help="the laser's frame (default: the scans' frame_id; checked against it)"),
+    flange_frame: Optional[str] = typer.Option(None, "--flange-frame", help="the flange (tool) frame the hand-eye is relative to (default: the laser frame's tf parent)"),
+    out_file: Path = typer.Option(..., "--out", help="scan.carmen to write; STEM.hand_eye.toml, STEM.scanner.toml and STEM.ply go beside it"),
+) -> None:
+    """Import a ROS bag: LaserScan + tf/tf2 → scan.carmen (flange pose per scan), the hand-eye and scanner model, and a motion-compensated cloud (per-ray poses interpolated between the first and last ray)."""
+    from .bag import import_bag
+
+    r = import_bag(bag, scan_topic, base_frame, laser_frame, flange_frame, out_file)
+    sc = r["scanner"]
+    out.print(f"ROS {r['bag_version']} bag: {r['scans']} scans of {r['rays']} rays on {scan_topic} "
+              f"(θ {sc.start_deg:.2f}…{sc.end_deg:.2f}° step {sc.step_deg:.3f}°), {r['points']} points; "
+              f"flange '{r['flange_frame']}', laser '{r['laser_frame']}' in '{r['base_frame']}'", highlight=False)
+    for k, p in r["files"].items():
+        out.print(f"  {k:9s} {p}", highlight=False)
 
 
 @app.command()

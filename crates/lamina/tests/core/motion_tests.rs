@@ -95,7 +95,7 @@ fn rrt_connect_goes_around_a_wall() {
         };
         let p = rrt_connect(&start, &goal, &limits, &valid, &o).expect("a path exists");
         assert_eq!(p[0], start);
-        assert_eq!(*p.last().unwrap(), goal);
+        assert_eq!(p.last(), Some(&goal));
         // dense independent check of every segment
         for w in p.windows(2) {
             for k in 0..=1000 {
@@ -133,15 +133,15 @@ fn collision_model_sees_table_and_objects() {
         opening: 0.05,
     };
     // home: TCP 1.17 − 0.095 − 0.14 above the table at z = 0 — free
-    let w = World::new(&[cuboid([0.3, 0.3, 0.0], [0.35, 0.35, 0.05])], Some(0.0), 0.01).unwrap();
+    let w = World::new(&[cuboid([0.3, 0.3, 0.0], [0.35, 0.35, 0.05])], Some(0.0), 0.01).expect("a world");
     assert!(w.free(&arm, &g, &home, &check));
     // the table raised to 1.0 m cuts the gripper
-    let w_hi = World::new(&[cuboid([0.3, 0.3, 0.0], [0.35, 0.35, 0.05])], Some(1.0), 0.01).unwrap();
+    let w_hi = World::new(&[cuboid([0.3, 0.3, 0.0], [0.35, 0.35, 0.05])], Some(1.0), 0.01).expect("a world");
     assert!(!w_hi.free(&arm, &g, &home, &check));
     // an object around the TCP collides, unless it is the one being touched
     let tcp = tcp_for_flange(&g, &arm.flange(&home)).translation.vector;
     let c = [tcp.x - 0.1, tcp.y + 0.02, tcp.z - 0.03];
-    let w2 = World::new(&[cuboid(c, [tcp.x + 0.1, tcp.y + 0.05, tcp.z + 0.03])], Some(0.0), 0.01).unwrap();
+    let w2 = World::new(&[cuboid(c, [tcp.x + 0.1, tcp.y + 0.05, tcp.z + 0.03])], Some(0.0), 0.01).expect("a world");
     assert!(!w2.free(&arm, &g, &home, &check));
     assert!(w2.free(
         &arm,
@@ -170,7 +170,7 @@ fn a_planned_pick_is_continuous_and_reaches_every_pose() {
             ..Default::default()
         },
     )
-    .unwrap();
+    .expect("grasps");
     let grasps: Vec<GraspTarget> = plan
         .grasps
         .iter()
@@ -179,7 +179,7 @@ fn a_planned_pick_is_continuous_and_reaches_every_pose() {
             opening: g.opening,
         })
         .collect();
-    let world = World::new(&[obj.clone(), other], Some(0.0), 0.01).unwrap();
+    let world = World::new(&[obj.clone(), other], Some(0.0), 0.01).expect("a world");
     let reference = [0.0, 0.9, 0.0];
     let goal = [-0.25, 0.75, 0.0];
     let o = PickOptions::default();
@@ -217,7 +217,7 @@ fn a_planned_pick_is_continuous_and_reaches_every_pose() {
     let at = |t: f64| {
         s.iter()
             .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
-            .unwrap()
+            .expect("samples")
     };
     let tcp = |q: &Q| tcp_for_flange(&gr, &arm.flange(q));
     // end of phase 2: at the grasp, jaws closed
@@ -239,7 +239,10 @@ fn a_planned_pick_is_continuous_and_reaches_every_pose() {
         &(nalgebra::Translation3::new(0.0, 0.0, o.lift) * p.place_tcp),
         1e-6
     ));
-    let open_at = s.iter().position(|x| x.phase == 5 && x.gripper > 0.0).unwrap();
+    let open_at = s
+        .iter()
+        .position(|x| x.phase == 5 && x.gripper > 0.0)
+        .expect("the jaws open");
     assert!(close_pose(&tcp(&s[open_at].q), &p.place_tcp, 1e-6));
     // the held box stays above the table and clear of the other object while carried
     let held = p.grasp_tcp.inverse();
