@@ -29,7 +29,7 @@ from ._lamina import HandEye, Scanner
 from .cloud import Cloud
 from .log import ScanLog
 
-__all__ = ["TfBuffer", "BagScans", "read_bag", "import_bag", "write_scanner", "read_scanner"]
+__all__ = ["TfBuffer", "BagScans", "read_bag", "bag_log", "import_bag", "write_scanner", "read_scanner"]
 
 
 # ---------------------------------------------------------------- quaternions (x, y, z, w)
@@ -276,6 +276,30 @@ def _pose_zyz(tf: Tf) -> list[float]:
     return [*tf.t.tolist(), *matrix_to_zyz(np.ascontiguousarray(tf.matrix()[:3, :3]))]
 
 
+def _poses(b: BagScans, path, scan_topic, base_frame, laser_frame, flange_frame):
+    """(laser frame, flange frame, S × 6 flange poses at each scan's middle ray, flange ← laser)."""
+    laser = (laser_frame or b.frame).lstrip("/")
+    if laser_frame and laser != b.frame:
+        raise ValueError(f"{path}: the scans on '{scan_topic}' are in frame '{b.frame}', not '{laser}'")
+    flange = (flange_frame or b.tf.parent_of(laser) or "").lstrip("/")
+    if not flange:
+        raise ValueError(f"{path}: frame '{laser}' has no parent in the bag's tf; name the flange with --flange-frame")
+    n = b.ranges.shape[1]
+    t_mid = b.stamps + b.time_increment * (n - 1) / 2
+    flange_laser = b.tf.lookup(flange, laser, float(t_mid[0]))
+    poses = np.array([_pose_zyz(b.tf.lookup(base_frame, flange, float(t))) for t in t_mid])
+    return laser, flange, poses, flange_laser
+
+
+def bag_log(path, scan_topic: str, base_frame: str, laser_frame: str | None = None, flange_frame: str | None = None):
+    """A bag as a scan log: (ranges S × N in lamina's ray order, flange poses S × 6 at each
+    scan's middle ray, stamps S, scanner, hand-eye flange ← laser) — what ``lamina live``
+    replays (one pose per scan: no per-ray compensation)."""
+    b = read_bag(path, scan_topic)
+    _, _, poses, fl = _poses(b, path, scan_topic, base_frame, laser_frame, flange_frame)
+    return b.ranges, poses, b.stamps + b.time_increment * (b.ranges.shape[1] - 1) / 2, b.scanner, HandEye(fl.matrix())
+
+
 def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None = None,
                flange_frame: str | None = None, out: str | os.PathLike = "scan.carmen") -> dict:
     """``lamina import``: writes ``out`` (.carmen: lamina-ordered ranges, the flange pose at
@@ -284,16 +308,8 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
     (the cloud, every ray placed by the laser pose interpolated between its first and last
     ray). All or nothing."""
     b = read_bag(path, scan_topic)
-    laser = (laser_frame or b.frame).lstrip("/")
-    if laser_frame and laser != b.frame:
-        raise ValueError(f"{path}: the scans on '{scan_topic}' are in frame '{b.frame}', not '{laser}'")
-    flange = (flange_frame or b.tf.parent_of(laser) or "").lstrip("/")
-    if not flange:
-        raise ValueError(f"{path}: frame '{laser}' has no parent in the bag's tf; name the flange with --flange-frame")
+    laser, flange, poses, flange_laser = _poses(b, path, scan_topic, base_frame, laser_frame, flange_frame)
     s, n = b.ranges.shape
-    t_mid = b.stamps + b.time_increment * (n - 1) / 2
-    flange_laser = b.tf.lookup(flange, laser, float(t_mid[0]))
-    poses = np.array([_pose_zyz(b.tf.lookup(base_frame, flange, float(t))) for t in t_mid])
     # the motion-compensated cloud: ROS ray j at stamp + j·dt; lamina's ray k = ROS ray N−1−k
     ang = np.radians(b.scanner.start_deg + b.scanner.step_deg * np.arange(n))
     pts, vps, scan_i, ray_i = [], [], [], []

@@ -360,6 +360,53 @@ def calibrate(
     out.print(f"wrote {out_file}", highlight=False)
 
 
+@app.command()
+@_guard
+def live(
+    source: str = typer.Argument(..., help="sim:builtin:tabletop (or sim:SCENE.toml), a .carmen log, or a ROS bag"),
+    rate: str = typer.Option("recorded", "--rate", help="recorded: at the scans' time stamps (the simulator: in real time); max: as fast as possible"),
+    speed: float = typer.Option(1.0, "--speed", help="with --rate recorded: replay this many times faster"),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="write cloud.ply, mesh.ply, object_NN.ply and summary.json here at the end"),
+    max_scans: Optional[int] = typer.Option(None, "--max-scans", min=1, help="stop after this many scans"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); a bag's comes from its tf"),
+    scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model TOML (for a .carmen log)"),
+    scan_topic: Optional[str] = typer.Option(None, "--scan-topic", help="ROS bag: the LaserScan topic"),
+    base_frame: Optional[str] = typer.Option(None, "--base-frame", help="ROS bag: the base frame"),
+    max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest mesh edge, m (default: 3 × the grid step of the first 20 scans)"),
+    seed: int = typer.Option(0, "--seed", help="noise seed of the simulator"),
+) -> None:
+    """Live mode: consume scans one at a time and keep the cloud, the proximity graph, the mesh, the table plane and the objects up to date; print per-scan latency (median, p99) and whether it kept up."""
+    from .live import open_source, run_live, write_live
+
+    if rate not in ("recorded", "max"):
+        _fail(f"--rate must be recorded or max, not {rate!r}")
+    sc = None
+    if scanner is not None:
+        from .bag import read_scanner
+
+        sc = read_scanner(scanner)
+    src = open_source(source, _hand_eye(hand_eye) if hand_eye else None, sc, seed, scan_topic, base_frame)
+    paced = rate == "recorded"
+    out.print(f"live: {src.name}, {src.n_scans} scans of {src.scanner.rays} rays"
+              f"{' at their recorded rate' if paced else ', as fast as possible'}", highlight=False)
+    r = run_live(src, paced=paced, max_scans=max_scans, speed=speed, max_edge=max_edge)
+    sm = r.summary()
+    out.print(f"{r.scans} scans, {r.points} points in {r.wall:.2f} s; per scan in the core: median "
+              f"{sm['core_ms_median']:.3f} ms, p99 {sm['core_ms_p99']:.3f} ms "
+              f"({sm['points_per_core_second'] / 1e6:.2f} M points per core-second)", highlight=False)
+    if paced:
+        verdict = "kept up" if r.behind == 0 else f"[red]fell behind[/] on {r.behind} scans"
+        out.print(f"latency (arrival → done): median {sm['latency_ms_median']:.3f} ms, p99 {sm['latency_ms_p99']:.3f} ms; "
+                  f"{verdict}", highlight=False)
+    pl = sm["plane"]
+    out.print(f"table plane {'none' if pl is None else '(' + ', '.join(f'{x:.4f}' for x in pl) + ')'}; "
+              f"{len(sm['objects'])} objects ({', '.join(map(str, sm['objects']))} points); "
+              f"mesh {sm['triangles']} triangles (max edge {1e3 * sm['max_edge_m']:.1f} mm)", highlight=False)
+    if out_dir is not None:
+        files = write_live(r, out_dir)
+        out.print(f"wrote {len(files)} files to {out_dir}", highlight=False)
+
+
 @app.command("import")
 @_guard
 def import_(

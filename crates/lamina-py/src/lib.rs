@@ -11,6 +11,7 @@ mod eval;
 mod frames;
 mod grasp;
 mod io;
+mod live;
 mod mesh;
 mod motion;
 mod neighbors;
@@ -31,6 +32,7 @@ fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     scan::register(m)?;
     segment::register(m)?;
     io::register(m)?;
+    live::register(m)?;
     mesh::register(m)?;
     motion::register(m)?;
     neighbors::register(m)?;

@@ -12,7 +12,8 @@
 //! - [`filter`], [`segment`]: PCL's point processing and the configurable pipeline;
 //! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology;
 //! - [`grasp`]: antipodal grasps for a parallel-jaw gripper, per part;
-//! - [`motion`]: the arm (kinematics, IK), collisions, RRT-Connect and the five-phase pick plan.
+//! - [`motion`]: the arm (kinematics, IK), collisions, RRT-Connect and the five-phase pick plan;
+//! - [`live`]: scan-by-scan processing (cloud, graph, mesh, plane, objects kept up to date).
 
 pub mod calib;
 pub mod error;
@@ -21,6 +22,7 @@ pub mod filter;
 pub mod frames;
 pub mod grasp;
 pub mod io;
+pub mod live;
 pub mod mesh;
 pub mod motion;
 pub mod neighbors;

@@ -9,6 +9,7 @@ mod planarity;
 mod proximity;
 mod quadedge;
 mod scangrid;
+mod strips;
 mod trimesh;
 mod viewpoint;
 mod watertight;
@@ -20,6 +21,7 @@ pub use planarity::{planar_embedding, Embedding};
 pub use proximity::{proximity_mesh, ProximityMesh, ProximityParams};
 pub use quadedge::Delaunay;
 pub use scangrid::scan_grid_mesh;
+pub use strips::{GridStrips, NO_POINT};
 /// The scan-grid mesher's parameters and result (those of every grid mesher).
 pub type ScanGridParams = GridMeshParams;
 pub type ScanGridMesh = GridMesh;

@@ -25,6 +25,36 @@ use crate::mesh::ScanGrid;
 use crate::scan::Cloud;
 use nalgebra::Vector3;
 
+/// The triangles of grid quad (s, r) a, (s, r+1) b, (s+1, r) c, (s+1, r+1) d — `a` the
+/// reading the quad hangs on, the others where present — in the grid's winding: a full
+/// quad split along its shorter diagonal, three corners one triangle. Shared by the
+/// offline mesher and the live one (`mesh::strips`), so that both cut the same triangles.
+pub(crate) fn quad_triangles(
+    pts: &[[f64; 3]],
+    a: u32,
+    b: Option<u32>,
+    c: Option<u32>,
+    d: Option<u32>,
+    mut emit: impl FnMut([u32; 3]),
+) {
+    let v3 = |i: u32| Vector3::from(pts[i as usize]);
+    match (b, c, d) {
+        (Some(b), Some(c), Some(d)) => {
+            if (v3(a) - v3(d)).norm_squared() <= (v3(b) - v3(c)).norm_squared() {
+                emit([a, b, d]);
+                emit([a, d, c]);
+            } else {
+                emit([a, b, c]);
+                emit([b, d, c]);
+            }
+        }
+        (Some(b), Some(c), None) => emit([a, b, c]),
+        (Some(b), None, Some(d)) => emit([a, b, d]),
+        (None, Some(c), Some(d)) => emit([a, d, c]),
+        _ => {}
+    }
+}
+
 /// Meshes a cloud that knows its scans, rays and viewpoints (a `.carmen` log's cloud).
 ///
 /// # Errors
@@ -65,32 +95,16 @@ pub fn scan_grid_mesh(cloud: &Cloud, p: &GridMeshParams) -> Result<GridMesh> {
             Candidate::Degenerate => rej_view += 1,
             Candidate::Facing(cos) => cand.push((t, pass, cos)),
         };
-    let v3 = |i: u32| Vector3::from(pts[i as usize]);
     for &(s, r) in &keys {
         let pa = pass_of[&s];
         if pass_of.get(&(s + 1)) != Some(&pa) {
             continue;
         }
-        let a = at.get(&(s, r)).copied();
+        let a = at[&(s, r)];
         let b = at.get(&(s, r + 1)).copied();
         let c = at.get(&(s + 1, r)).copied();
         let d = at.get(&(s + 1, r + 1)).copied();
-        match (a, b, c, d) {
-            (Some(a), Some(b), Some(c), Some(d)) => {
-                if (v3(a) - v3(d)).norm_squared() <= (v3(b) - v3(c)).norm_squared() {
-                    try_tri([a, b, d], pa, &mut cand);
-                    try_tri([a, d, c], pa, &mut cand);
-                } else {
-                    try_tri([a, b, c], pa, &mut cand);
-                    try_tri([b, d, c], pa, &mut cand);
-                }
-            }
-            (Some(a), Some(b), Some(c), None) => try_tri([a, b, c], pa, &mut cand),
-            (Some(a), Some(b), None, Some(d)) => try_tri([a, b, d], pa, &mut cand),
-            (Some(a), None, Some(c), Some(d)) => try_tri([a, d, c], pa, &mut cand),
-            (None, Some(b), Some(c), Some(d)) => try_tri([b, d, c], pa, &mut cand),
-            _ => {}
-        }
+        quad_triangles(pts, a, b, c, d, |t| try_tri(t, pa, &mut cand));
     }
     // per pass, the winding that faces the sensor (the sweep direction fixes it)
     let (tris, dropped) = orient_passes(&cand, passes, p.min_view_cos);

@@ -8,7 +8,7 @@
 
 mod cloud;
 mod log;
-mod project;
+pub(crate) mod project;
 mod scanner;
 
 pub use cloud::Cloud;

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 /// Writes the valid points of one scan into the front of the given slices; returns how many.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn fill_scan(
+pub(crate) fn fill_scan(
     ranges: &[f64],
     scanner: &Scanner,
     table: &[(f64, f64)],

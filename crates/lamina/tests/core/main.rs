@@ -11,6 +11,7 @@ mod frames_tests;
 mod graph_tests;
 mod grasp_tests;
 mod io_tests;
+mod live_tests;
 mod mesh_tests;
 mod motion_tests;
 mod neighbors_tests;

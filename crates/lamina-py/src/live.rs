@@ -1,0 +1,140 @@
+//! Bindings of `lamina::live`: a live session fed scan by scan (or in batches, timed per
+//! scan in the core).
+
+use crate::convert::{rows, rows_to_py, vec_to_py};
+use crate::errors::{invalid, run, to_py};
+use crate::frames::PyHandEye;
+use crate::scan::PyScanner;
+use lamina::live::{LiveParams, LiveSession as Session};
+use lamina::neighbors::GraphParams;
+use numpy::{PyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::time::Instant;
+
+#[pyclass(module = "lamina._lamina", name = "LiveSession", unsendable)]
+pub struct PyLiveSession {
+    s: Session,
+}
+
+#[pymethods]
+impl PyLiveSession {
+    #[new]
+    #[pyo3(signature = (scanner=None, hand_eye=None, max_edge=None, v=10, plane_threshold=0.01, height=(0.01, 0.5),
+                        tolerance=0.02, min_object=100, plane_sample=20_000, first_fit=5_000))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        scanner: Option<PyScanner>,
+        hand_eye: Option<PyHandEye>,
+        max_edge: Option<f64>,
+        v: usize,
+        plane_threshold: f64,
+        height: (f64, f64),
+        tolerance: f64,
+        min_object: usize,
+        plane_sample: usize,
+        first_fit: usize,
+    ) -> PyResult<Self> {
+        let mut p = LiveParams {
+            graph: GraphParams { v, ..Default::default() },
+            max_edge,
+            height,
+            tolerance,
+            min_object,
+            plane_sample,
+            first_fit,
+            ..Default::default()
+        };
+        p.plane.threshold = plane_threshold;
+        let s = Session::new(
+            scanner.map(|x| x.inner).unwrap_or_default(),
+            hand_eye.map(|h| h.inner).unwrap_or_default(),
+            p,
+        )
+        .map_err(to_py)?;
+        Ok(PyLiveSession { s })
+    }
+
+    /// Consumes scans (S × N ranges, S × 6 poses) in order; returns each scan's time in
+    /// the core (seconds).
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        ranges: PyReadonlyArray2<'py, f64>,
+        poses: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let p = rows::<6>(&poses, "poses")?;
+        let r = ranges.as_array();
+        if r.shape()[0] != p.len() {
+            return Err(invalid(format!("{} scans of ranges but {} poses", r.shape()[0], p.len())));
+        }
+        let n = r.shape()[1];
+        let flat: Vec<f64> = r.iter().copied().collect();
+        let s = &mut self.s;
+        let times = py.allow_threads(|| {
+            let mut t = Vec::with_capacity(p.len());
+            for (i, pose) in p.iter().enumerate() {
+                let t0 = Instant::now();
+                s.push(&flat[i * n..(i + 1) * n], pose)?;
+                t.push(t0.elapsed().as_secs_f64());
+            }
+            Ok::<_, lamina::Error>(t)
+        });
+        Ok(vec_to_py(py, times.map_err(to_py)?))
+    }
+
+    #[getter]
+    fn scans(&self) -> u32 {
+        self.s.scans()
+    }
+
+    #[getter]
+    fn points(&self) -> usize {
+        self.s.points.len()
+    }
+
+    /// The objects so far: a list of point-index arrays.
+    fn objects<'py>(&mut self, py: Python<'py>) -> Vec<Bound<'py, PyArray1<u32>>> {
+        self.s.objects().into_iter().map(|o| vec_to_py(py, o)).collect()
+    }
+
+    /// The plane so far (a, b, c, d with the sensor on the positive side) or None.
+    fn plane(&self) -> Option<[f64; 4]> {
+        self.s.plane().map(|p| p.coefficients())
+    }
+
+    /// The mesh so far: triangles over the cloud's point indices.
+    fn triangles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<u32>>> {
+        rows_to_py(py, self.s.triangles())
+    }
+
+    /// The cloud so far → dict(points, viewpoints, scan, ray).
+    fn cloud<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("points", rows_to_py(py, self.s.points.clone())?)?;
+        d.set_item("viewpoints", rows_to_py(py, self.s.viewpoints.clone())?)?;
+        d.set_item("scan", vec_to_py(py, self.s.scan.clone()))?;
+        d.set_item("ray", vec_to_py(py, self.s.ray.clone()))?;
+        Ok(d)
+    }
+
+    /// Ends the session → dict(vertices, faces, source, max_edge, plane, objects): the
+    /// offline results (docs/live.md).
+    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &mut self.s;
+        let m = run(py, || s.finish())?;
+        let d = PyDict::new(py);
+        d.set_item("vertices", rows_to_py(py, m.mesh.vertices)?)?;
+        d.set_item("faces", rows_to_py(py, m.mesh.triangles)?)?;
+        d.set_item("source", vec_to_py(py, m.source))?;
+        d.set_item("max_edge", m.max_edge)?;
+        d.set_item("plane", self.s.plane().map(|p| p.coefficients()))?;
+        d.set_item("objects", self.objects(py))?;
+        Ok(d)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyLiveSession>()?;
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Live mode against the offline pipeline on a noisy simulated tabletop: fed one scan at
+//! a time, the session's cloud is `transform_log`'s bit for bit, its finished mesh is
+//! `scan_grid_mesh`'s (same `max_edge`), its plane `ransac_plane`'s on the same sample,
+//! and its objects `euclidean_clusters`' (a kd-tree over the points above the plane).
+
+use lamina::frames::HandEye;
+use lamina::live::{LiveParams, LiveSession};
+use lamina::mesh::{scan_grid_mesh, GridMeshParams};
+use lamina::neighbors::KdTree;
+use lamina::scan::transform_log;
+use lamina::segment::{euclidean_clusters, ransac_plane, ClusterParams};
+use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SimConfig, SweepParams};
+
+#[test]
+fn live_equals_offline_on_the_tabletop() {
+    let scene = Scene::builtin("tabletop", 1.0).expect("scene");
+    let traj = thesis_sweep(&scene, &HandEye::default(), &SweepParams { spacing: 0.004, ..Default::default() }).expect("sweep");
+    let cfg = SimConfig { noise: Some(NoiseModel::lms400()), ..Default::default() };
+    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    let p = LiveParams::default();
+    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), p).expect("session");
+    let mut objects_midway = 0;
+    let rays = log.rays;
+    for (s, pose) in log.poses.iter().enumerate() {
+        live.push(&log.ranges[s * rays..(s + 1) * rays], pose).expect("scan");
+        if s == log.poses.len() / 2 {
+            objects_midway = live.objects().len();
+            assert!(!live.triangles().is_empty());
+        }
+    }
+    let mesh = live.finish().expect("finish");
+    // the cloud
+    let cloud = transform_log(&log.ranges, rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf");
+    assert_eq!(live.points, cloud.points);
+    assert_eq!(Some(&live.viewpoints), cloud.viewpoints.as_ref());
+    assert_eq!(Some(&live.scan), cloud.scan.as_ref());
+    assert_eq!(Some(&live.ray), cloud.ray.as_ref());
+    // the mesh, with the max_edge live mode chose from its first scans
+    let offline = scan_grid_mesh(&cloud, &GridMeshParams { max_edge: Some(mesh.max_edge), ..Default::default() }).expect("mesh");
+    assert!(offline.passes == 1);
+    assert_eq!(mesh.mesh.vertices, offline.mesh.vertices);
+    assert_eq!(mesh.mesh.triangles, offline.mesh.triangles);
+    assert!(mesh.mesh.triangles.len() > 50_000, "{}", mesh.mesh.triangles.len());
+    // the early estimate of max_edge is near the offline default (whole grid)
+    let default = scan_grid_mesh(&cloud, &GridMeshParams::default()).expect("mesh");
+    assert!((mesh.max_edge / default.max_edge - 1.0).abs() < 0.25, "{} vs {}", mesh.max_edge, default.max_edge);
+    // the plane: RANSAC on the same evenly spaced sample
+    let n = cloud.points.len();
+    let sample: Vec<usize> = (0..p.plane_sample).map(|j| j * n / p.plane_sample).collect();
+    let (plane, _) = ransac_plane(&cloud.points, &sample, &p.plane).expect("ransac").expect("a plane");
+    let lp = live.plane().expect("live plane");
+    let same = (0..3).all(|k| (lp.normal[k] - plane.normal[k]).abs() < 1e-12) && (lp.d - plane.d).abs() < 1e-12;
+    let flipped = (0..3).all(|k| (lp.normal[k] + plane.normal[k]).abs() < 1e-12) && (lp.d + plane.d).abs() < 1e-12;
+    assert!(same || flipped);
+    assert!(lp.normal[2] > 0.99 && lp.d.abs() < 0.01, "the table z = 0: {lp:?}");
+    // the objects: the points 1 cm – 0.5 m above it, clustered offline by a kd-tree
+    let cand: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let h = lp.distance(&cloud.points[i]);
+            h > p.height.0 && h <= p.height.1
+        })
+        .collect();
+    let sub: Vec<[f64; 3]> = cand.iter().map(|&i| cloud.points[i]).collect();
+    let tree = KdTree::build(&sub);
+    let cp = ClusterParams { tolerance: p.tolerance, min_size: p.min_object, max_size: usize::MAX };
+    let mut want = euclidean_clusters(&cloud.points, &cand, &tree, &cp).expect("clusters");
+    want.sort_by_key(|c| c[0]);
+    let got: Vec<Vec<usize>> = live.objects().into_iter().map(|c| c.into_iter().map(|i| i as usize).collect()).collect();
+    assert_eq!(got, want);
+    assert_eq!(got.len(), 5, "five objects on the table");
+    assert!(objects_midway >= 1);
+}
+
+#[test]
+fn live_refuses_bad_scans() {
+    let cfg = SimConfig::default();
+    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), LiveParams::default()).expect("session");
+    assert!(live.push(&[1.0; 3], &[0.0; 6]).is_err());
+    let n = cfg.scanner.rays();
+    assert!(live.push(&vec![1.0; n], &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]).is_err());
+    // an empty scan (no valid reading) is fine and breaks the grid
+    assert_eq!(live.push(&vec![0.0; n], &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).expect("empty").points, 0);
+}

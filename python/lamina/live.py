@@ -1,0 +1,203 @@
+"""Live mode (``lamina live``): scans fed one at a time to the core's live session
+(``lamina::live``: cloud, proximity graph, mesh, table plane and objects kept up to date),
+from the simulator in real time, a ``.carmen`` log replayed at its recorded rate or as fast
+as possible, or a ROS bag. This module paces the scans and measures; docs/live.md has the
+design and guarantees.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterator
+
+import numpy as np
+
+from . import _lamina
+from ._files import write_text_atomic
+from ._lamina import HandEye, LiveSession, Scanner
+
+__all__ = ["LiveSession", "Source", "open_source", "run_live", "LiveResult"]
+
+
+@dataclass
+class Source:
+    """Scans to replay: ``ranges`` S × N, ``poses`` S × 6, ``stamps`` S (s), or a
+    generator of chunks for the simulator (made while it runs)."""
+
+    name: str
+    scanner: Scanner
+    hand_eye: HandEye
+    n_scans: int
+    chunks: Callable[[], Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]]
+
+
+def _log_source(name, ranges, poses, stamps, scanner, hand_eye, chunk=64) -> Source:
+    stamps = np.asarray(stamps, dtype=np.float64)
+    if len(stamps) and not np.all(np.isfinite(stamps)):  # no stamps: the scanner's rate
+        stamps = np.arange(len(ranges)) / scanner.rate_hz
+
+    def gen():
+        for s in range(0, len(ranges), chunk):
+            yield ranges[s:s + chunk], poses[s:s + chunk], stamps[s:s + chunk]
+    return Source(name, scanner, hand_eye, len(ranges), gen)
+
+
+def open_source(spec: str, hand_eye: HandEye | None = None, scanner: Scanner | None = None, seed: int = 0,
+                scan_topic: str | None = None, base_frame: str | None = None) -> Source:
+    """``sim:builtin:NAME`` or ``sim:SCENE.toml`` (the simulated rig, scans made as they
+    are consumed), a ``.carmen`` log, or a ROS bag (``.bag`` or a ROS 2 bag directory;
+    ``scan_topic`` and ``base_frame`` required)."""
+    if spec.startswith("sim:"):
+        from .sim import load_scene, sweep
+
+        he = hand_eye or HandEye()
+        scene = load_scene(spec[4:])
+        traj = sweep(scene, he)
+        sim = _lamina.Simulation(scene, np.ascontiguousarray(traj.poses_mm_deg, dtype=np.float64),
+                                 np.ascontiguousarray(traj.segments, dtype=np.float64), scanner=scanner, hand_eye=he,
+                                 noise=True, seed=seed)
+        sc = scanner or Scanner()
+
+        def gen(chunk=19):  # 0.1 s of scans at 190 Hz
+            for s in range(0, sim.n_scans, chunk):
+                e = min(sim.n_scans, s + chunk)
+                yield sim.run(s, e, 1), sim.poses[s:e], sim.stamps[s:e]
+        return Source(spec, sc, he, sim.n_scans, gen)
+    p = Path(spec)
+    if not p.exists():
+        raise FileNotFoundError(2, "no such file", spec)
+    if p.suffix == ".carmen":
+        from .log import ScanLog
+
+        lg = ScanLog.read(p)
+        sc = scanner or Scanner()
+        if lg.ranges.shape[1] != sc.rays:
+            raise ValueError(f"{p}: {lg.ranges.shape[1]} readings per scan, the scanner has {sc.rays} rays (--scanner)")
+        return _log_source(spec, lg.ranges, lg.poses, lg.stamps, sc, hand_eye or HandEye())
+    if p.suffix == ".bag" or (p.is_dir() and (p / "metadata.yaml").exists()):
+        if not scan_topic or not base_frame:
+            raise ValueError("a ROS bag needs --scan-topic and --base-frame")
+        from .bag import bag_log
+
+        ranges, poses, stamps, sc, he = bag_log(p, scan_topic, base_frame)
+        return _log_source(spec, ranges, poses, stamps, sc, hand_eye or he)
+    raise ValueError(f"{spec}: a source is sim:builtin:NAME, sim:SCENE.toml, a .carmen log or a ROS bag")
+
+
+@dataclass
+class LiveResult:
+    scans: int
+    points: int
+    seconds_core: np.ndarray      # per scan, in the core
+    latency: np.ndarray           # per scan: done − arrival (s), paced runs only
+    wall: float
+    paced: bool
+    behind: int                   # scans done after the next one arrived
+    final: dict = field(default_factory=dict)
+    session: LiveSession | None = None
+
+    def summary(self) -> dict:
+        ms = lambda a, q: float(np.percentile(a, q) * 1e3) if len(a) else None  # noqa: E731
+        core = self.seconds_core
+        return {
+            "scans": self.scans, "points": self.points, "wall_s": self.wall, "paced": self.paced,
+            "core_ms_median": ms(core, 50), "core_ms_p99": ms(core, 99), "core_ms_max": ms(core, 100),
+            "latency_ms_median": ms(self.latency, 50) if self.paced else None,
+            "latency_ms_p99": ms(self.latency, 99) if self.paced else None,
+            "fell_behind_scans": self.behind if self.paced else None,
+            "points_per_core_second": self.points / core.sum() if core.sum() > 0 else None,
+            "plane": self.final.get("plane"), "objects": [len(o) for o in self.final.get("objects", [])],
+            "triangles": int(len(self.final["faces"])) if "faces" in self.final else None,
+            "max_edge_m": self.final.get("max_edge"),
+        }
+
+
+def run_live(src: Source, paced: bool = True, max_scans: int | None = None, speed: float = 1.0,
+             on_scan: Callable[[int, LiveSession], None] | None = None, **session_kw) -> LiveResult:
+    """Feeds ``src`` to a live session: ``paced`` at its stamps (÷ ``speed``), one scan at
+    a time, or as fast as possible in the chunks it comes in. ``on_scan(i, session)`` is
+    called after each paced scan (or each chunk), e.g. for a viewer."""
+    s = LiveSession(src.scanner, src.hand_eye, **session_kw)
+    core, lat = [], []
+    behind = 0
+    t_start = time.perf_counter()
+    t0_stamp = None
+    done = 0
+    for ranges, poses, stamps in src.chunks():
+        if max_scans is not None and done >= max_scans:
+            break
+        if max_scans is not None:
+            k = max_scans - done
+            ranges, poses, stamps = ranges[:k], poses[:k], stamps[:k]
+        ranges = np.ascontiguousarray(ranges, dtype=np.float64)
+        poses = np.ascontiguousarray(poses, dtype=np.float64)
+        if not paced:
+            core.extend(s.push(ranges, poses))
+            done += len(ranges)
+            if on_scan:
+                on_scan(done - 1, s)
+            continue
+        for i in range(len(ranges)):
+            if t0_stamp is None:
+                t0_stamp = stamps[i]
+            due = t_start + (stamps[i] - t0_stamp) / speed
+            now = time.perf_counter()
+            if now < due:
+                time.sleep(due - now)
+            core.extend(s.push(ranges[i:i + 1], poses[i:i + 1]))
+            fin = time.perf_counter()
+            lat.append(fin - max(due, now))
+            nxt = stamps[i + 1] if i + 1 < len(stamps) else stamps[i] + 1.0 / src.scanner.rate_hz
+            if fin > t_start + (nxt - t0_stamp) / speed:
+                behind += 1
+            done += 1
+            if on_scan:
+                on_scan(done - 1, s)
+    wall = time.perf_counter() - t_start
+    final = s.finish()
+    return LiveResult(done, s.points, np.asarray(core), np.asarray(lat), wall, paced, behind, final, s)
+
+
+def write_live(r: LiveResult, out_dir: str | os.PathLike) -> dict[str, Path]:
+    """``cloud.ply`` (with the scan grid), ``mesh.ply``, ``object_NN.ply`` (the mesh's
+    triangles whose three vertices belong to object NN) and ``summary.json``, all or none."""
+    from .cloud import Cloud
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
+    names = []
+    try:
+        c = r.session.cloud()
+        Cloud(points=c["points"], viewpoints=c["viewpoints"], scan=c["scan"], ray=c["ray"]).write(stage / "cloud.ply")
+        v, f, src = r.final["vertices"], r.final["faces"], r.final["source"]
+        _lamina.write_mesh(os.fspath(stage / "mesh.ply"), v, f)
+        names += ["cloud.ply", "mesh.ply"]
+        owner = np.full(len(c["points"]), -1, dtype=np.int64)
+        for k, o in enumerate(r.final["objects"]):
+            owner[o] = k
+        vo = owner[src]  # each mesh vertex's object
+        for k in range(len(r.final["objects"])):
+            keep = np.all(vo[f] == k, axis=1)
+            if not keep.any():
+                continue
+            used = np.unique(f[keep])
+            remap = np.full(len(v), -1, dtype=np.int64)
+            remap[used] = np.arange(len(used))
+            n = f"object_{k:02d}.ply"
+            _lamina.write_mesh(os.fspath(stage / n), np.ascontiguousarray(v[used]),
+                               np.ascontiguousarray(remap[f[keep]].astype(np.uint32)))
+            names.append(n)
+        write_text_atomic(stage / "summary.json", json.dumps(r.summary(), indent=1))
+        names.append("summary.json")
+        for n in names:
+            os.replace(stage / n, out / n)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return {n: out / n for n in names}
