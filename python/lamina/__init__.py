@@ -15,6 +15,7 @@ True
 from ._errors import ConfigError, InvalidInputError, LaminaError, ParseError
 from ._lamina import (
     HandEye,
+    LiveSession,
     RayMesh,
     Scanner,
     Scene,
@@ -40,6 +41,7 @@ from . import evaluation  # noqa: E402  (a mesh against the truth)
 from . import calibration  # noqa: E402  (absolute orientation, hand-eye calibration)
 
 __all__ = [
+    "LiveSession",
     "LaminaError",
     "ParseError",
     "ConfigError",
