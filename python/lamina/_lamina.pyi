@@ -203,6 +203,8 @@ class LiveSession:
         min_object: int = 100,
         plane_sample: int = 20000,
         first_fit: int = 5000,
+        dedup: float | None = None,
+        jump: float = 20.0,
     ) -> None: ...
     scans: int
     points: int

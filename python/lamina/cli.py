@@ -373,6 +373,7 @@ def live(
     scan_topic: Optional[str] = typer.Option(None, "--scan-topic", help="ROS bag: the LaserScan topic"),
     base_frame: Optional[str] = typer.Option(None, "--base-frame", help="ROS bag: the base frame"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest mesh edge, m (default: 3 × the grid step of the first 20 scans)"),
+    dedup: Optional[float] = typer.Option(None, "--dedup", help="drop readings within this distance (m) of an earlier scan's point: bounded memory on long runs"),
     seed: int = typer.Option(0, "--seed", help="noise seed of the simulator"),
 ) -> None:
     """Live mode: consume scans one at a time and keep the cloud, the proximity graph, the mesh, the table plane and the objects up to date; print per-scan latency (median, p99) and whether it kept up."""
@@ -389,7 +390,7 @@ def live(
     paced = rate == "recorded"
     out.print(f"live: {src.name}, {src.n_scans} scans of {src.scanner.rays} rays"
               f"{' at their recorded rate' if paced else ', as fast as possible'}", highlight=False)
-    r = run_live(src, paced=paced, max_scans=max_scans, speed=speed, max_edge=max_edge)
+    r = run_live(src, paced=paced, max_scans=max_scans, speed=speed, max_edge=max_edge, dedup=dedup)
     sm = r.summary()
     out.print(f"{r.scans} scans, {r.points} points in {r.wall:.2f} s; per scan in the core: median "
               f"{sm['core_ms_median']:.3f} ms, p99 {sm['core_ms_p99']:.3f} ms "

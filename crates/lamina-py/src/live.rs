@@ -21,7 +21,7 @@ pub struct PyLiveSession {
 impl PyLiveSession {
     #[new]
     #[pyo3(signature = (scanner=None, hand_eye=None, max_edge=None, v=10, plane_threshold=0.01, height=(0.01, 0.5),
-                        tolerance=0.02, min_object=100, plane_sample=20_000, first_fit=5_000))]
+                        tolerance=0.02, min_object=100, plane_sample=20_000, first_fit=5_000, dedup=None, jump=20.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scanner: Option<PyScanner>,
@@ -34,15 +34,22 @@ impl PyLiveSession {
         min_object: usize,
         plane_sample: usize,
         first_fit: usize,
+        dedup: Option<f64>,
+        jump: f64,
     ) -> PyResult<Self> {
         let mut p = LiveParams {
-            graph: GraphParams { v, ..Default::default() },
+            graph: GraphParams {
+                v,
+                ..Default::default()
+            },
             max_edge,
             height,
             tolerance,
             min_object,
             plane_sample,
             first_fit,
+            dedup,
+            jump,
             ..Default::default()
         };
         p.plane.threshold = plane_threshold;
@@ -66,7 +73,11 @@ impl PyLiveSession {
         let p = rows::<6>(&poses, "poses")?;
         let r = ranges.as_array();
         if r.shape()[0] != p.len() {
-            return Err(invalid(format!("{} scans of ranges but {} poses", r.shape()[0], p.len())));
+            return Err(invalid(format!(
+                "{} scans of ranges but {} poses",
+                r.shape()[0],
+                p.len()
+            )));
         }
         let n = r.shape()[1];
         let flat: Vec<f64> = r.iter().copied().collect();

@@ -47,6 +47,14 @@ pub struct LiveParams {
     /// `min_object` points are not reported.
     pub tolerance: f64,
     pub min_object: usize,
+    /// Duplicate suppression for long runs over the same objects: a reading within this
+    /// distance (m) of a point of an earlier *pass* is dropped (a pass ends where the
+    /// sweep turns back or jumps), so points of different passes stay pairwise farther
+    /// apart than it while each pass keeps its whole grid; `None`: keep every reading.
+    pub dedup: Option<f64>,
+    /// A scan whose sensor moved more than this many times the median move of the scans
+    /// before it (a pose jump, or scans dropped) starts a new grid: no triangles across.
+    pub jump: f64,
 }
 
 impl Default for LiveParams {
@@ -63,6 +71,8 @@ impl Default for LiveParams {
             height: (0.01, 0.5),
             tolerance: 0.02,
             min_object: 100,
+            dedup: None,
+            jump: 20.0,
         }
     }
 }
@@ -74,6 +84,10 @@ pub struct ScanUpdate {
     pub triangles: usize,
     /// The plane was (re)fitted on this scan.
     pub refit: bool,
+    /// Readings dropped as duplicates of earlier scans.
+    pub duplicates: usize,
+    /// The scan started a new grid (a pose jump).
+    pub jumped: bool,
 }
 
 /// The live state.
@@ -96,6 +110,14 @@ pub struct LiveSession {
     above: Vec<bool>,
     parent: Vec<u32>,
     buf: Vec<Neighbor>,
+    last_vp: Option<[f64; 3]>,
+    last_move: Option<[f64; 3]>,
+    moves: Vec<f64>,
+    /// The first point of the current pass, and how many passes so far.
+    pass_start: usize,
+    passes: u32,
+    /// Scan index offset: a pose jump skips one, so that no strip spans it.
+    gap: u32,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -110,9 +132,16 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 impl LiveSession {
     pub fn new(scanner: Scanner, hand_eye: HandEye, p: LiveParams) -> Result<LiveSession> {
         scanner.validate()?;
-        if !(p.tolerance > 0.0 && p.height.0 < p.height.1 && p.refit_factor > 1.0 && p.plane_sample >= 3) {
+        if !(p.tolerance > 0.0
+            && p.height.0 < p.height.1
+            && p.refit_factor > 1.0
+            && p.plane_sample >= 3
+            && p.jump > 1.0
+            && p.dedup.is_none_or(|r| r > 0.0 && r.is_finite()))
+        {
             return Err(Error::invalid(
-                "live: tolerance must be > 0, height a rising interval, refit_factor > 1 and plane_sample ≥ 3",
+                "live: tolerance must be > 0, height a rising interval, refit_factor > 1, plane_sample ≥ 3, \
+                 jump > 1 and dedup > 0",
             ));
         }
         let strips = match p.max_edge {
@@ -137,11 +166,22 @@ impl LiveSession {
             above: vec![],
             parent: vec![],
             buf: vec![],
+            last_vp: None,
+            last_move: None,
+            moves: vec![],
+            pass_start: 0,
+            passes: 1,
+            gap: 0,
         })
     }
 
     pub fn scans(&self) -> u32 {
         self.scans
+    }
+
+    /// Passes so far (a pass ends where the sweep turns back or jumps).
+    pub fn passes(&self) -> u32 {
+        self.passes
     }
 
     pub fn plane(&self) -> Option<Plane> {
@@ -186,12 +226,66 @@ impl LiveSession {
             &mut self.scan[first..],
             &mut self.ray[first..],
         );
-        let total = first + k;
+        let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
+        // a pose jump (or dropped scans): the sensor moved far more than it has been
+        // moving — the grid breaks there (the strip index skips one); a jump or a turn
+        // of the sweep (the move reverses) starts a new pass
+        let mut jumped = false;
+        if let Some(l) = self.last_vp {
+            let mv = [vp[0] - l[0], vp[1] - l[1], vp[2] - l[2]];
+            let d = (mv[0] * mv[0] + mv[1] * mv[1] + mv[2] * mv[2]).sqrt();
+            if self.moves.len() >= 8 {
+                let mut v = self.moves.clone();
+                v.sort_by(f64::total_cmp);
+                let med = v[v.len() / 2];
+                if med > 0.0 && d > self.p.jump * med {
+                    jumped = true;
+                    self.gap += 1;
+                }
+            }
+            let turned = self
+                .last_move
+                .is_some_and(|a| a[0] * mv[0] + a[1] * mv[1] + a[2] * mv[2] < 0.0);
+            if jumped || turned {
+                self.pass_start = first;
+                self.passes += 1;
+            }
+            if !jumped {
+                if self.moves.len() == 64 {
+                    self.moves.remove(0);
+                }
+                self.moves.push(d);
+            }
+            if d > 0.0 {
+                self.last_move = Some(mv);
+            }
+        }
+        self.last_vp = Some(vp);
+        let mut total = first + k;
+        // duplicates of earlier passes' points are dropped (compacting in place)
+        let mut duplicates = 0;
+        if let Some(r) = self.p.dedup {
+            let mut w = first;
+            for i in first..total {
+                self.buf.clear();
+                self.graph.radius_point(&self.points[i], r, &mut self.buf);
+                if self.buf.iter().all(|nb| nb.index as usize >= self.pass_start) {
+                    self.points[w] = self.points[i];
+                    self.viewpoints[w] = self.viewpoints[i];
+                    self.scan[w] = self.scan[i];
+                    self.ray[w] = self.ray[i];
+                    w += 1;
+                } else {
+                    duplicates += 1;
+                }
+            }
+            total = w;
+        }
         self.points.truncate(total);
         self.viewpoints.truncate(total);
         self.scan.truncate(total);
         self.ray.truncate(total);
-        let vp = [m[(0, 3)], m[(1, 3)], m[(2, 3)]];
+        let grid_s = s + self.gap;
         self.graph.insert_scan(&self.points[first..], Some(vp))?;
         // mesh: the strip to the previous scan
         let mut row = vec![NO_POINT; n];
@@ -200,9 +294,9 @@ impl LiveSession {
         }
         let mut triangles = 0;
         match &mut self.strips {
-            Some(st) => triangles = st.push_scan(s, &row, &self.points, &self.viewpoints),
+            Some(st) => triangles = st.push_scan(grid_s, &row, &self.points, &self.viewpoints),
             None => {
-                self.pending.push((s, row));
+                self.pending.push((grid_s, row));
                 if self.pending.len() >= self.p.warmup_scans.max(2) {
                     let me = self.estimate_max_edge();
                     let mut st = GridStrips::new(me, self.p.min_view_cos)?;
@@ -228,9 +322,11 @@ impl LiveSession {
             }
         }
         Ok(ScanUpdate {
-            points: k,
+            points: total - first,
             triangles,
             refit,
+            duplicates,
+            jumped,
         })
     }
 

@@ -31,7 +31,9 @@ pub struct GridStrips {
 impl GridStrips {
     pub fn new(max_edge: f64, min_view_cos: f64) -> Result<GridStrips> {
         if !(max_edge > 0.0 && max_edge.is_finite() && (0.0..1.0).contains(&min_view_cos)) {
-            return Err(Error::invalid("strips: max_edge must be > 0 and min_view_cos in [0, 1)"));
+            return Err(Error::invalid(
+                "strips: max_edge must be > 0 and min_view_cos in [0, 1)",
+            ));
         }
         Ok(GridStrips {
             max_edge,

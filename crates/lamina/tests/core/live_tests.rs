@@ -14,8 +14,19 @@ use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SimConfig, SweepPar
 #[test]
 fn live_equals_offline_on_the_tabletop() {
     let scene = Scene::builtin("tabletop", 1.0).expect("scene");
-    let traj = thesis_sweep(&scene, &HandEye::default(), &SweepParams { spacing: 0.004, ..Default::default() }).expect("sweep");
-    let cfg = SimConfig { noise: Some(NoiseModel::lms400()), ..Default::default() };
+    let traj = thesis_sweep(
+        &scene,
+        &HandEye::default(),
+        &SweepParams {
+            spacing: 0.004,
+            ..Default::default()
+        },
+    )
+    .expect("sweep");
+    let cfg = SimConfig {
+        noise: Some(NoiseModel::lms400()),
+        ..Default::default()
+    };
     let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
     let p = LiveParams::default();
     let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), p).expect("session");
@@ -36,18 +47,32 @@ fn live_equals_offline_on_the_tabletop() {
     assert_eq!(Some(&live.scan), cloud.scan.as_ref());
     assert_eq!(Some(&live.ray), cloud.ray.as_ref());
     // the mesh, with the max_edge live mode chose from its first scans
-    let offline = scan_grid_mesh(&cloud, &GridMeshParams { max_edge: Some(mesh.max_edge), ..Default::default() }).expect("mesh");
+    let offline = scan_grid_mesh(
+        &cloud,
+        &GridMeshParams {
+            max_edge: Some(mesh.max_edge),
+            ..Default::default()
+        },
+    )
+    .expect("mesh");
     assert!(offline.passes == 1);
     assert_eq!(mesh.mesh.vertices, offline.mesh.vertices);
     assert_eq!(mesh.mesh.triangles, offline.mesh.triangles);
     assert!(mesh.mesh.triangles.len() > 50_000, "{}", mesh.mesh.triangles.len());
     // the early estimate of max_edge is near the offline default (whole grid)
     let default = scan_grid_mesh(&cloud, &GridMeshParams::default()).expect("mesh");
-    assert!((mesh.max_edge / default.max_edge - 1.0).abs() < 0.25, "{} vs {}", mesh.max_edge, default.max_edge);
+    assert!(
+        (mesh.max_edge / default.max_edge - 1.0).abs() < 0.25,
+        "{} vs {}",
+        mesh.max_edge,
+        default.max_edge
+    );
     // the plane: RANSAC on the same evenly spaced sample
     let n = cloud.points.len();
     let sample: Vec<usize> = (0..p.plane_sample).map(|j| j * n / p.plane_sample).collect();
-    let (plane, _) = ransac_plane(&cloud.points, &sample, &p.plane).expect("ransac").expect("a plane");
+    let (plane, _) = ransac_plane(&cloud.points, &sample, &p.plane)
+        .expect("ransac")
+        .expect("a plane");
     let lp = live.plane().expect("live plane");
     let same = (0..3).all(|k| (lp.normal[k] - plane.normal[k]).abs() < 1e-12) && (lp.d - plane.d).abs() < 1e-12;
     let flipped = (0..3).all(|k| (lp.normal[k] + plane.normal[k]).abs() < 1e-12) && (lp.d + plane.d).abs() < 1e-12;
@@ -62,10 +87,18 @@ fn live_equals_offline_on_the_tabletop() {
         .collect();
     let sub: Vec<[f64; 3]> = cand.iter().map(|&i| cloud.points[i]).collect();
     let tree = KdTree::build(&sub);
-    let cp = ClusterParams { tolerance: p.tolerance, min_size: p.min_object, max_size: usize::MAX };
+    let cp = ClusterParams {
+        tolerance: p.tolerance,
+        min_size: p.min_object,
+        max_size: usize::MAX,
+    };
     let mut want = euclidean_clusters(&cloud.points, &cand, &tree, &cp).expect("clusters");
     want.sort_by_key(|c| c[0]);
-    let got: Vec<Vec<usize>> = live.objects().into_iter().map(|c| c.into_iter().map(|i| i as usize).collect()).collect();
+    let got: Vec<Vec<usize>> = live
+        .objects()
+        .into_iter()
+        .map(|c| c.into_iter().map(|i| i as usize).collect())
+        .collect();
     assert_eq!(got, want);
     assert_eq!(got.len(), 5, "five objects on the table");
     assert!(objects_midway >= 1);
@@ -79,5 +112,123 @@ fn live_refuses_bad_scans() {
     let n = cfg.scanner.rays();
     assert!(live.push(&vec![1.0; n], &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]).is_err());
     // an empty scan (no valid reading) is fine and breaks the grid
-    assert_eq!(live.push(&vec![0.0; n], &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).expect("empty").points, 0);
+    assert_eq!(
+        live.push(&vec![0.0; n], &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+            .expect("empty")
+            .points,
+        0
+    );
+}
+
+fn jug_logs(seeds: &[u64]) -> (SimConfig, Vec<lamina::scan::ScanLog>) {
+    let scene = Scene::builtin("jug", 1.0).expect("scene");
+    let traj = thesis_sweep(
+        &scene,
+        &HandEye::default(),
+        &SweepParams {
+            spacing: 0.004,
+            ..Default::default()
+        },
+    )
+    .expect("sweep");
+    let mut logs = vec![];
+    let mut cfg = SimConfig::default();
+    for &seed in seeds {
+        cfg = SimConfig {
+            noise: Some(NoiseModel::lms400()),
+            seed,
+            ..Default::default()
+        };
+        logs.push(simulate(&scene, &traj, &cfg).expect("sim").0);
+    }
+    (cfg, logs)
+}
+
+#[test]
+fn a_pose_jump_breaks_the_grid() {
+    let (cfg, logs) = jug_logs(&[1]);
+    let log = &logs[0];
+    let rays = log.rays;
+    let half = log.poses.len() / 2;
+    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), LiveParams::default()).expect("session");
+    let mut jumps = 0;
+    for s in 0..log.poses.len() {
+        // the second half seen from 30 cm further along x: a jump at `half`
+        let mut pose = log.poses[s];
+        if s >= half {
+            pose[0] += 0.3;
+        }
+        let u = live.push(&log.ranges[s * rays..(s + 1) * rays], &pose).expect("scan");
+        jumps += u.jumped as usize;
+        assert_eq!(u.jumped, s == half, "scan {s}");
+    }
+    assert_eq!(jumps, 1);
+    let m = live.finish().expect("finish");
+    // no triangle joins a reading before the jump to one after it
+    let scan_of = |v: u32| live.scan[m.source[v as usize] as usize] as usize;
+    let mut across = 0;
+    for t in &m.mesh.triangles {
+        let before = t.iter().filter(|&&v| scan_of(v) < half).count();
+        across += (before != 0 && before != 3) as usize;
+    }
+    assert_eq!(across, 0);
+    assert!(m.mesh.triangles.len() > 1000);
+}
+
+#[test]
+fn duplicate_suppression_bounds_a_long_run() {
+    // the arm sweeps the jug back and forth 48 times (four noise draws, alternately
+    // forward and backward): with dedup the cloud stops growing after the first sweeps
+    let (cfg, logs) = jug_logs(&[1, 2, 3, 4]);
+    let r = 0.004;
+    let p = LiveParams {
+        dedup: Some(r),
+        ..Default::default()
+    };
+    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), p).expect("session");
+    let rays = logs[0].rays;
+    let mut after = vec![];
+    let mut scans = 0;
+    for sweep in 0..48 {
+        let log = &logs[sweep % 4];
+        let order: Vec<usize> = if sweep % 2 == 0 {
+            (0..log.poses.len()).collect()
+        } else {
+            (0..log.poses.len()).rev().collect()
+        };
+        for s in order {
+            live.push(&log.ranges[s * rays..(s + 1) * rays], &log.poses[s])
+                .expect("scan");
+            scans += 1;
+        }
+        after.push(live.points.len());
+    }
+    let one_sweep = after[0];
+    let last = *after.last().expect("sweeps");
+    assert!(scans > 10_000, "{scans}");
+    // bounded: the last 24 sweeps add under 2 % of the first sweep's points, and the total
+    // is under 3 × one sweep (without dedup it would be 48 ×)
+    assert!(last - after[23] < one_sweep / 50, "{after:?}");
+    assert!(last < 3 * one_sweep, "{after:?}");
+    // every turn of the sweep started a new pass
+    assert!(live.passes() >= 48, "{}", live.passes());
+    // the first sweep kept its whole grid (nothing of its own pass is a duplicate)
+    assert_eq!(
+        one_sweep,
+        (0..logs[0].poses.len() * rays)
+            .filter(|&i| cfg.scanner.is_valid(logs[0].ranges[i]))
+            .count()
+    );
+    // the bound's premise, checked by brute force on a sample: points of different
+    // sweeps (so of different passes) are more than r apart
+    let pts = &live.points;
+    let sweep_of = |i: usize| after.iter().position(|&n| i < n).expect("a sweep");
+    for i in (0..pts.len()).step_by(53) {
+        for j in 0..pts.len() {
+            if sweep_of(j) != sweep_of(i) {
+                let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
+                assert!(d2 > r * r, "points {i} and {j}");
+            }
+        }
+    }
 }
