@@ -13,7 +13,7 @@ help: ## this list
 $(VENV)/.deps: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
-	$(PIP) install -q "maturin>=1.5,<2" "numpy>=1.24" "typer>=0.12" "rich>=13" "pytest>=8" "pytest-timeout>=2.3" "mujoco==3.3.7" "rosbags==0.11.9" "hypothesis>=6.100,<7"
+	$(PIP) install -q "maturin>=1.5,<2" "numpy>=1.24" "typer>=0.12" "rich>=13" "pytest>=8" "pytest-timeout>=2.3" "mujoco==3.3.7" "rosbags==0.11.9" "hypothesis>=6.100,<7" "rerun-sdk==0.22.1"
 	touch $@
 
 venv: $(VENV)/.deps ## create .venv with the build and test tools

@@ -13,6 +13,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -74,6 +75,27 @@ def _guard(fn):
     return wrapper
 
 
+RERUN_HELP = "log to the Rerun viewer (spawned with a display; else saved to an .rrd file)"
+RERUN_FILE_HELP = "the .rrd file to save the recording to (default: lamina.rrd in the output directory)"
+
+
+def _viewer(rerun: bool, rerun_file: Optional[Path], name: str, default: Path):
+    """A Rerun viewer when --rerun (or --rerun-file) is given, else None."""
+    if not rerun and rerun_file is None:
+        return None
+    from .viewer import Viewer, has_display
+
+    spawn = has_display() and rerun_file is None
+    return Viewer(name, rerun_file or default, spawn=spawn)
+
+
+def _done(v) -> None:
+    if v is not None:
+        v.close()
+        if v.path is not None:
+            out.print(f"Rerun recording saved to {v.path} (open it with `rerun {v.path}`)", highlight=False)
+
+
 def _hand_eye(path: Optional[Path]) -> HandEye:
     return HandEye.load(str(path)) if path is not None else HandEye()
 
@@ -115,6 +137,20 @@ def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, ha
         return simulate(scene, traj, noise=noise == Noise.lms400, seed=seed, hand_eye=he, passes=passes, spacing=spacing, progress=tick)
 
 
+def _log_scans(v, log, cloud, hand_eye, chunk: int = 64) -> None:
+    """The flange path, the hand-eye, and the scans in chunks: the flange pose and the
+    profile every 10 scans, the chunk's points (the growing cloud) on the scan timeline."""
+    from ._lamina import Scanner
+
+    v.hand_eye(hand_eye.matrix)
+    v.flange_path(log.poses)
+    scan = np.asarray(cloud.scan) if cloud.scan is not None else None
+    starts = np.searchsorted(scan, np.arange(0, len(log) + chunk, chunk)) if scan is not None else None
+    for k, s0 in enumerate(range(0, len(log), chunk)):
+        pts = cloud.points[starts[k]:starts[k + 1]] if starts is not None else None
+        v.scans(s0, log.ranges[s0:s0 + chunk], log.poses[s0:s0 + chunk], Scanner(), pts)
+
+
 @app.command()
 @_guard
 def simulate(
@@ -129,11 +165,18 @@ def simulate(
     calibration: Optional[int] = typer.Option(None, "--calibration", min=0, help="N tool orientations spread around the scene's target, each with a sweep across it (hand-eye calibration data); default 300 for builtin:calibration, else off"),
     calibration_sweep: int = typer.Option(30, "--calibration-sweep", min=1, help="scans per calibration orientation"),
     out_dir: Path = typer.Option(..., "--out", help="output directory"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply, sweep.path and ground_truth.ply into --out."""
     t0 = time.perf_counter()
     res = _simulate(scene, path, noise, seed, hand_eye, passes, spacing, detail, calibration, calibration_sweep)
     files = res.write(out_dir)
+    v = _viewer(rerun, rerun_file, "simulate", out_dir / "lamina.rrd")
+    if v is not None:
+        _log_scans(v, res.log, res.cloud, res.hand_eye)
+        v.meshes([(tv, tf) for _, tv, tf in res.scene.objects()], root="world/truth")
+        _done(v)
     for w in res.warnings:
         err.print(f"[yellow]warning:[/] {w}", highlight=False)
     out.print(f"simulated {len(res.log)} scans, {len(res.cloud)} points in {time.perf_counter() - t0:.2f} s")
@@ -210,6 +253,8 @@ def segment(
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     print_config: bool = typer.Option(False, "--print-config", help="print the effective configuration and exit"),
     neighbors: Optional[Neighbors] = typer.Option(None, "--neighbors", help="neighbour structure of the stages (same results): kdtree or graph; default: the configuration's"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
     from .segmentation import default_config, segment as run
@@ -224,6 +269,13 @@ def segment(
         set_ = [f"neighbors.method={neighbors.value}", *set_]
     seg = run(cloud, config, set_, input_name=str(input))
     seg.write(out_dir)
+    v = _viewer(rerun, rerun_file, "segment", out_dir / "lamina.rrd")
+    if v is not None:
+        v.cloud(seg.filtered.points, "world/filtered")
+        if seg.planes:
+            v.plane(seg.planes[0]["coefficients"], seg.filtered.points.mean(axis=0))
+        v.objects([c.points for c in seg.clusters])
+        _done(v)
     _print_segmentation(seg)
     out.print(f"wrote {out_dir}/table.ply, {len(seg.clusters)} object_NN.ply, summary.json", highlight=False)
 
@@ -261,6 +313,8 @@ def reconstruct(
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
     mls: float = typer.Option(0.015, "--mls", help="first project the points by MLS over this radius, m (0: mesh the readings as they are)"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Mesh a scan (or every object of a segmentation): neighbouring readings become triangles (the viewpoint triangulation by default), with depth-jump and grazing-view tests; or close each object (--method watertight)."""
     from .reconstruct import METHODS, reconstruct as run, reconstruct_dir
@@ -276,11 +330,19 @@ def reconstruct(
         for name, m in meshes.items():
             out.print(f"{name}: {len(m.faces)} triangles, {len(m.vertices)} vertices", highlight=False)
         out.print(f"wrote {len(meshes)} meshes to {out_path}", highlight=False)
+        v = _viewer(rerun, rerun_file, "reconstruct", out_path / "lamina.rrd")
+        if v is not None:
+            v.meshes([(m.vertices, m.faces) for m in meshes.values()])
+            _done(v)
         return
     if out_path.suffix.lower() not in (".ply", ".obj", ".stl"):
         _fail(f"{out_path}: output must end in .ply, .obj or .stl")
     m = run(_read_input(input, hand_eye), method, mls, **kw)
     m.write(out_path)
+    v = _viewer(rerun, rerun_file, "reconstruct", out_path.with_suffix(".rrd"))
+    if v is not None:
+        v.meshes([(m.vertices, m.faces)])
+        _done(v)
     i = m.info
     more = f", max edge {1000 * i['max_edge']:.1f} mm" if "max_edge" in i else ""
     out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices{more} → {out_path}", highlight=False)
@@ -375,6 +437,8 @@ def live(
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest mesh edge, m (default: 3 × the grid step of the first 20 scans)"),
     dedup: Optional[float] = typer.Option(None, "--dedup", help="drop readings within this distance (m) of an earlier scan's point: bounded memory on long runs"),
     seed: int = typer.Option(0, "--seed", help="noise seed of the simulator"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Live mode: consume scans one at a time and keep the cloud, the proximity graph, the mesh, the table plane and the objects up to date; print per-scan latency (median, p99) and whether it kept up."""
     from .live import open_source, run_live, write_live
@@ -406,6 +470,25 @@ def live(
     if out_dir is not None:
         files = write_live(r, out_dir)
         out.print(f"wrote {len(files)} files to {out_dir}", highlight=False)
+    v = _viewer(rerun, rerun_file, "live", (out_dir or Path(".")) / "lamina.rrd")
+    if v is not None:
+        from .cloud import Cloud
+        from .log import ScanLog
+
+        c = r.session.cloud()
+        v.hand_eye(src.hand_eye.matrix)
+        cl = Cloud(points=c["points"], viewpoints=c["viewpoints"], scan=c["scan"], ray=c["ray"])
+        # the cloud as it grew, chunk by chunk on the scan timeline (ranges are not kept live)
+        scan = np.asarray(c["scan"])
+        for s0 in range(0, r.scans, 64):
+            a, b = np.searchsorted(scan, [s0, s0 + 64])
+            v.time(s0 + 63)
+            v.cloud(cl.points[a:b], f"world/cloud/{s0 // 64:04d}")
+        v.meshes([(r.final["vertices"], r.final["faces"])], root="world/mesh")
+        v.objects([c["points"][o] for o in r.final["objects"]])
+        if r.final["plane"] is not None:
+            v.plane(r.final["plane"], c["points"].mean(axis=0))
+        _done(v)
 
 
 @app.command()
@@ -495,6 +578,8 @@ def grasps(
     density: float = typer.Option(500.0, "--density", help="object density, kg/m³ (for its weight)"),
     seed: int = typer.Option(0, "--seed", help="sampling seed"),
     print_gripper: bool = typer.Option(False, "--print-gripper", help="print the default gripper file and exit"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Grasps for a parallel-jaw gripper: antipodal contacts within the friction cone, collision-free fingers and palm (object, other objects, table), ranked per part. Writes grasps.json (TCP pose in base coordinates, opening, part, score)."""
     from .grasping import DEFAULT_GRIPPER, grasps_for_dir, plan_grasps, write_json
@@ -519,6 +604,21 @@ def grasps(
         r = plan_grasps(mesh, labels, (), gripper, table_z, **kw)
         res = {"table_z": table_z, "gripper": r.pop("gripper"), "objects": [{"file": input.name, **r}]}
     write_json(res, out_file)
+    vw = _viewer(rerun, rerun_file, "grasps", out_file.with_suffix(".rrd"))
+    if vw is not None:
+        from .pick import _gripper_dims
+
+        g = _gripper_dims(Path(gripper).read_text() if gripper else None)
+
+        def boxes(opening):  # fingers and palm in the gripper frame (docs/grasping.md)
+            t, w, L, pad = g["finger_thickness"], g["finger_width"], g["finger_length"], g["pad"]
+            px, py, pz = g["palm"]
+            x = opening / 2 + t / 2
+            zc, base = pad / 2 - L / 2, pad / 2 - L
+            return [([-x, 0, zc], [t / 2, w / 2, L / 2]), ([x, 0, zc], [t / 2, w / 2, L / 2]),
+                    ([0, 0, base - pz / 2], [px / 2, py / 2, pz / 2])]
+        vw.grasps([gr for o in res["objects"] for gr in o["grasps"][:3]], boxes)
+        _done(vw)
     for o in res["objects"]:
         g = o["grasps"]
         best = f"best score {g[0]['score']:.3f}, opening {1e3 * g[0]['opening']:.1f} mm" if g else "no grasp"
@@ -576,6 +676,8 @@ def parts(
     out_dir: Path = typer.Option(..., "--out", help="output directory"),
     levels: int = typer.Option(16, "--levels", min=2, max=1000, help="bands of the geodesic integral μ"),
     min_area: float = typer.Option(0.03, "--min-area", help="parts below this fraction of the area are merged"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Started: it over-segments noisy meshes (docs/parts.md)."""
     from .parts import segment_parts, write_parts
@@ -585,6 +687,10 @@ def parts(
     v, f = lamina_read_mesh(str(mesh))
     r = segment_parts(v, f, levels=levels, min_area=min_area)
     files = write_parts(v, f, r, out_dir)
+    vw = _viewer(rerun, rerun_file, "parts", out_dir / "lamina.rrd")
+    if vw is not None:
+        vw.parts(v, f, r["face_part"])
+        _done(vw)
     out.print(f"{mesh}: {r['parts']} parts, Reeb graph of {len(r['nodes'])} nodes and {len(r['arcs'])} arcs; "
               f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)
 

@@ -85,6 +85,35 @@ impl Ord for Item {
     }
 }
 
+/// For every vertex, the index (into `sources`) of its nearest source along the edges
+/// (`u32::MAX` where none reaches): one multi-source Dijkstra; ties go to the lower index.
+fn nearest_source(adj: &[Vec<(u32, f64)>], sources: &[u32]) -> Vec<u32> {
+    let mut d = vec![f64::INFINITY; adj.len()];
+    let mut label = vec![u32::MAX; adj.len()];
+    let mut h = BinaryHeap::new();
+    for (k, &s) in sources.iter().enumerate() {
+        if d[s as usize] > 0.0 {
+            d[s as usize] = 0.0;
+            label[s as usize] = k as u32;
+            h.push(Item(0.0, s));
+        }
+    }
+    while let Some(Item(dv, v)) = h.pop() {
+        if dv > d[v as usize] {
+            continue;
+        }
+        for &(w, l) in &adj[v as usize] {
+            let nd = dv + l;
+            if nd < d[w as usize] || (nd == d[w as usize] && label[v as usize] < label[w as usize]) {
+                d[w as usize] = nd;
+                label[w as usize] = label[v as usize];
+                h.push(Item(nd, w));
+            }
+        }
+    }
+    label
+}
+
 fn dijkstra(adj: &[Vec<(u32, f64)>], src: u32) -> Vec<f64> {
     let mut d = vec![f64::INFINITY; adj.len()];
     d[src as usize] = 0.0;
@@ -227,52 +256,62 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         }
     }
     let comp: Vec<u32> = (0..nv as u32).map(|v| find(&mut par, v)).collect();
-    // bases: farthest-point sampling per component, seeded at the lowest used index
+    // bases: farthest-point sampling per component, seeded at the lowest used index;
+    // `bases` in all, shared among the components by area (at least one each), so that a
+    // closing with hundreds of stray bubbles costs what one body does. Distances are not
+    // kept per base (that was bases × vertices of memory): the sampling keeps the running
+    // minimum, one multi-source pass assigns each vertex its nearest base, and μ is
+    // summed base by base in a second round of Dijkstra.
+    let mut comp_area: FxHashMap<u32, f64> = FxHashMap::default();
+    for (f, t) in m.triangles.iter().enumerate() {
+        *comp_area.entry(comp[t[0] as usize]).or_default() += area[f];
+    }
+    let total_area: f64 = comp_area.values().sum();
     let mut bases: Vec<u32> = vec![];
-    let mut dists: Vec<Vec<f64>> = vec![];
     let mut dist = vec![f64::INFINITY; nv];
     let mut roots: Vec<u32> = (0..nv).filter(|&v| used[v]).map(|v| comp[v]).collect();
     roots.sort_unstable();
     roots.dedup();
+    let mut members: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
+    for v in 0..nv as u32 {
+        if used[v as usize] {
+            members.entry(comp[v as usize]).or_default().push(v);
+        }
+    }
     for &r in &roots {
-        let first = (0..nv as u32)
-            .find(|&v| used[v as usize] && comp[v as usize] == r)
-            .expect("root");
-        let mut next = first;
-        for _ in 0..opts.bases {
+        let share = comp_area.get(&r).copied().unwrap_or(0.0) / total_area.max(f64::MIN_POSITIVE);
+        let budget = ((opts.bases as f64 * share).round() as usize).clamp(1, opts.bases);
+        let verts = &members[&r];
+        let mut next = verts[0];
+        for _ in 0..budget {
             bases.push(next);
             let d = dijkstra(&adj, next);
-            for v in 0..nv {
-                dist[v] = dist[v].min(d[v]);
+            for &v in verts {
+                dist[v as usize] = dist[v as usize].min(d[v as usize]);
             }
-            dists.push(d);
-            let far = (0..nv)
-                .filter(|&v| used[v] && comp[v] == r && dist[v].is_finite())
-                .max_by(|&a, &b| dist[a].total_cmp(&dist[b]));
+            let far = verts
+                .iter()
+                .copied()
+                .filter(|&v| dist[v as usize].is_finite())
+                .max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]));
             match far {
-                Some(v) if dist[v] > 0.0 => next = v as u32,
+                Some(v) if dist[v as usize] > 0.0 => next = v,
                 _ => break,
             }
         }
     }
     // each base's weight: the area of the faces whose first vertex is nearest to it
-    let mut nearest = vec![(f64::INFINITY, usize::MAX); nv];
-    for (k, d) in dists.iter().enumerate() {
-        for v in 0..nv {
-            if d[v] < nearest[v].0 {
-                nearest[v] = (d[v], k);
-            }
-        }
-    }
+    let nearest = nearest_source(&adj, &bases);
     let mut weight = vec![0.0; bases.len()];
     for (f, t) in m.triangles.iter().enumerate() {
-        let k = nearest[t[0] as usize].1;
-        if k != usize::MAX {
-            weight[k] += area[f];
+        let k = nearest[t[0] as usize];
+        if k != u32::MAX {
+            weight[k as usize] += area[f];
         }
     }
     let mut mu = vec![0.0; nv];
-    for (k, d) in dists.iter().enumerate() {
+    for (k, &b) in bases.iter().enumerate() {
+        let d = dijkstra(&adj, b);
         for v in 0..nv {
             if d[v].is_finite() {
                 mu[v] += d[v] * weight[k];
