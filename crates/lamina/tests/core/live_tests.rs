@@ -29,7 +29,7 @@ fn live_equals_offline_on_the_tabletop() {
     };
     let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
     let p = LiveParams::default();
-    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), p).expect("session");
+    let mut live = LiveSession::new(cfg.scanner, cfg.hand_eye.clone(), p).expect("session");
     let mut objects_midway = 0;
     let rays = log.rays;
     for (s, pose) in log.poses.iter().enumerate() {
@@ -107,7 +107,7 @@ fn live_equals_offline_on_the_tabletop() {
 #[test]
 fn live_refuses_bad_scans() {
     let cfg = SimConfig::default();
-    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), LiveParams::default()).expect("session");
+    let mut live = LiveSession::new(cfg.scanner, cfg.hand_eye.clone(), LiveParams::default()).expect("session");
     assert!(live.push(&[1.0; 3], &[0.0; 6]).is_err());
     let n = cfg.scanner.rays();
     assert!(live.push(&vec![1.0; n], &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]).is_err());
@@ -150,7 +150,7 @@ fn a_pose_jump_breaks_the_grid() {
     let log = &logs[0];
     let rays = log.rays;
     let half = log.poses.len() / 2;
-    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), LiveParams::default()).expect("session");
+    let mut live = LiveSession::new(cfg.scanner, cfg.hand_eye.clone(), LiveParams::default()).expect("session");
     let mut jumps = 0;
     for s in 0..log.poses.len() {
         // the second half seen from 30 cm further along x: a jump at `half`
@@ -185,7 +185,7 @@ fn duplicate_suppression_bounds_a_long_run() {
         dedup: Some(r),
         ..Default::default()
     };
-    let mut live = LiveSession::new(cfg.scanner.clone(), cfg.hand_eye.clone(), p).expect("session");
+    let mut live = LiveSession::new(cfg.scanner, cfg.hand_eye.clone(), p).expect("session");
     let rays = logs[0].rays;
     let mut after = vec![];
     let mut scans = 0;
