@@ -83,3 +83,29 @@ pub fn sphere(r: f64, levels: u32) -> lamina::mesh::TriMesh {
     }
     lamina::mesh::TriMesh::new(v, t).expect("sphere")
 }
+
+/// A built-in scene swept the thesis's way (`spacing` between scans), simulated with
+/// the LMS400 noise of `seed` (or none): the simulator's configuration and the log.
+pub fn builtin_log(scene: &str, spacing: f64, seed: Option<u64>) -> (lamina::sim::SimConfig, lamina::scan::ScanLog) {
+    use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SimConfig, SweepParams};
+    let scene = Scene::builtin(scene, 1.0).expect("scene");
+    let traj = thesis_sweep(
+        &scene,
+        &lamina::frames::HandEye::default(),
+        &SweepParams {
+            spacing,
+            ..Default::default()
+        },
+    )
+    .expect("sweep");
+    let cfg = match seed {
+        Some(seed) => SimConfig {
+            noise: Some(NoiseModel::lms400()),
+            seed,
+            ..Default::default()
+        },
+        None => SimConfig::default(),
+    };
+    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    (cfg, log)
+}

@@ -330,18 +330,7 @@ fn thesis_graph_finds_most_neighbours_as_the_thesis_reports() {
 #[test]
 fn the_pipeline_gives_the_same_answers_on_the_graph_as_on_the_kd_tree() {
     use lamina::segment::{run_pipeline, PipelineConfig};
-    let scene = Scene::builtin("tabletop", 1.0).expect("scene");
-    let traj = thesis_sweep(
-        &scene,
-        &HandEye::default(),
-        &SweepParams {
-            spacing: 0.004,
-            ..Default::default()
-        },
-    )
-    .expect("sweep");
-    let cfg = SimConfig::default();
-    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    let (cfg, log) = crate::common::builtin_log("tabletop", 0.004, None);
     let cloud = transform_log(&log.ranges, log.rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf");
     let kd = PipelineConfig::default();
     let mut gr = PipelineConfig::default();

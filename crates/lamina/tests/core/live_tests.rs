@@ -3,31 +3,17 @@
 //! `scan_grid_mesh`'s (same `max_edge`), its plane `ransac_plane`'s on the same sample,
 //! and its objects `euclidean_clusters`' (a kd-tree over the points above the plane).
 
-use lamina::frames::HandEye;
+use crate::common::builtin_log;
 use lamina::live::{LiveParams, LiveSession};
 use lamina::mesh::{scan_grid_mesh, GridMeshParams};
 use lamina::neighbors::KdTree;
 use lamina::scan::transform_log;
 use lamina::segment::{euclidean_clusters, ransac_plane, ClusterParams};
-use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SimConfig, SweepParams};
+use lamina::sim::SimConfig;
 
 #[test]
 fn live_equals_offline_on_the_tabletop() {
-    let scene = Scene::builtin("tabletop", 1.0).expect("scene");
-    let traj = thesis_sweep(
-        &scene,
-        &HandEye::default(),
-        &SweepParams {
-            spacing: 0.004,
-            ..Default::default()
-        },
-    )
-    .expect("sweep");
-    let cfg = SimConfig {
-        noise: Some(NoiseModel::lms400()),
-        ..Default::default()
-    };
-    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    let (cfg, log) = builtin_log("tabletop", 0.004, Some(0));
     let p = LiveParams::default();
     let mut live = LiveSession::new(cfg.scanner, cfg.hand_eye.clone(), p).expect("session");
     let mut objects_midway = 0;
@@ -121,27 +107,9 @@ fn live_refuses_bad_scans() {
 }
 
 fn jug_logs(seeds: &[u64]) -> (SimConfig, Vec<lamina::scan::ScanLog>) {
-    let scene = Scene::builtin("jug", 1.0).expect("scene");
-    let traj = thesis_sweep(
-        &scene,
-        &HandEye::default(),
-        &SweepParams {
-            spacing: 0.004,
-            ..Default::default()
-        },
-    )
-    .expect("sweep");
-    let mut logs = vec![];
-    let mut cfg = SimConfig::default();
-    for &seed in seeds {
-        cfg = SimConfig {
-            noise: Some(NoiseModel::lms400()),
-            seed,
-            ..Default::default()
-        };
-        logs.push(simulate(&scene, &traj, &cfg).expect("sim").0);
-    }
-    (cfg, logs)
+    let runs: Vec<_> = seeds.iter().map(|&s| builtin_log("jug", 0.004, Some(s))).collect();
+    let cfg = runs[0].0.clone();
+    (cfg, runs.into_iter().map(|r| r.1).collect())
 }
 
 #[test]
