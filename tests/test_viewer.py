@@ -65,8 +65,16 @@ def test_rerun_recordings(tmp_path, cli):
     assert "/world/meshes/00" in ents
     r = _cli_no_display(cli, "live", str(d / "scan.carmen"), "--rate", "max", "--out", str(d / "live"), "--rerun")
     assert r.returncode == 0, r.stderr
-    _, ents = _entities(d / "live" / "lamina.rrd")
+    rec, ents = _entities(d / "live" / "lamina.rrd")
     assert {"/world/mesh/00", "/world/cloud/0000", "/world/objects/00"} <= ents
+    # streamed while it ran: each point once, in chunks along the scan timeline
+    import json
+
+    n_live = json.loads((d / "live" / "summary.json").read_text())["points"]
+    t = rec.view(index="scan", contents="/world/cloud/**").select().read_all()
+    n = sum(sum(len(x) for x in t.column(c).to_pylist() if x is not None)
+            for c in t.column_names if c.endswith(":Position3D"))
+    assert n == n_live and len([e for e in ents if e.startswith("/world/cloud/")]) > 1
 
 
 def test_rerun_parts_and_grasps(tmp_path, cli):

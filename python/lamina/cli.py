@@ -454,7 +454,18 @@ def live(
     paced = rate == "recorded"
     out.print(f"live: {src.name}, {src.n_scans} scans of {src.scanner.rays} rays"
               f"{' at their recorded rate' if paced else ', as fast as possible'}", highlight=False)
-    r = run_live(src, paced=paced, max_scans=max_scans, speed=speed, max_edge=max_edge, dedup=dedup)
+    v = _viewer(rerun, rerun_file, "live", (out_dir or Path(".")) / "lamina.rrd")
+    on_scan = None
+    if v is not None:
+        v.hand_eye(src.hand_eye.matrix)
+        state = {"logged": 0, "chunk": 0, "scan": 0}
+
+        def on_scan(i, session):  # the cloud as it grows: the new points every ≥ 64 scans
+            if i + 1 - state["scan"] >= 64:
+                v.time(i)
+                v.cloud(session.points_since(state["logged"]), f"world/cloud/{state['chunk']:04d}")
+                state.update(logged=session.points, chunk=state["chunk"] + 1, scan=i + 1)
+    r = run_live(src, paced=paced, max_scans=max_scans, speed=speed, max_edge=max_edge, dedup=dedup, on_scan=on_scan)
     sm = r.summary()
     out.print(f"{r.scans} scans, {r.points} points in {r.wall:.2f} s; per scan in the core: median "
               f"{sm['core_ms_median']:.3f} ms, p99 {sm['core_ms_p99']:.3f} ms "
@@ -470,20 +481,10 @@ def live(
     if out_dir is not None:
         files = write_live(r, out_dir)
         out.print(f"wrote {len(files)} files to {out_dir}", highlight=False)
-    v = _viewer(rerun, rerun_file, "live", (out_dir or Path(".")) / "lamina.rrd")
     if v is not None:
-        from .cloud import Cloud
-        from .log import ScanLog
-
         c = r.session.cloud()
-        v.hand_eye(src.hand_eye.matrix)
-        cl = Cloud(points=c["points"], viewpoints=c["viewpoints"], scan=c["scan"], ray=c["ray"])
-        # the cloud as it grew, chunk by chunk on the scan timeline (ranges are not kept live)
-        scan = np.asarray(c["scan"])
-        for s0 in range(0, r.scans, 64):
-            a, b = np.searchsorted(scan, [s0, s0 + 64])
-            v.time(s0 + 63)
-            v.cloud(cl.points[a:b], f"world/cloud/{s0 // 64:04d}")
+        v.time(max(r.scans - 1, 0))
+        v.cloud(r.session.points_since(state["logged"]), f"world/cloud/{state['chunk']:04d}")
         v.meshes([(r.final["vertices"], r.final["faces"])], root="world/mesh")
         v.objects([c["points"][o] for o in r.final["objects"]])
         if r.final["plane"] is not None:

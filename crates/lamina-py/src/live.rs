@@ -119,6 +119,12 @@ impl PyLiveSession {
         rows_to_py(py, self.s.triangles())
     }
 
+    /// The points from index `start` on (n × 3): what the last scans added.
+    fn points_since<'py>(&self, py: Python<'py>, start: usize) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let a = start.min(self.s.points.len());
+        rows_to_py(py, self.s.points[a..].to_vec())
+    }
+
     /// The cloud so far → dict(points, viewpoints, scan, ray).
     fn cloud<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
