@@ -60,6 +60,26 @@ def _slerp(a, b, t):
     return (math.sin((1 - t) * th) * a + math.sin(t * th) * b) / math.sin(th)
 
 
+def _slerp_many(a, b, t):
+    """``_slerp(a, b, t_i)`` for every t_i (m × 4)."""
+    d = float(np.dot(a, b))
+    if d < 0:
+        b, d = -b, -d
+    t = np.asarray(t, dtype=np.float64)[:, None]
+    if d > 0.9995:
+        q = a + t * (b - a)
+        return q / np.linalg.norm(q, axis=1, keepdims=True)
+    th = math.acos(min(1.0, d))
+    return (np.sin((1 - t) * th) * a + np.sin(t * th) * b) / math.sin(th)
+
+
+def _qrot_many(q, v):
+    """Each v_i (m × 3) rotated by q_i (m × 4, x y z w): v + 2w (u × v) + 2 u × (u × v)."""
+    u, w = q[:, :3], q[:, 3:]
+    c = np.cross(u, v)
+    return v + 2 * w * c + 2 * np.cross(u, c)
+
+
 @dataclass(frozen=True)
 class Tf:
     """A rigid transform: p_parent = R(q) · p_child + t."""
@@ -99,6 +119,7 @@ class TfBuffer:
         self.dynamic: dict[tuple[str, str], list[tuple[float, Tf]]] = defaultdict(list)
         self.parent: dict[str, str] = {}
         self.tolerance = tolerance
+        self._times: dict[tuple[str, str], np.ndarray] = {}
         self._sorted = True
 
     def add(self, parent: str, child: str, stamp: float, tf: Tf, static: bool) -> None:
@@ -115,11 +136,12 @@ class TfBuffer:
         if (parent, child) in self.static:
             return self.static[(parent, child)]
         s = self.dynamic[(parent, child)]
-        if not self._sorted:
+        if not self._sorted:  # once after the last add: sorted samples and their times
             for v in self.dynamic.values():
                 v.sort(key=lambda x: x[0])
+            self._times = {k: np.array([x[0] for x in v]) for k, v in self.dynamic.items()}
             self._sorted = True
-        times = [x[0] for x in s]
+        times = self._times[(parent, child)]
         if t < times[0] - self.tolerance or t > times[-1] + self.tolerance:
             raise ValueError(f"no transform {parent} → {child} at t = {t:.6f} s (known from {times[0]:.6f} to "
                              f"{times[-1]:.6f} s): the bag's tf does not cover this scan")
@@ -318,15 +340,18 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
         t0, t1 = float(b.stamps[i]), float(b.stamps[i] + b.time_increment[i] * (n - 1))
         a, c = b.tf.lookup(base_frame, laser, t0), b.tf.lookup(base_frame, laser, t1)
         r = b.ranges[i]
-        ok = np.isfinite(r) & (r >= lo) & (r <= hi)
-        for k in np.flatnonzero(ok):
-            j = n - 1 - k  # its ROS index: the fraction of the sweep at which it was taken
-            tf = Tf.lerp(a, c, j / (n - 1))
-            p = np.array([r[k] * math.sin(ang[k]), r[k] * math.cos(ang[k]), 0.0])
-            pts.append(tf.t + _qrot(tf.q, p))
-            vps.append(tf.t)
-            scan_i.append(i)
-            ray_i.append(k)
+        k = np.flatnonzero(np.isfinite(r) & (r >= lo) & (r <= hi))
+        frac = (n - 1 - k) / (n - 1)  # ROS index over the sweep: when the ray was taken
+        t = a.t + frac[:, None] * (c.t - a.t)
+        q = _slerp_many(a.q, c.q, frac)
+        p = np.stack([r[k] * np.sin(ang[k]), r[k] * np.cos(ang[k]), np.zeros(len(k))], axis=1)
+        pts.append(t + _qrot_many(q, p))
+        vps.append(t)
+        scan_i.append(np.full(len(k), i))
+        ray_i.append(k)
+    cat = lambda parts, shape: np.concatenate(parts) if parts else np.zeros(shape)  # noqa: E731
+    pts, vps = cat(pts, (0, 3)), cat(vps, (0, 3))
+    scan_i, ray_i = cat(scan_i, 0), cat(ray_i, 0)
     out = Path(out)
     stem = out.with_suffix("")
     files = {"log": out, "hand_eye": Path(f"{stem}.hand_eye.toml"), "scanner": Path(f"{stem}.scanner.toml"),
@@ -337,8 +362,7 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
         ScanLog(b.ranges, poses, b.stamps).write(stage / "log.carmen")
         HandEye(flange_laser.matrix()).save(stage / "he.toml")
         write_scanner(stage / "sc.toml", b.scanner)
-        cloud = Cloud(points=np.array(pts).reshape(-1, 3), viewpoints=np.array(vps).reshape(-1, 3),
-                      scan=np.array(scan_i, dtype=np.uint32), ray=np.array(ray_i, dtype=np.uint32))
+        cloud = Cloud(points=pts, viewpoints=vps, scan=scan_i.astype(np.uint32), ray=ray_i.astype(np.uint32))
         cloud.write(stage / "cloud.ply")
         for src, key in (("log.carmen", "log"), ("he.toml", "hand_eye"), ("sc.toml", "scanner"), ("cloud.ply", "cloud")):
             os.replace(stage / src, files[key])

@@ -607,18 +607,9 @@ def grasps(
     write_json(res, out_file)
     vw = _viewer(rerun, rerun_file, "grasps", out_file.with_suffix(".rrd"))
     if vw is not None:
-        from .pick import _gripper_dims
-
-        g = _gripper_dims(Path(gripper).read_text() if gripper else None)
-
-        def boxes(opening):  # fingers and palm in the gripper frame (docs/grasping.md)
-            t, w, L, pad = g["finger_thickness"], g["finger_width"], g["finger_length"], g["pad"]
-            px, py, pz = g["palm"]
-            x = opening / 2 + t / 2
-            zc, base = pad / 2 - L / 2, pad / 2 - L
-            return [([-x, 0, zc], [t / 2, w / 2, L / 2]), ([x, 0, zc], [t / 2, w / 2, L / 2]),
-                    ([0, 0, base - pz / 2], [px / 2, py / 2, pz / 2])]
-        vw.grasps([gr for o in res["objects"] for gr in o["grasps"][:3]], boxes)
+        gtext = Path(gripper).read_text() if gripper else None
+        vw.grasps([gr for o in res["objects"] for gr in o["grasps"][:3]],
+                  lambda opening: _lamina.gripper_boxes(opening, 0.0, gtext))
         _done(vw)
     for o in res["objects"]:
         g = o["grasps"]

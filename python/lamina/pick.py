@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _lamina
 from ._files import write_text_atomic
+from .evaluation import sample_surface
 from .grasping import DEFAULT_GRIPPER, plan_grasps
 
 __all__ = ["ARM", "convex_pieces", "mass_properties", "PickResult", "pick", "pick_scene_dir",
@@ -62,18 +63,8 @@ def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: flo
     thickened ``thickness`` inward along the face normals: point sets whose convex hulls
     (MuJoCo builds them) cover the surface, which is all contacts need."""
     rng = np.random.default_rng(seed)
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    fn = np.cross(b - a, c - a)
-    area = np.linalg.norm(fn, axis=1)
-    keep = area > 0
-    if not keep.any():
-        raise ValueError("the mesh has no area")
-    fi = rng.choice(np.flatnonzero(keep), size=samples, p=area[keep] / area[keep].sum())
-    r1, r2 = rng.random(samples), rng.random(samples)
-    flip = r1 + r2 > 1
-    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
-    pts = a[fi] + r1[:, None] * (b[fi] - a[fi]) + r2[:, None] * (c[fi] - a[fi])
-    nrm = fn[fi] / area[fi, None]
+    pts, nrm = sample_surface(v, f, samples, rng)
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     vn = np.zeros_like(v)
     for k in range(3):
         np.add.at(vn, f[:, k], fn)
@@ -124,13 +115,11 @@ def _f(x) -> str:
 
 
 def _quat_rx_rz(alpha: float, rz: float) -> np.ndarray:
-    """Quaternion (w, x, y, z) of Rx(alpha) · Rz(rz)."""
-    qx = np.array([np.cos(alpha / 2), np.sin(alpha / 2), 0.0, 0.0])
-    qz = np.array([np.cos(rz / 2), 0.0, 0.0, np.sin(rz / 2)])
-    w1, x1, y1, z1 = qx
-    w2, x2, y2, z2 = qz
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    """Quaternion (w, x, y, z: MJCF's order) of Rx(alpha) · Rz(rz)."""
+    ca, sa, cz, sz = np.cos(alpha), np.sin(alpha), np.cos(rz), np.sin(rz)
+    r = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]) @ np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    x, y, z, w = _lamina.matrix_to_quaternion(np.ascontiguousarray(r))
+    return np.array([w, x, y, z])
 
 
 def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
@@ -196,12 +185,14 @@ def _actuators(force: float) -> str:
 
 
 def world_mjcf(meshes: list[tuple[np.ndarray, np.ndarray]], table_z: float, table_box: tuple, gripper_text=None,
-               force: float = 100.0, density: float = 500.0, friction: float = 0.4, pieces: int = 24) -> str:
+               force: float = 100.0, density: float = 500.0, friction: float = 0.4, pieces: int = 24,
+               props: list | None = None) -> str:
     """The whole MJCF: table box, the arm with the gripper, each object a free body of
-    convex pieces with its closed mesh's mass properties."""
+    convex pieces with its closed mesh's mass properties (``props``: those already
+    computed by :func:`mass_properties`, one per mesh)."""
     assets, bodies = [], []
-    for i, (v, f) in enumerate(meshes):
-        m, com, inertia = mass_properties(v, f, density)
+    props = props or [mass_properties(v, f, density) for v, f in meshes]
+    for i, ((v, f), (m, com, inertia)) in enumerate(zip(meshes, props)):
         geoms = []
         for j, p in enumerate(convex_pieces(v, f, pieces, seed=i)):
             assets.append(f'<mesh name="o{i}p{j}" vertex="{_f(p - com)}"/>')
@@ -262,7 +253,7 @@ def _body_pose(data, bid):
     return data.xpos[bid].copy(), data.xmat[bid].reshape(3, 3).copy()
 
 
-def _on_table(v: np.ndarray, table_z: float, flat: float = 0.004) -> tuple:
+def _on_table(v: np.ndarray, table_z: float, flat: float = 0.004) -> np.ndarray:
     """The reconstruction set down on the table: lowered (or raised) until its lowest
     point touches the plane — the scanner does not see what holds an object up (legs
     under a table top) — and the vertices within ``flat`` of it flattened onto it, the
@@ -270,7 +261,7 @@ def _on_table(v: np.ndarray, table_z: float, flat: float = 0.004) -> tuple:
     v = v.copy()
     v[:, 2] -= v[:, 2].min() - table_z
     v[v[:, 2] < table_z + flat, 2] = table_z
-    return (v,)
+    return v
 
 
 def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | os.PathLike | None = None,
@@ -308,7 +299,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
         if pt is None or not 0 <= pt < len(phys):
             raise ValueError("physics_target must name one of the physics meshes")
     else:
-        phys = [_on_table(v, table_z) + (f,) for v, f in meshes]
+        phys = [(_on_table(v, table_z), f) for v, f in meshes]
         pt = target
     if table_box is None:
         pts = np.vstack([v for v, _ in phys] + [goal[None]])
@@ -321,7 +312,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     if force is None:  # holds it three times over by friction, within the PG 70's range
         need = 3.0 * mass * 9.81 / (2 * friction)
         force = float(np.clip(max(need, 0.5 * gdims["force"][1]), gdims["force"][0], gdims["force"][1]))
-    xml = world_mjcf(phys, table_z, table_box, gtext, force, density, friction)
+    xml = world_mjcf(phys, table_z, table_box, gtext, force, density, friction, props=props)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     home = np.array(ARM["home"])

@@ -88,27 +88,14 @@ def _height_colors(p):
     return np.stack([0.2 + 0.7 * t, 0.35 + 0.3 * (1 - abs(2 * t - 1)), 0.9 - 0.7 * t], axis=1)
 
 
-def _vertex_normals(v, f):
-    n = np.zeros_like(v)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
-    return n
-
-
 def _dense(v, f, n=60000, seed=0):
     """Points sampled on a mesh by area, with their faces' normals (to splat it closed)."""
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    fn = np.cross(b - a, c - a)
-    area = np.linalg.norm(fn, axis=1)
-    if not area.sum() > 0:
+    from .evaluation import sample_surface
+
+    try:
+        return sample_surface(v, f, n, np.random.default_rng(seed))
+    except ValueError:  # no area: its vertices, unshaded
         return v, np.zeros_like(v)
-    rng = np.random.default_rng(seed)
-    i = rng.choice(len(f), size=n, p=area / area.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    m = r1 + r2 > 1
-    r1[m], r2[m] = 1 - r1[m], 1 - r2[m]
-    return a[i] + r1[:, None] * (b[i] - a[i]) + r2[:, None] * (c[i] - a[i]), fn[i]
 
 
 def _img(rgb, alt):
@@ -173,15 +160,12 @@ def _table(rows: list[dict], cols: list[str] | None = None) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
-def _truth_for(d: Path, v: np.ndarray):
-    """The scene object (truth/NN_name.ply) nearest in x, y to the mesh."""
-    files = sorted((d / "truth").glob("*.ply"))
-    if not files:
+def _truth_for(truths: list, v: np.ndarray):
+    """The scene object (name, (V, F)) of ``truths`` nearest in x, y to the mesh."""
+    if not truths:
         return None, None
     c = v.mean(0)[:2]
-    ts = [(p, _lamina.read_mesh(os.fspath(p))) for p in files]
-    p, (tv, tf) = min(ts, key=lambda t: np.linalg.norm(t[1][0].mean(0)[:2] - c))
-    return p.stem, (tv, tf)
+    return min(truths, key=lambda t: np.linalg.norm(t[1][0].mean(0)[:2] - c))
 
 
 def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, bench: str | os.PathLike | None = None) -> Path:
@@ -231,7 +215,8 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
             if flat:
                 parts.append(_table([flat]))
             found += 1
-    # meshes: renders, evaluation against the truth, error histograms
+    # meshes: renders, evaluation against the truth (truth/NN_name.ply), error histograms
+    truths = [(p.stem, _lamina.read_mesh(os.fspath(p))) for p in sorted((d / "truth").glob("*.ply"))]
     for sub, title in (("meshes", "Meshes"), ("closed", "Closed meshes")):
         files = sorted((d / sub).glob("object_*.ply"))
         if not files:
@@ -246,7 +231,7 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
             col = np.tile(PALETTE[k % len(PALETTE)], (len(sp), 1))
             parts.append(f"<h3>{html.escape(f.name)} ({len(fc)} triangles)</h3>" + "".join(
                 _img(render(sp, col, vw, normals=sn, radius=2), f"{sub}/{f.name}, {vw}") for vw in VIEWS))
-            name, truth = _truth_for(d, v)
+            name, truth = _truth_for(truths, v)
             if truth is not None:
                 from .evaluation import evaluate
 
@@ -281,9 +266,9 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
         parts.append("<h2>kNN benchmark (bench/out/knn.json)</h2>")
         parts.append(_svg_bars("proximity graph: µs per query", [r["experiment"] for r in rows],
                                [r["graph"]["query_us"] for r in rows], "µs"))
-        if rows and "kiddo" in rows[0]:
-            parts.append(_svg_bars("kiddo: µs per query", [r["experiment"] for r in rows],
-                                   [r["kiddo"]["query_us"] for r in rows if "kiddo" in r], "µs"))
+        kiddo = [r for r in rows if "kiddo" in r]
+        parts.append(_svg_bars("kiddo: µs per query", [r["experiment"] for r in kiddo],
+                               [r["kiddo"]["query_us"] for r in kiddo], "µs"))
         found += 1
     if not found:
         raise ValueError(f"{d}: nothing to report (no cloud.ply, segment/, meshes/, closed/, pick/ or summary.json)")

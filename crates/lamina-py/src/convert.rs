@@ -72,6 +72,12 @@ pub fn flat1<'a, T: numpy::Element + Copy>(a: &'a PyReadonlyArray1<'_, T>) -> Co
     }
 }
 
+/// A rigid pose as the rows of its 4 × 4 matrix (for Python lists and JSON).
+pub fn pose_rows(p: &nalgebra::Isometry3<f64>) -> Vec<[f64; 4]> {
+    let m = lamina::frames::pose_to_matrix4(p);
+    (0..4).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)], m[(i, 3)]]).collect()
+}
+
 pub fn mat3(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }

@@ -1,8 +1,9 @@
 //! Bindings of `lamina::grasp`: antipodal grasps for a parallel-jaw gripper.
 
+use crate::convert::pose_rows;
 use crate::errors::{invalid, run};
 use crate::io::mesh_from_py;
-use lamina::frames::{matrix_to_zyz, pose_to_matrix4};
+use lamina::frames::matrix_to_zyz;
 use lamina::grasp as g;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -72,19 +73,13 @@ fn plan_grasps<'py>(
         let t = x.pose.translation.vector;
         let q = x.pose.rotation;
         let r = q.to_rotation_matrix();
-        let m4 = pose_to_matrix4(&x.pose);
         let zyz = matrix_to_zyz(r.matrix());
         d.set_item("part", x.part)?;
         d.set_item("score", x.score)?;
         d.set_item("position", [t.x, t.y, t.z])?;
         d.set_item("quaternion_xyzw", [q.i, q.j, q.k, q.w])?;
         d.set_item("zyz_deg", zyz.map(f64::to_degrees))?;
-        d.set_item(
-            "matrix",
-            (0..4)
-                .map(|i| [m4[(i, 0)], m4[(i, 1)], m4[(i, 2)], m4[(i, 3)]])
-                .collect::<Vec<_>>(),
-        )?;
+        d.set_item("matrix", pose_rows(&x.pose))?;
         let (ax, ap) = (r * nalgebra::Vector3::x(), r * nalgebra::Vector3::z());
         d.set_item("closing_axis", [ax.x, ax.y, ax.z])?;
         d.set_item("approach", [ap.x, ap.y, ap.z])?;
@@ -105,7 +100,20 @@ fn plan_grasps<'py>(
     Ok(out)
 }
 
+/// The gripper's fingers and palm at `opening` as (centre, half extents) boxes in the
+/// gripper frame, the swept volume `behind` included (`Gripper::boxes`).
+#[pyfunction]
+#[pyo3(signature = (opening, behind=0.0, gripper_toml=None))]
+fn gripper_boxes(opening: f64, behind: f64, gripper_toml: Option<String>) -> PyResult<Vec<([f64; 3], [f64; 3])>> {
+    let gr = match gripper_toml {
+        None => g::Gripper::default(),
+        Some(t) => g::Gripper::from_toml_str(&t, "gripper").map_err(crate::errors::to_py)?,
+    };
+    Ok(gr.boxes(opening, behind).to_vec())
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(gripper_boxes, m)?)?;
     m.add_function(wrap_pyfunction!(default_gripper_toml, m)?)?;
     m.add_function(wrap_pyfunction!(plan_grasps, m)?)?;
     Ok(())

@@ -1,13 +1,13 @@
 //! Bindings of `lamina::live`: a live session fed scan by scan (or in batches, timed per
 //! scan in the core).
 
-use crate::convert::{rows, rows_to_py, vec_to_py};
+use crate::convert::{flat, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run, to_py};
 use crate::frames::PyHandEye;
 use crate::scan::PyScanner;
 use lamina::live::{LiveParams, LiveSession as Session};
 use lamina::neighbors::GraphParams;
-use numpy::{PyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Instant;
@@ -71,16 +71,11 @@ impl PyLiveSession {
         poses: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = rows::<6>(&poses, "poses")?;
-        let r = ranges.as_array();
-        if r.shape()[0] != p.len() {
-            return Err(invalid(format!(
-                "{} scans of ranges but {} poses",
-                r.shape()[0],
-                p.len()
-            )));
+        let (count, n) = (ranges.shape()[0], ranges.shape()[1]);
+        if count != p.len() {
+            return Err(invalid(format!("{count} scans of ranges but {} poses", p.len())));
         }
-        let n = r.shape()[1];
-        let flat: Vec<f64> = r.iter().copied().collect();
+        let flat = flat(&ranges);
         let s = &mut self.s;
         let times = py.allow_threads(|| {
             let mut t = Vec::with_capacity(p.len());

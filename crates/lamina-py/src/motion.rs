@@ -1,19 +1,15 @@
 //! Bindings of `lamina::motion`: the arm model, its kinematics, and the pick plan.
 
+use crate::convert::pose_rows;
 use crate::errors::{invalid, run};
 use crate::io::mesh_from_py;
-use lamina::frames::{pose_from_matrix4, pose_to_matrix4};
+use lamina::frames::pose_from_matrix4;
 use lamina::grasp::Gripper;
 use lamina::motion as mo;
 use nalgebra::Matrix4;
 use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-fn m4(p: &nalgebra::Isometry3<f64>) -> Vec<[f64; 4]> {
-    let m = pose_to_matrix4(p);
-    (0..4).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)], m[(i, 3)]]).collect()
-}
 
 fn pose(m: [[f64; 4]; 4]) -> PyResult<nalgebra::Isometry3<f64>> {
     let mm = Matrix4::from_fn(|i, j| m[i][j]);
@@ -47,7 +43,7 @@ fn arm_model(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 /// Frames 0 (base) … 6 (flange) of the default arm at `q`, as 4 × 4 matrices.
 #[pyfunction]
 fn arm_frames(q: [f64; 6]) -> Vec<Vec<[f64; 4]>> {
-    mo::Arm::smart_six().frames(&q).iter().map(m4).collect()
+    mo::Arm::smart_six().frames(&q).iter().map(pose_rows).collect()
 }
 
 /// Every IK solution for the flange pose `flange` (4 × 4), nearest to `reference` first.
@@ -154,8 +150,8 @@ fn plan_pick<'py>(
     )?;
     d.set_item("grasp", plan.grasp)?;
     d.set_item("flipped", plan.flipped)?;
-    d.set_item("grasp_tcp", m4(&plan.grasp_tcp))?;
-    d.set_item("place_tcp", m4(&plan.place_tcp))?;
+    d.set_item("grasp_tcp", pose_rows(&plan.grasp_tcp))?;
+    d.set_item("place_tcp", pose_rows(&plan.place_tcp))?;
     d.set_item("phase_end", plan.phase_end.to_vec())?;
     d.set_item("rejected", plan.rejected)?;
     Ok(d)

@@ -235,9 +235,7 @@ impl LiveSession {
             let mv = [vp[0] - l[0], vp[1] - l[1], vp[2] - l[2]];
             let d = (mv[0] * mv[0] + mv[1] * mv[1] + mv[2] * mv[2]).sqrt();
             if self.moves.len() >= 8 {
-                let mut v = self.moves.clone();
-                v.sort_by(f64::total_cmp);
-                let med = v[v.len() / 2];
+                let med = crate::mesh::median(self.moves.clone());
                 if med > 0.0 && d > self.p.jump * med {
                     jumped = true;
                     self.gap += 1;
@@ -352,14 +350,7 @@ impl LiveSession {
                 }
             }
         }
-        let med = |mut v: Vec<f64>| {
-            if v.is_empty() {
-                return 0.0;
-            }
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        };
-        let m = 3.0 * med(along).max(med(across));
+        let m = 3.0 * crate::mesh::median(along).max(crate::mesh::median(across));
         if m > 0.0 {
             m
         } else {

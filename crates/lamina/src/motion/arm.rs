@@ -124,7 +124,11 @@ impl Arm {
     /// The capsules (end points, radius) of the upper arm, elbow, forearm and wrist at `q`,
     /// in the base frame (the base column and the tool are not included).
     pub fn capsules(&self, q: &[f64; 6]) -> [(Point3<f64>, Point3<f64>, f64); 4] {
-        let f = self.frames(q);
+        self.capsules_of(&self.frames(q))
+    }
+
+    /// The capsules of [`Arm::capsules`] from frames already computed by [`Arm::frames`].
+    pub fn capsules_of(&self, f: &[Isometry3<f64>; 7]) -> [(Point3<f64>, Point3<f64>, f64); 4] {
         let o = |i: usize| Point3::from(f[i].translation.vector);
         // frame 3's origin is the elbow offset's end; the wrist centre is frame 4's origin
         [

@@ -105,7 +105,8 @@ impl World {
         let id = Isometry3::identity();
         // arm links: above the table, away from every object except the one held
         let held = check.held.map(|h| h.object).or(check.ignore);
-        for (a, b, r) in arm.capsules(q) {
+        let frames = arm.frames(q);
+        for (a, b, r) in arm.capsules_of(&frames) {
             if let Some(z) = self.table_z {
                 if a.z.min(b.z) - r < z + m {
                     return false;
@@ -116,7 +117,7 @@ impl World {
             }
         }
         // gripper: fingers and palm
-        let tcp = tcp_for_flange(gripper, &arm.flange(q));
+        let tcp = tcp_for_flange(gripper, &frames[6]);
         let skip = check.touching.or(held);
         for (c, h) in gripper.boxes(check.opening, 0.0) {
             let pose = tcp * Translation3::new(c[0], c[1], c[2]);
