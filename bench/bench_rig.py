@@ -102,7 +102,7 @@ def load_run(minutes: float) -> dict:
                        "max": float(lat.max() * 1e3)},
         "peak_rss_mb_each_minute": mem, "raw_mb": raw.bytes / 1e6, "emulator": err.strip().splitlines()[-1:],
         "reconnects": sc.link.reconnects + arm.link.reconnects,
-        "drift_ppm_last_window": None if asm._fit_s is None else asm._fit_s.drift * 1e6,
+        "drift_ppm_last_window": None if asm.fits[0] is None else asm.fits[0].drift * 1e6,
     }
     (tmp / "capture.raw").unlink(missing_ok=True)
     return res

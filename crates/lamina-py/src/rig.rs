@@ -2,7 +2,7 @@
 //! the arm track), for the rig's transport, the emulator and `lamina acquire`.
 
 use crate::convert::{flat, flat1, rows, rows_to_py, vec_to_py};
-use crate::errors::{invalid, run};
+use crate::errors::{invalid, run, to_py};
 use crate::frames::PyHandEye;
 use crate::scan::{cloud_to_dict, PyScanner};
 use lamina::device::cola::{self, Arg, Cola};
@@ -774,6 +774,140 @@ fn transform_rays<'py>(
     cloud_to_dict(py, c)
 }
 
+/// Both clock fits on a sliding window, scans released with their first- and last-ray
+/// poses as the arm's samples cover them (see `lamina::timing::OnlineSync`); `drain`
+/// can project the released scans too.
+#[pyclass(module = "lamina._lamina", name = "OnlineSync")]
+pub struct PyOnlineSync {
+    inner: timing::OnlineSync,
+    projector: Option<(Scanner, lamina::frames::HandEye, lamina::scan::RayProjector)>,
+}
+
+#[pymethods]
+impl PyOnlineSync {
+    #[new]
+    #[pyo3(signature = (first_ray_s, last_ray_s, window_s=20.0, refit_s=0.5, max_pending=4096))]
+    fn new(first_ray_s: f64, last_ray_s: f64, window_s: f64, refit_s: f64, max_pending: usize) -> PyResult<Self> {
+        let cfg = timing::OnlineConfig {
+            window_s,
+            refit_s,
+            first_ray_s,
+            last_ray_s,
+            max_pending,
+        };
+        Ok(PyOnlineSync {
+            inner: timing::OnlineSync::new(cfg).map_err(to_py)?,
+            projector: None,
+        })
+    }
+    /// An arm sample: controller stamp, host receive time (s), ZYZ pose (m, rad).
+    fn add_sample(&mut self, stamp: f64, host: f64, pose: [f64; 6]) -> PyResult<()> {
+        self.inner.add_sample(stamp, host, pose).map_err(to_py)
+    }
+    /// A scan: its id, device time of the zero index and of transmission, host receive
+    /// time (s), ranges (m).
+    fn add_scan(
+        &mut self,
+        id: u64,
+        t_zero_dev: f64,
+        t_tx_dev: f64,
+        host: f64,
+        ranges: PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<()> {
+        self.inner
+            .add_scan(id, t_zero_dev, t_tx_dev, host, flat1(&ranges).into_owned())
+            .map_err(to_py)
+    }
+    /// The scans now covered → None, or (ids, host time of the first ray, first-ray
+    /// poses n × 6, last-ray poses n × 6, the cloud dict of `transform_rays` or None);
+    /// with `scanner`, the scans are projected (cloud `scan` = row in ids).
+    #[pyo3(signature = (now, scanner=None, hand_eye=None))]
+    #[allow(clippy::type_complexity)]
+    fn drain<'py>(
+        &mut self,
+        py: Python<'py>,
+        now: f64,
+        scanner: Option<PyScanner>,
+        hand_eye: Option<PyHandEye>,
+    ) -> PyResult<
+        Option<(
+            Bound<'py, PyArray1<u64>>,
+            Bound<'py, PyArray1<f64>>,
+            Bound<'py, PyArray2<f64>>,
+            Bound<'py, PyArray2<f64>>,
+            Option<Bound<'py, pyo3::types::PyDict>>,
+        )>,
+    > {
+        let want = scanner.map(|sc| (sc.inner, hand_eye.map(|h| h.inner).unwrap_or_default()));
+        let (inner, cache) = (&mut self.inner, &mut self.projector);
+        let (ready, cloud) = run(py, || {
+            let ready = inner.drain(now);
+            let Some((sc, he)) = want else {
+                return Ok((ready, None));
+            };
+            if ready.is_empty() {
+                return Ok((ready, None));
+            }
+            let n = sc.rays();
+            // the per-ray table is made once for a scanner and hand-eye
+            let stale = cache.as_ref().is_none_or(|(s, h, _)| *s != sc || *h != he);
+            if stale {
+                *cache = Some((sc, he.clone(), lamina::scan::RayProjector::new(&sc, &he, n)?));
+            }
+            let Some((_, _, proj)) = cache.as_ref() else {
+                return Ok((ready, None));
+            };
+            let mut r = Vec::with_capacity(n * ready.len());
+            let (mut a, mut b) = (Vec::with_capacity(ready.len()), Vec::with_capacity(ready.len()));
+            for s in &ready {
+                if s.ranges.len() != n {
+                    return Err(lamina::Error::invalid(format!(
+                        "scan {} has {} ranges, the scanner {n} rays",
+                        s.id,
+                        s.ranges.len()
+                    )));
+                }
+                r.extend_from_slice(&s.ranges);
+                a.push(s.first);
+                b.push(s.last);
+            }
+            let cloud = proj.project(&r, &a, &b)?;
+            Ok((ready, Some(cloud)))
+        })?;
+        if ready.is_empty() {
+            return Ok(None);
+        }
+        let ids = vec_to_py(py, ready.iter().map(|s| s.id).collect());
+        let t = vec_to_py(py, ready.iter().map(|s| s.t_first).collect());
+        let first = rows_to_py(py, ready.iter().map(|s| s.first).collect())?;
+        let last = rows_to_py(py, ready.iter().map(|s| s.last).collect())?;
+        let cloud = cloud.map(|c| cloud_to_dict(py, c)).transpose()?;
+        Ok(Some((ids, t, first, last, cloud)))
+    }
+    #[getter]
+    fn pending(&self) -> usize {
+        self.inner.pending()
+    }
+    #[getter]
+    fn dropped_no_pose(&self) -> u64 {
+        self.inner.dropped_no_pose
+    }
+    #[getter]
+    fn dropped_backlog(&self) -> u64 {
+        self.inner.dropped_backlog
+    }
+    #[getter]
+    fn refits(&self) -> u64 {
+        self.inner.refits
+    }
+    /// The current scanner and arm clock fits (None until both streams have 8 samples).
+    #[getter]
+    fn fits(&self) -> (Option<PyClockFit>, Option<PyClockFit>) {
+        let (a, b) = self.inner.fits();
+        (a.map(|inner| PyClockFit { inner }), b.map(|inner| PyClockFit { inner }))
+    }
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("TelegramError", py.get_type::<TelegramError>())?;
@@ -783,6 +917,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRtdeSplitter>()?;
     m.add_class::<PyClockFit>()?;
     m.add_class::<PyPoseTrack>()?;
+    m.add_class::<PyOnlineSync>()?;
     for f in [
         wrap_pyfunction!(cola_frame, m)?,
         wrap_pyfunction!(sopas_command, m)?,

@@ -3,9 +3,11 @@ sliding window, each scan projected as soon as the arm's samples cover its last 
 What `lamina acquire` does at the end over the whole recording, done as it goes — for
 the load benchmark and live consumers (`lamina live lms4000://…`).
 
-Memory: ring buffers of the last `window_s` seconds of clock samples and arm poses, and
-the scans still waiting for arm samples. Work per scan: constant (the pose track is
-built over the few arm samples around the scans that are ready, not the window).
+The work is the core's ``OnlineSync`` (``lamina::timing``): the last `window_s` seconds
+of clock samples and arm poses, the scans still waiting for arm samples (at most
+`max_pending`), constant work per scan (the pose track is built over the few arm
+samples around the scans that are ready, not the window). This wrapper keeps the
+``Scan`` records of the waiting scans and the statistics.
 """
 
 from __future__ import annotations
@@ -33,158 +35,98 @@ class OnlineStats:
     refits: int = 0
 
 
-class _Ring:
-    """The last `cap` rows of a growing table (numpy, O(1) append)."""
-
-    def __init__(self, cap: int, width: int):
-        self.a = np.empty((cap, width))
-        self.n = 0          # rows ever appended
-
-    def append(self, row) -> None:
-        self.a[self.n % len(self.a)] = row
-        self.n += 1
-
-    def last(self, k: int) -> np.ndarray:
-        """The last k rows (at most what is held), oldest first."""
-        cap = len(self.a)
-        k = min(k, self.n, cap)
-        i = self.n % cap
-        if k <= i:
-            return self.a[i - k:i]
-        return np.concatenate([self.a[cap - (k - i):], self.a[:i]])
-
-
-class _Fit:
-    """host = offset + (1 + drift)·(device − ref), from a ClockFit, evaluated in Python."""
-
-    def __init__(self, f):
-        self.offset, self.drift, self.ref = f.offset, f.drift, f.device_ref
-
-    def host(self, d):
-        return self.offset + (1.0 + self.drift) * (d - self.ref)
-
-
 class OnlineAssembler:
-    """Feed it scans and arm samples (any threads); it calls ``on_points(scan, cloud)``,
+    """Feed it scans and arm samples (any threads); it calls ``on_points(scans, cloud)``,
     or ``on_ready(scan, first_pose, last_pose, t_first)`` for a consumer that projects
-    itself (a live session)."""
+    itself (a live session). The fits, the waiting scans and the projection are the
+    core's (``OnlineSync``): one call per scan or sample, the GIL released while it works."""
 
     def __init__(self, kind: str, hand_eye: HandEye | None = None, window_s: float = 20.0, refit_s: float = 0.5,
-                 on_points: Callable[[Scan, dict], None] | None = None, clock: Callable[[], float] = time.monotonic,
-                 on_ready: Callable[[Scan, np.ndarray, np.ndarray, float], None] | None = None, max_rate_hz: float = 1000.0):
+                 on_points: Callable[[list[Scan], dict], None] | None = None, clock: Callable[[], float] = time.monotonic,
+                 on_ready: Callable[[Scan, np.ndarray, np.ndarray, float], None] | None = None,
+                 max_pending: int = 4096):
         self.kind, self.he = kind, hand_eye or HandEye()
-        self.window_s, self.refit_s = window_s, refit_s
+        self.window_s, self.refit_s, self.max_pending = window_s, refit_s, max_pending
         self.on_points, self.on_ready = on_points, on_ready
         self.clock = clock
         self.stats = OnlineStats()
         self._lock = threading.Lock()
-        cap = int(window_s * max_rate_hz) + 16
-        self._sc = _Ring(cap, 2)          # scanner: device tx s, host s
-        self._arm = _Ring(cap, 8)         # arm: stamp, host, pose (6)
-        self._pending: deque = deque()
-        self._fit_s: _Fit | None = None
-        self._fit_a: _Fit | None = None
-        self._next_refit = 0.0
+        self._sync: _lamina.OnlineSync | None = None
+        self._scans: dict[int, Scan] = {}    # waiting in the core, by id
+        self._next_id = 0
         self._scanner: Scanner | None = None
-        self._th = (0.0, 0.0)
-        self._period_a = 0.002
+        self._early: deque = deque(maxlen=4096)   # arm samples before the first scan
+
+    @property
+    def fits(self):
+        """(scanner fit, arm fit) of the last refit, or (None, None)."""
+        return (None, None) if self._sync is None else self._sync.fits
 
     def add_sample(self, a: ArmSample) -> None:
+        t_cpu = time.thread_time()
         with self._lock:
-            self._arm.append([a.stamp, a.host, *a.pose])
-        if self._pending:
+            if self._sync is not None:
+                self._sync.add_sample(a.stamp, a.host, tuple(a.pose))
+            else:
+                self._early.append(a)
+        self.stats.cpu_s += time.thread_time() - t_cpu
+        if self._scans:
             self._drain()
 
     def add_scan(self, s: Scan) -> None:
+        t_cpu = time.thread_time()
         with self._lock:
-            self._sc.append([s.t_tx_us * 1e-6, s.host])
-            self._pending.append(s)
-            if self._scanner is None:
+            if self._sync is None:
                 n = len(s.ranges)
                 lo, hi = RANGE_LIMITS[self.kind]
                 self._scanner = Scanner(s.start_deg, s.start_deg + (n - 1) * s.step_deg, s.step_deg, lo, hi,
                                         s.scan_hz or 1.0)
                 period = 1.0 / (s.scan_hz if s.scan_hz > 0 else 190.0)
-                self._th = (self._scanner.start_deg / 360.0 * period, self._scanner.end_deg / 360.0 * period)
+                self._sync = _lamina.OnlineSync(self._scanner.start_deg / 360.0 * period,
+                                                self._scanner.end_deg / 360.0 * period, window_s=self.window_s,
+                                                refit_s=self.refit_s, max_pending=self.max_pending)
+                for e in self._early:
+                    self._sync.add_sample(e.stamp, e.host, tuple(e.pose))
+                self._early.clear()
+            i = self._next_id
+            self._next_id += 1
+            self._sync.add_scan(i, s.t_start_us * 1e-6, s.t_tx_us * 1e-6, s.host, s.ranges)
+            self._scans[i] = s
+            if len(self._scans) > self.max_pending:   # dropped by the core as backlog
+                for k in [k for k in self._scans if k <= i - self.max_pending]:
+                    del self._scans[k]
+        self.stats.cpu_s += time.thread_time() - t_cpu
         self._drain()
-
-    def _window(self, ring: _Ring, col_host: int) -> np.ndarray:
-        rows = ring.last(len(ring.a))
-        return rows[rows[:, col_host] >= rows[-1, col_host] - self.window_s]
-
-    @staticmethod
-    def _envelope_points(d: np.ndarray, h: np.ndarray, block: int = 16) -> tuple[np.ndarray, np.ndarray]:
-        """The fastest sample of every block of `block`: the lower envelope's candidates,
-        16× fewer points to fit (the fit only ever touches the lowest ones)."""
-        n = len(d) // block * block
-        if n < 2 * block:
-            return d, h
-        y = (h[:n] - d[:n]).reshape(-1, block)
-        i = np.argmin(y, axis=1) + np.arange(0, n, block)
-        return np.concatenate([d[i], d[n:]]), np.concatenate([h[i], h[n:]])
-
-    def _refit(self, now: float) -> None:
-        if self._sc.n >= 8 and self._arm.n >= 8:
-            s = self._window(self._sc, 1)
-            a = self._window(self._arm, 1)
-            ds, hs = self._envelope_points(s[:, 0], s[:, 1])
-            da, ha = self._envelope_points(a[:, 0], a[:, 1])
-            self._fit_s = _Fit(_lamina.fit_clock(np.ascontiguousarray(ds), np.ascontiguousarray(hs)))
-            self._fit_a = _Fit(_lamina.fit_clock(np.ascontiguousarray(da), np.ascontiguousarray(ha)))
-            if len(a) > 2:
-                self._period_a = float(np.median(np.diff(a[-64:, 0])))
-            self.stats.refits += 1
-        self._next_refit = now + self.refit_s
 
     def _drain(self) -> None:
         t_cpu = time.thread_time()
         try:
             with self._lock:
-                now = self.clock()
-                if now >= self._next_refit:
-                    self._refit(now)
-                if self._fit_s is None or not self._pending or self._arm.n < 2:
+                sync = self._sync
+                if sync is None:
                     return
-                fs, fa = self._fit_s, self._fit_a
-                th0, th1 = self._th
-                newest = fa.host(self._arm.last(1)[0, 0])
-                ready = []
-                while self._pending:
-                    s = self._pending[0]
-                    t0 = s.t_start_us * 1e-6
-                    t_last = fs.host(t0 + th1)
-                    if t_last > newest:
-                        break
-                    ready.append((self._pending.popleft(), fs.host(t0 + th0), t_last))
-                if not ready:
+                out = sync.drain(self.clock(), None if self.on_ready is not None else self._scanner, self.he)
+                self.stats.refits = sync.refits
+                if out is None:
+                    self.stats.dropped_no_pose = sync.dropped_no_pose
                     return
-                # the arm samples around the ready scans only
-                span = newest - min(t for _, t, _ in ready) + 4 * self._period_a
-                k = int(span / max(self._period_a, 1e-4)) + 4
-                a = self._arm.last(k)
-                track = _lamina.PoseTrack(np.ascontiguousarray(fa.host(a[:, 0])), np.ascontiguousarray(a[:, 2:]))
-            t_first = np.array([t for _, t, _ in ready])
-            t_last = np.array([t for _, _, t in ready])
-            p0, ok0 = track.at(t_first)
-            p1, ok1 = track.at(t_last)
-            ok = ok0 & ok1
-            self.stats.dropped_no_pose += int((~ok).sum())
-            scans = [s for (s, _, _), g in zip(ready, ok) if g]
-            if not scans:
-                return
-            p0, p1 = np.ascontiguousarray(p0[ok]), np.ascontiguousarray(p1[ok])
+                ids, t_first, p0, p1, cloud = out
+                scans = [self._scans.pop(int(i)) for i in ids]
+                # scans the core dropped (no pose) are older than the released ones
+                oldest = int(ids[0])
+                for k in [k for k in self._scans if k < oldest]:
+                    del self._scans[k]
+                self.stats.dropped_no_pose = sync.dropped_no_pose
             if self.on_ready is not None:
                 for j, s in enumerate(scans):
                     self.stats.scans += 1
-                    self.on_ready(s, p0[j], p1[j], float(t_first[ok][j]))
+                    self.on_ready(s, p0[j], p1[j], float(t_first[j]))
                 return
-            ranges = np.ascontiguousarray([s.ranges for s in scans], dtype=np.float64)
-            c = _lamina.transform_rays(ranges, p0, p1, scanner=self._scanner, hand_eye=self.he)
             done = self.clock()
             self.stats.scans += len(scans)
-            self.stats.points += len(c["points"])
+            self.stats.points += len(cloud["points"])
             self.stats.latency_s.extend(done - s.host for s in scans)
             if self.on_points is not None:
-                self.on_points(scans, c)
+                self.on_points(scans, cloud)
         finally:
             self.stats.cpu_s += time.thread_time() - t_cpu

@@ -13,5 +13,5 @@ mod scanner;
 
 pub use cloud::Cloud;
 pub use log::{pose_of, ScanLog};
-pub use project::{base_from_laser, transform_log, transform_rays, RaySweep};
+pub use project::{base_from_laser, transform_log, transform_rays, RayProjector, RaySweep};
 pub use scanner::Scanner;

@@ -216,35 +216,64 @@ pub fn transform_rays(
     scanner: &Scanner,
     hand_eye: &HandEye,
 ) -> Result<Cloud> {
-    if first.len() != last.len() {
-        return Err(Error::invalid(format!(
-            "{} first-ray poses, {} last-ray poses",
-            first.len(),
-            last.len()
-        )));
+    RayProjector::new(scanner, hand_eye, rays)?.project(ranges, first, last)
+}
+
+/// [`transform_rays`] for one scanner and hand-eye, its per-ray table computed once:
+/// for a stream of scans projected a few at a time (a live rig).
+#[derive(Debug, Clone)]
+pub struct RayProjector {
+    scanner: Scanner,
+    hand_eye: HandEye,
+    rays: usize,
+    table: Vec<(f64, f64)>,
+}
+
+impl RayProjector {
+    /// # Errors
+    /// `Error::Invalid` for an invalid scanner or a ray count other than the scanner's.
+    pub fn new(scanner: &Scanner, hand_eye: &HandEye, rays: usize) -> Result<Self> {
+        // checks the scanner and the ray count exactly as the per-scan path does
+        transform_log(&[], rays, &[], scanner, hand_eye)?;
+        Ok(RayProjector {
+            scanner: *scanner,
+            hand_eye: hand_eye.clone(),
+            rays,
+            table: scanner.sin_cos_table(),
+        })
     }
-    if let Some(i) = last.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
-        return Err(Error::invalid(format!("scan {i} has a non-finite last-ray pose")));
+
+    pub fn rays(&self) -> usize {
+        self.rays
     }
-    // checks sizes, scanner and first poses exactly as the per-scan path does
-    let empty = transform_log(&[], rays, &[], scanner, hand_eye)?;
-    if ranges.len() != rays * first.len() {
-        return Err(Error::invalid(format!(
-            "{} ranges for {} scans of {rays} rays",
-            ranges.len(),
-            first.len()
-        )));
-    }
-    if let Some(i) = first.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
-        return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
-    }
-    if first.is_empty() {
-        return Ok(empty);
-    }
-    let table = scanner.sin_cos_table();
-    let per_scan: Vec<_> = (0..first.len())
-        .into_par_iter()
-        .map(|s| {
+
+    /// Scans (S × N ranges) seen from `first[s]` → `last[s]`, as [`transform_rays`].
+    ///
+    /// # Errors
+    /// As [`transform_rays`].
+    pub fn project(&self, ranges: &[f64], first: &[[f64; 6]], last: &[[f64; 6]]) -> Result<Cloud> {
+        let rays = self.rays;
+        if first.len() != last.len() {
+            return Err(Error::invalid(format!(
+                "{} first-ray poses, {} last-ray poses",
+                first.len(),
+                last.len()
+            )));
+        }
+        if let Some(i) = last.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(Error::invalid(format!("scan {i} has a non-finite last-ray pose")));
+        }
+        if ranges.len() != rays * first.len() {
+            return Err(Error::invalid(format!(
+                "{} ranges for {} scans of {rays} rays",
+                ranges.len(),
+                first.len()
+            )));
+        }
+        if let Some(i) = first.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
+        }
+        let one = |s: usize| {
             let sweep = RaySweep::new(&first[s], &last[s], rays);
             let r = &ranges[s * rays..(s + 1) * rays];
             let (mut p, mut v, mut sc, mut k) = (
@@ -254,32 +283,47 @@ pub fn transform_rays(
                 vec![0u32; rays],
             );
             let n = fill_scan_moving(
-                r, scanner, &table, &sweep, hand_eye, s as u32, &mut p, &mut v, &mut sc, &mut k,
+                r,
+                &self.scanner,
+                &self.table,
+                &sweep,
+                &self.hand_eye,
+                s as u32,
+                &mut p,
+                &mut v,
+                &mut sc,
+                &mut k,
             );
             p.truncate(n);
             v.truncate(n);
             k.truncate(n);
             (p, v, k)
-        })
-        .collect();
-    let total: usize = per_scan.iter().map(|o| o.0.len()).sum();
-    let mut cloud = Cloud {
-        points: Vec::with_capacity(total),
-        viewpoints: Some(Vec::with_capacity(total)),
-        scan: Some(Vec::with_capacity(total)),
-        ray: Some(Vec::with_capacity(total)),
-        ..Default::default()
-    };
-    for (s, (p, v, k)) in per_scan.into_iter().enumerate() {
-        let n = p.len();
-        cloud.points.extend(p);
-        if let (Some(vv), Some(ss), Some(rr)) = (&mut cloud.viewpoints, &mut cloud.scan, &mut cloud.ray) {
-            vv.extend(v);
-            ss.extend(std::iter::repeat_n(s as u32, n));
-            rr.extend(k);
+        };
+        // a few scans (live use: one at a time) are not worth waking the thread pool
+        let per_scan: Vec<_> = if first.len() < 8 {
+            (0..first.len()).map(one).collect()
+        } else {
+            (0..first.len()).into_par_iter().map(one).collect()
+        };
+        let total: usize = per_scan.iter().map(|o| o.0.len()).sum();
+        let mut cloud = Cloud {
+            points: Vec::with_capacity(total),
+            viewpoints: Some(Vec::with_capacity(total)),
+            scan: Some(Vec::with_capacity(total)),
+            ray: Some(Vec::with_capacity(total)),
+            ..Default::default()
+        };
+        for (s, (p, v, k)) in per_scan.into_iter().enumerate() {
+            let n = p.len();
+            cloud.points.extend(p);
+            if let (Some(vv), Some(ss), Some(rr)) = (&mut cloud.viewpoints, &mut cloud.scan, &mut cloud.ray) {
+                vv.extend(v);
+                ss.extend(std::iter::repeat_n(s as u32, n));
+                rr.extend(k);
+            }
         }
+        Ok(cloud)
     }
-    Ok(cloud)
 }
 
 /// The tool's motion during one scan: from the pose at ray 0 to the pose at ray N − 1,

@@ -72,6 +72,43 @@ fn lms4000_manual_swn_lmdscandatacfg() {
 }
 
 #[test]
+fn lms4000_manual_lmpoutputrange() {
+    // Table 76: sWN LMPoutputRange 1 +833 +700000 +1100000 (status 1, step 1/12°,
+    // 70°…110° in 1/10000°). The CoLa-B bytes as the manual prints them (we read
+    // them quoted in an independent LMS4000 driver's tests; the CoLa-A line is the
+    // telegram's own text).
+    let args = [
+        Arg::U16(1),
+        Arg::Dec { value: 833, bytes: 4 },
+        Arg::Dec { value: 700_000, bytes: 4 },
+        Arg::Dec { value: 1_100_000, bytes: 4 },
+    ];
+    let (a, b) = both("sWN", "LMPoutputRange", &args);
+    assert_eq!(a, [&[2u8][..], b"sWN LMPoutputRange 1 +833 +700000 +1100000", &[3]].concat());
+    assert_eq!(
+        b,
+        hex(
+            "02 02 02 02 00 00 00 21 73 57 4E 20 4C 4D 50 6F 75 74 70 75 74 52 61 6E 67 65 20 00 01 00 00 03 41 \
+             00 0A AE 60 00 10 C8 E0 C4"
+        )
+    );
+    // the answer carries the same four fields; read back as the client does
+    let answer = cola::command(Cola::B, "sRA", "LMPoutputRange", &args);
+    let t = cola::split(&answer).expect("split");
+    let mut f = cola::Fields::new(Cola::B, t.args, 0);
+    assert_eq!(f.u16().expect("status"), 1);
+    assert_eq!(f.u32().expect("step"), 833);
+    assert_eq!(f.i32().expect("start"), 700_000);
+    assert_eq!(f.i32().expect("stop"), 1_100_000);
+    // Table 79: sRN LMPoutputRange
+    let (_, b) = both("sRN", "LMPoutputRange", &[]);
+    assert_eq!(
+        b,
+        hex("02 02 02 02 00 00 00 12 73 52 4E 20 4C 4D 50 6F 75 74 70 75 74 52 61 6E 67 65 5E")
+    );
+}
+
+#[test]
 fn lms4000_manual_check_password_and_meewriteall() {
     // Table 56: check password "testtest" (hash 1920E4C9) for the authorised client
     let (a, b) = both("sMN", "CheckPassword", &[Arg::U8(3), Arg::U32(0x1920E4C9)]);

@@ -3,7 +3,7 @@
 
 use lamina::frames::HandEye;
 use lamina::scan::{transform_log, transform_rays, Scanner};
-use lamina::timing::{fit_clock, Counter16, CounterStep, PoseTrack, Unwrap32};
+use lamina::timing::{fit_clock, Counter16, CounterStep, OnlineConfig, OnlineSync, PoseTrack, Unwrap32};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -169,4 +169,92 @@ fn live_sessions_project_moving_scans_as_the_offline_path_does() {
     for (a, b) in live.points.iter().zip(&offline.points) {
         assert_eq!(a, b);
     }
+}
+
+#[test]
+fn online_sync_releases_scans_with_the_true_poses() {
+    // host time h; scanner clock d = 50 + (h − 2)·(1 − 80e-6); controller c = 700 + h.
+    // The tool moves along x at 0.5 m/s and turns about z at 0.2 rad/s. Telegrams are
+    // 0.5–3.5 ms late, arm packets 0.5–1.5 ms; the scanner's latency floor (0.5 ms) is
+    // as the arm's: both fits map onto host time + 0.5 ms, and the poses agree.
+    let mut g = ChaCha8Rng::seed_from_u64(11);
+    let dev = |h: f64| 50.0 + (h - 2.0) * (1.0 - 80e-6);
+    let pose = |h: f64| [0.5 * h, 0.1, 0.8, 0.2 * h, 0.3, -0.1];
+    let (first_s, last_s) = (0.0002, 0.0018);
+    let cfg = OnlineConfig { window_s: 5.0, refit_s: 0.25, first_ray_s: first_s, last_ray_s: last_s, max_pending: 64 };
+    let mut sync = OnlineSync::new(cfg).expect("config");
+    // events in host-arrival order: scans every 1/500 s, arm samples every 1/250 s
+    let mut ev: Vec<(f64, bool, f64)> = Vec::new(); // arrival, is_scan, true time
+    for i in 0..4000 {
+        let t0 = i as f64 / 500.0; // scan zero index, host time
+        ev.push((t0 + 0.002 + 0.0005 + g.random::<f64>() * 0.003, true, t0));
+    }
+    for j in 0..2000 {
+        let t = j as f64 / 250.0;
+        ev.push((t + 0.0005 + g.random::<f64>() * 0.001, false, t));
+    }
+    ev.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut released = Vec::new();
+    for (id, &(arr, scan, t)) in ev.iter().enumerate() {
+        if scan {
+            let tx = t + 0.002; // the telegram leaves 2 ms after the zero index
+            sync.add_scan(id as u64, dev(t), dev(tx), arr, vec![1.0; 4]).expect("scan");
+        } else {
+            sync.add_sample(700.0 + t, arr, pose(t)).expect("sample");
+        }
+        for r in sync.drain(arr) {
+            released.push((ev[r.id as usize].2, r));
+        }
+    }
+    assert!(released.len() > 3900, "{} of 4000 released", released.len());
+    assert!(sync.pending() < 64);
+    // after the first seconds (the fits settle), every scan leaves with the poses at
+    // its first and last ray: linear motion, so the arm samples interpolate exactly
+    let mut worst: f64 = 0.0;
+    for (t, r) in released.iter().filter(|(t, _)| *t > 2.0) {
+        for (got, want) in [(r.first, pose(t + first_s)), (r.last, pose(t + last_s))] {
+            worst = worst.max(((got[0] - want[0]).powi(2) + (got[1] - want[1]).powi(2)).sqrt());
+        }
+        let want = t + first_s + 0.0005;
+        assert!((r.t_first - want).abs() < 3e-4, "t_first {} vs {want}", r.t_first);
+    }
+    // the envelope's residual scatter (fastest of 16 within 3 ms, per block) is ≲ 0.3 ms,
+    // 0.15 mm at 0.5 m/s
+    assert!(worst < 2e-4, "worst position error {worst} m");
+    // released in order, each once
+    let ids: Vec<u64> = released.iter().map(|(_, r)| r.id).collect();
+    assert!(ids.windows(2).all(|w| w[0] < w[1]));
+}
+
+#[test]
+fn online_sync_is_bounded_and_drops_what_it_cannot_pose() {
+    let cfg = OnlineConfig { window_s: 1.0, refit_s: 0.1, first_ray_s: 0.0, last_ray_s: 0.001, max_pending: 10 };
+    let mut sync = OnlineSync::new(cfg).expect("config");
+    // scans but no arm: at most 10 wait, the rest are dropped as backlog
+    for i in 0..100 {
+        let t = i as f64 * 0.01;
+        sync.add_scan(i, t, t + 0.001, t + 0.002, vec![]).expect("scan");
+        assert!(sync.drain(t + 0.002).is_empty());
+    }
+    assert_eq!(sync.pending(), 10);
+    assert_eq!(sync.dropped_backlog, 90);
+    // non-finite input is refused, not taken
+    assert!(sync.add_sample(f64::NAN, 0.0, [0.0; 6]).is_err());
+    assert!(sync.add_scan(0, f64::INFINITY, 0.0, 0.0, vec![]).is_err());
+    assert!(OnlineSync::new(OnlineConfig { window_s: 0.0, ..cfg }).is_err());
+    // an arm that stalls for 0.5 s: the scans inside the gap cannot be posed
+    let mut sync = OnlineSync::new(OnlineConfig { max_pending: 1000, ..cfg }).expect("config");
+    let mut got = 0;
+    for k in 0..2000 {
+        let h = k as f64 * 0.001;
+        if k % 4 == 0 && !(800..1300).contains(&k) {
+            sync.add_sample(h, h, [h, 0.0, 0.0, 0.0, 0.0, 0.0]).expect("sample");
+        }
+        if k % 5 == 0 {
+            sync.add_scan(k as u64, h, h + 0.001, h + 0.001, vec![]).expect("scan");
+        }
+        got += sync.drain(h + 0.001).len();
+    }
+    assert!(sync.dropped_no_pose >= 90, "dropped {}", sync.dropped_no_pose);
+    assert!(got > 250, "released {got}");
 }
