@@ -196,6 +196,33 @@ def test_known_minimum_latencies_are_taken_out(tmp_path):
         _latency("rtde://h?latency_ms=abc")
 
 
+def test_lms4000_output_range_is_set_and_restored(tmp_path):
+    # ?range=70,110: lamina reads the device's LMPoutputRange, writes 70°…110°, and writes
+    # the device's own back when it stops; the scans carry rays 181…660 of the 841
+    # (55° + k·0.0833°, k = ⌈15/0.0833⌉ … ⌊55/0.0833⌋)
+    rig, a, out, sc, traj = run(tmp_path, url_extra="range=70,110")
+    e = expected(sc, traj, "lms4000")
+    k0, k1 = 181, 660
+    assert a.log.ranges.shape == (rig.n_scans, k1 - k0 + 1)
+    assert same_nan(a.log.ranges, quantized(e.log.ranges, "lms4000")[:, k0:k1 + 1])
+    assert abs(a.scanner.start_deg - (55 + k0 * 0.0833)) < 1e-9
+    # the points are those rays' points (ray index shifted by k0)
+    sub = lamina.Cloud._from_dict({"points": e.cloud.points, "scan": e.cloud.scan, "ray": e.cloud.ray.astype(np.int64) - k0})
+    d, ok = pointwise(a.cloud, sub)
+    assert ok.all() and np.median(d) < 1e-4, np.median(d)
+    assert rig._range == (0, 840), rig._range          # restored on the way out
+    # a range the device cannot do is its refusal, said plainly
+    rig2 = EmulatedRig(sc, traj, "lms4000", start_delay=0.3).start()
+    try:
+        with pytest.raises(DeviceError, match="LMPoutputRange.*SOPAS error 4"):
+            acquire(f"lms4000://127.0.0.1:{rig2.scanner_port}?range=50,110", f"rtde://127.0.0.1:{rig2.rtde_port}",
+                    tmp_path / "bad", duration=1.0)
+    finally:
+        rig2.stop()
+    # no results from a refused run (its raw capture, the login exchange, stays for a look)
+    assert not any((tmp_path / "bad" / f).exists() for f in ("scan.carmen", "cloud.ply", "summary.json"))
+
+
 def test_lamina_drives_a_ur_over_its_script_port(tmp_path):
     sc = load_scene("builtin:jug")
     traj = fast_sweep(sc, None, speed=0.5, rate_hz=600.0)

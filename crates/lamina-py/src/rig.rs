@@ -147,6 +147,26 @@ fn sopas_uints(dialect: &str, args: &[u8], widths: Vec<u8>) -> PyResult<Vec<u64>
         .map_err(terr)
 }
 
+/// Integer arguments of a SOPAS answer with signedness: widths 1, 2, 4 unsigned,
+/// −2, −4 signed (two's complement in CoLa-B, `+N`/`-N` or hex in CoLa-A), e.g.
+/// `sopas_ints('b', args, [2, 4, -4, -4])` for `sRA LMPoutputRange`.
+#[pyfunction]
+fn sopas_ints(dialect: &str, args: &[u8], widths: Vec<i8>) -> PyResult<Vec<i64>> {
+    let mut f = cola::Fields::new(mode(dialect)?, args, 0);
+    widths
+        .iter()
+        .map(|w| match w {
+            1 => f.u8().map(|v| v as i64),
+            2 => f.u16().map(|v| v as i64),
+            4 => f.u32().map(|v| v as i64),
+            -2 => f.i16().map(|v| v as i64),
+            -4 => f.i32().map(|v| v as i64),
+            _ => Err(DecodeError::new(0, format!("width {w}"))),
+        })
+        .collect::<Result<_, _>>()
+        .map_err(terr)
+}
+
 /// A decoded `LMDscandata` telegram.
 #[pyclass(module = "lamina._lamina", name = "ScanTelegram")]
 pub struct PyScanTelegram {
@@ -924,6 +944,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(sopas_split, m)?,
         wrap_pyfunction!(sopas_error, m)?,
         wrap_pyfunction!(sopas_uints, m)?,
+        wrap_pyfunction!(sopas_ints, m)?,
         wrap_pyfunction!(lmd_decode, m)?,
         wrap_pyfunction!(lmd_telegram, m)?,
         wrap_pyfunction!(lms400_is_measurement, m)?,

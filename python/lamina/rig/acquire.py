@@ -97,9 +97,13 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         raise ValueError(f"{rec.scanner}: {len(rec.scans)} scans received (need at least 2)")
     if len(rec.samples) < 2:
         raise ValueError(f"{rec.arm}: {len(rec.samples)} arm samples received (need at least 2)")
-    s0 = rec.scans[0]
+    # the layout most scans have (a telegram or two in flight while the range changes differ)
+    from collections import Counter
+
+    layout = Counter((len(s.ranges), s.start_deg, s.step_deg) for s in rec.scans).most_common(1)[0][0]
+    s0 = next(s for s in rec.scans if (len(s.ranges), s.start_deg, s.step_deg) == layout)
     n = len(s0.ranges)
-    same = [s for s in rec.scans if len(s.ranges) == n and s.start_deg == s0.start_deg and s.step_deg == s0.step_deg]
+    same = [s for s in rec.scans if (len(s.ranges), s.start_deg, s.step_deg) == layout]
     changed = len(rec.scans) - len(same)
     scans = same
     lo, hi = RANGE_LIMITS[rec.kind]

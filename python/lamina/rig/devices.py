@@ -19,7 +19,7 @@ from .. import _lamina
 from .._errors import LaminaError
 from .raw import RawWriter
 from .streams import RTDE_OUTPUTS, ArmSample, PoseLineDecoder, Reply, RtdeDecoder, Scan, ScannerDecoder, rsi_sample
-from .urls import DeviceUrl
+from .urls import DeviceUrl, parse_range
 
 CONNECT_TIMEOUT = 3.0
 ANSWER_TIMEOUT = 3.0
@@ -167,6 +167,8 @@ class ScannerClient(_Client):
         self._hash = int(url.option("password", f"{DEFAULT_CLIENT_HASH:08X}") or "0", 16)
         self.remission = (url.option("remission", "1") or "1") not in ("0", "false", "no")
         self.encoder = (url.option("encoder", "0") or "0") not in ("0", "false", "no")
+        self.range = parse_range(url.option("range")) if self.kind == "lms4000" else None
+        self.saved_range: tuple[int, int, int] | None = None   # the device's own (step, start, stop), 1/10000°
         self._pending: list[Reply] = []
 
     # a SOPAS request and its answer(s)
@@ -207,6 +209,8 @@ class ScannerClient(_Client):
             if _lamina.sopas_uints(d, r[0].args, [1])[0] != 1:
                 raise DeviceError(f"{self.url}: login refused (wrong password for user level {self.level}; "
                                   "give the SOPAS hash as ?password=HASH)")
+            if self.range is not None:
+                self._set_range()
             # distance, remission on/off (percent), encoder channel 1 or none, every scan
             cfg = [1, 0, 1 if self.remission else 0, 1, 1, 1 if self.encoder else 0, 0, 0, 0, 0, 0]
             self._command(_lamina.sopas_command(d, "sWN", "LMDscandatacfg", [("u8", v) for v in cfg] + [("dec16", 1)]),
@@ -223,6 +227,30 @@ class ScannerClient(_Client):
             code = _lamina.sopas_uints("a", r[1].args, [4])[0] if r[1].args else 0
             if code != 0:
                 raise DeviceError(f"{self.url}: mLRreqdata answered error {code}")
+
+    def _set_range(self) -> None:
+        """The output range (start…stop °, step): read the device's own first (restored
+        at the end), then write ours; the device applies it on ``Run``."""
+        d = self.dialect
+        r = self._command(_lamina.sopas_command(d, "sRN", "LMPoutputRange"), [("sRA", "LMPoutputRange")])
+        _, step, start, stop = _lamina.sopas_ints(d, r[0].args, [2, 4, -4, -4])
+        if self.saved_range is None:
+            self.saved_range = (step, start, stop)
+        lo, hi, want_step = self.range
+        step = want_step if want_step is not None else self.saved_range[0]
+        self._command(_lamina.sopas_command(d, "sWN", "LMPoutputRange", [("u16", 1), ("dec32", step),
+                                                                           ("dec32", lo), ("dec32", hi)]),
+                      [("sWA", "LMPoutputRange")])
+
+    def _restore_range(self) -> None:
+        d = self.dialect
+        step, start, stop = self.saved_range
+        self._command(_lamina.sopas_command(d, "sMN", "SetAccessMode", [("u8", self.level), ("u32", self._hash)]),
+                      [("sAN", "SetAccessMode")])
+        self._command(_lamina.sopas_command(d, "sWN", "LMPoutputRange", [("u16", 1), ("dec32", step),
+                                                                           ("dec32", start), ("dec32", stop)]),
+                      [("sWA", "LMPoutputRange")])
+        self._command(_lamina.sopas_command(d, "sMN", "Run"), [("sAN", "Run")])
 
     def _stream(self) -> None:
         for r in self._pending:
@@ -242,13 +270,15 @@ class ScannerClient(_Client):
     def _teardown(self) -> None:
         if self._sock is None or not self.stop_event.is_set():
             return
-        try:  # stop the stream politely; the device needs nothing else restored
+        try:  # stop the stream politely; restore the output range lamina changed
             if self.kind == "lms4000":
                 self._send(_lamina.cola_frame(self.dialect, _lamina.sopas_command(self.dialect, "sEN", "LMDscandata", [("u8", 0)])))
+                if self.saved_range is not None:
+                    self._restore_range()
             else:
                 self._send(_lamina.cola_frame("b", _lamina.lms400_command("stop_data")))
-        except OSError:
-            pass
+        except (OSError, TimeoutError, DeviceError, _lamina.TelegramError):
+            pass   # the device is gone: nothing was saved on it (no mEEwriteall), a power cycle restores it
 
 
 class RtdeClient(_Client):

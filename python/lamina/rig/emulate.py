@@ -183,6 +183,8 @@ class EmulatedRig:
         self._streaming = False
         self._dialect = "b"
         self._remission = True
+        self._range = (0, LMS4000["rays"] - 1)     # rays in the output range, applied on Run
+        self._range_written: tuple[int, int] | None = None
         self._refuse_until = 0.0
         self._t0 = 0.0
         self._m0 = 0.0
@@ -310,7 +312,11 @@ class EmulatedRig:
         if self._remission:
             rem = np.where(np.isfinite(ranges) & (ranges > 0), 100.0 + 20.0 * np.cos(np.arange(len(ranges)) * 0.05), 0.0)
         if self.kind == "lms4000":
-            return _lamina.lmd_telegram(self._dialect, np.ascontiguousarray(ranges), m.start_deg, m.step_deg, i & 0xFFFF,
+            a, b = self._range            # the output range (LMPoutputRange): rays a…b of the 841
+            ranges = ranges[a:b + 1]
+            rem = None if rem is None else np.ascontiguousarray(rem[a:b + 1])
+            start = m.start_deg + a * m.step_deg
+            return _lamina.lmd_telegram(self._dialect, np.ascontiguousarray(ranges), start, m.step_deg, i & 0xFFFF,
                                         i & 0xFFFF, self.scanner_us(w_zero), self.scanner_us(w_tx), self.scan_hz,
                                         LMS4000["shot_hz"], remission=rem, serial=0x4000_0001)
         return _lamina.lms400_telegram(np.ascontiguousarray(ranges), m.start_deg, m.step_deg, self.scan_hz,
@@ -340,7 +346,7 @@ class EmulatedRig:
                 if self._stop.is_set():
                     return
                 # the telegram is made before its time comes, as the device has it ready
-                dialect = (self._dialect, self._remission)
+                dialect = (self._dialect, self._remission, self._range)
                 tg = bytearray(self._telegram(i, ranges))
                 corrupt = bool(f.corrupt) and self._rng.random() < f.corrupt
                 if corrupt:
@@ -360,7 +366,7 @@ class EmulatedRig:
                 if drop:
                     self.stats.scans_dropped += 1
                     continue
-                if dialect != (self._dialect, self._remission):   # a client came with another dialect
+                if dialect != (self._dialect, self._remission, self._range):   # a client came with another dialect or range
                     tg = bytearray(self._telegram(i, ranges))
                     if corrupt:
                         tg[self._rng.randrange(9, len(tg) - 1)] ^= 0x5A
@@ -440,8 +446,8 @@ class EmulatedRig:
                 return (f"{k} {n}" + "".join(f" {v}" for v in a)).encode()
             return _lamina.sopas_command(d, k, n, list(a))
 
-        def err(code):
-            self._reply(conn, b"sFA " + (f"{code:X}".encode() if d == "a" or text else bytes([code])))
+        def err(code):   # CoLa-B: the code as a u16 (LMS4000 manual, Table 280)
+            self._reply(conn, b"sFA " + (f"{code:X}".encode() if d == "a" or text else code.to_bytes(2, "big")))
 
         try:
             kind, name, args = _lamina.sopas_split(p)
@@ -474,7 +480,33 @@ class EmulatedRig:
                     err(0x10)
                     return level
                 self._reply(conn, cmd("sWA", "LMDscandatacfg"))
+            elif kind == "sRN" and name == "LMPoutputRange":
+                a, b = self._range
+                c = LMS4000
+                step = round(c["step_deg"] * 1e4)
+                self._reply(conn, cmd("sRA", "LMPoutputRange", [("u16", 1), ("dec32", step),
+                                                                ("dec32", round(c["start_deg"] * 1e4) + a * step),
+                                                                ("dec32", round(c["start_deg"] * 1e4) + b * step)]))
+            elif kind == "sWN" and name == "LMPoutputRange":
+                if level < 3:
+                    err(1)
+                    return level
+                try:
+                    _, step, lo, hi = _lamina.sopas_ints(d, args, [2, 4, -4, -4])
+                except _lamina.TelegramError:
+                    err(0x10)
+                    return level
+                c = LMS4000
+                s0, st = round(c["start_deg"] * 1e4), round(c["step_deg"] * 1e4)
+                s1 = s0 + (c["rays"] - 1) * st
+                if step != st or not s0 <= lo < hi <= s1:
+                    err(4)   # a value outside what the device allows
+                    return level
+                self._range_written = (-(-(lo - s0) // st), (hi - s0) // st)
+                self._reply(conn, cmd("sWA", "LMPoutputRange"))
             elif kind == "sMN" and name == "Run":
+                if self._range_written is not None:   # written parameters take effect on Run
+                    self._range, self._range_written = self._range_written, None
                 self._reply(conn, cmd("sAN", "Run", [("u8", 1)]))
                 return 0
             elif kind == "sEN" and name == "LMDscandata":

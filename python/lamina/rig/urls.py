@@ -1,6 +1,6 @@
 """Device URLs: which device, where, and with which options.
 
-``lms4000://HOST[:PORT][?cola=a|b&level=3&password=HASH&remission=1]``,
+``lms4000://HOST[:PORT][?cola=a|b&level=3&password=HASH&remission=1&encoder=1&range=70,110]``,
 ``lms400://HOST[:PORT][?…]``, ``rtde://HOST[:PORT][?frequency=500&tcp=x,y,z,rx,ry,rz]``,
 ``rsi://[HOST]:PORT`` (lamina listens; HOST defaults to 127.0.0.1),
 ``poses://HOST:PORT`` (lamina connects and reads pose lines),
@@ -74,4 +74,24 @@ def parse_url(text: str) -> DeviceUrl:
         raise ValueError(f"{text}: port {port} out of range")
     if scheme in SCANNERS and opts.get("cola", "b").lower() not in ("a", "b"):
         raise ValueError(f"{text}: cola must be a or b")
+    if "range" in opts:
+        if scheme != "lms4000":
+            raise ValueError(f"{text}: range= is an LMS4000 setting (LMPoutputRange)")
+        try:
+            parse_range(opts["range"])
+        except ValueError as e:
+            raise ValueError(f"{text}: {e}") from None
     return DeviceUrl(scheme, host, port, "", opts)
+
+
+def parse_range(text: str | None) -> tuple[int, int, int | None] | None:
+    """``?range=START,STOP[,STEP]`` (degrees, SOPAS convention) → 1/10000° integers."""
+    if not text:
+        return None
+    try:
+        v = [float(x) for x in text.split(",")]
+    except ValueError:
+        v = []
+    if len(v) not in (2, 3) or not v[0] < v[1]:
+        raise ValueError(f"range={text}: give START,STOP[,STEP] in degrees with START < STOP (e.g. range=70,110)")
+    return round(v[0] * 1e4), round(v[1] * 1e4), (round(v[2] * 1e4) if len(v) == 3 else None)
