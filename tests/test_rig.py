@@ -223,6 +223,33 @@ def test_lms4000_output_range_is_set_and_restored(tmp_path):
     assert not any((tmp_path / "bad" / f).exists() for f in ("scan.carmen", "cloud.ply", "summary.json"))
 
 
+def test_the_scanner_streams_through_laser_off_moves_and_the_output_gates_it(tmp_path):
+    # two passes with a laser-off move between them: the emulated scanner streams all the
+    # time, as a real one; the controller's digital output 0 follows the path's laser flag
+    # and ?laser=do0 keeps the scans it was on for — the simulator's scans of the path
+    sc = load_scene("builtin:jug")
+    traj = fast_sweep(sc, None, passes=2, keep_laser=True)
+    assert (traj.segments[:, 0] == 0).sum() == 1
+    rig = EmulatedRig(sc, traj, "lms4000", noise=False, start_delay=0.6).start()
+    try:
+        a, _ = acquire(f"lms4000://127.0.0.1:{rig.scanner_port}", f"rtde://127.0.0.1:{rig.rtde_port}?laser=do0",
+                       tmp_path / "gated", duration=rig.duration + 0.3)
+    finally:
+        rig.stop()
+    e = expected(sc, traj, "lms4000")
+    off = sum(not rig.laser_on(float(t)) for t in rig.stamps)
+    assert off > 100 and rig.n_scans == len(e.log.ranges) + off      # it scanned through the move
+    assert abs(a.summary["scans_laser_off"] - off) <= 2, (a.summary["scans_laser_off"], off)
+    want = {r.tobytes() for r in np.nan_to_num(quantized(e.log.ranges, "lms4000"), nan=-1.0)}
+    got = [r.tobytes() in want for r in np.nan_to_num(a.log.ranges, nan=-1.0)]
+    # the switch is seen between two 2 ms arm samples: a scan at either end may go either way
+    assert len(got) - sum(got) <= 2 and sum(got) >= len(want) - 2, (len(got), sum(got), len(want))
+    with pytest.raises(ValueError, match="laser=do0"):
+        parse_url("rtde://h?laser=dx")
+    with pytest.raises(ValueError, match="rtde"):
+        parse_url("poses://h:1?laser=do0")
+
+
 def test_lamina_drives_a_ur_over_its_script_port(tmp_path):
     sc = load_scene("builtin:jug")
     traj = fast_sweep(sc, None, speed=0.5, rate_hz=600.0)

@@ -30,7 +30,7 @@ from ..cloud import Cloud
 from ..log import ScanLog
 from .devices import DatagramListener, DeviceError, PoseStreamClient, RtdeClient, ScannerClient
 from .raw import RawWriter, read_raw
-from .streams import RANGE_LIMITS, RTDE_OUTPUTS, ArmSample, PoseLineDecoder, RtdeDecoder, Scan, ScannerDecoder, rsi_sample
+from .streams import RANGE_LIMITS, ArmSample, PoseLineDecoder, RtdeDecoder, Scan, ScannerDecoder, rsi_sample, rtde_outputs
 from .urls import ARMS, SCANNERS, DeviceUrl, parse_url
 
 __all__ = ["Recording", "Assembled", "acquire", "replay", "assemble", "write_outputs"]
@@ -135,6 +135,14 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
     p0, ok0 = track.at(np.ascontiguousarray(t_first))
     p1, ok1 = track.at(np.ascontiguousarray(t_last))
     keep = ok0 & ok1
+    # the laser gate: scans while the controller's laser output was off are not the path's
+    bit = parse_url(rec.arm).laser_bit
+    laser_off = 0
+    if bit is not None:
+        a_times = a_host if naive else to_host_a(a_stamp)
+        on = _output_at(a_times, [a.dout for a in rec.samples], bit, t_first)
+        laser_off = int((keep & ~on).sum())
+        keep &= on
     ranges = np.ascontiguousarray([s.ranges for s in scans], dtype=np.float64)[keep]
     rem = None
     if all(s.remission is not None for s in scans):
@@ -152,6 +160,7 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         "scans_received": len(rec.scans), "arm_samples": len(rec.samples),
         "scans_without_arm_pose": int((~keep).sum()),
         "scans_with_another_configuration": changed,
+        "scans_laser_off": laser_off,
         "rays_per_scan": n, "angles_deg": [sc.start_deg, sc.end_deg, sc.step_deg], "scan_hz": s0.scan_hz,
         "duration_s": float(host[-1] - host[0]),
         "timing": "naive host receive time" if naive else ("given clocks" if clocks else "clock fit, per-ray poses"),
@@ -162,6 +171,18 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         **rec.stats,
     }
     return Assembled(log, last, t_first[keep], t_last[keep], rem, sc, cloud, summary)
+
+
+def _output_at(times: np.ndarray, bits: list, bit: int, t: np.ndarray) -> np.ndarray:
+    """Whether digital output `bit` was on at each time of `t`, from the arm samples'
+    output words at `times` (host s): the value of the sample before, and between two
+    samples that differ, the one nearer in time (the switch is taken halfway)."""
+    if any(b is None for b in bits):
+        raise ValueError("laser=doN: the arm's samples carry no digital outputs")
+    v = (np.asarray(bits, dtype=np.uint64) >> np.uint64(bit)) & np.uint64(1)
+    j = np.clip(np.searchsorted(times, t), 1, len(times) - 1)
+    nearer_after = (t - times[j - 1]) > (times[j] - t)
+    return np.where(nearer_after, v[j], v[j - 1]).astype(bool) & (t >= times[0] - 0.5 * (times[1] - times[0]))
 
 
 def write_outputs(a: Assembled, out_dir: str | os.PathLike) -> dict[str, Path]:
@@ -221,7 +242,8 @@ def acquire(scanner: str, arm: str, out_dir: str | os.PathLike, duration: float 
     """Records until ``duration`` s have passed (from the first scan) or ``stop`` is set,
     then assembles and writes. The raw capture goes to ``out_dir/raw/`` as it comes.
     ``drive``: a Trajectory to run on a UR arm (sent as URScript once both devices
-    stream; ``duration`` defaults to its length + 1 s)."""
+    stream; ``duration`` defaults to its length + 1 s; with laser-off segments the scans
+    are gated on the program's digital output 0 unless ``?laser=`` says otherwise)."""
     su, au = parse_url(scanner), parse_url(arm)
     if su.scheme not in SCANNERS:
         raise ValueError(f"{su}: not a scanner URL (lms4000://, lms400://)")
@@ -232,6 +254,9 @@ def acquire(scanner: str, arm: str, out_dir: str | os.PathLike, duration: float 
                          "`lamina path export` writes")
     if drive is not None and duration is None:
         duration = drive.duration + 1.0
+    if drive is not None and au.laser_bit is None and not (np.asarray(drive.segments)[:, 0] > 0).all():
+        # the program lamina sends switches digital output 0 with the path's laser flag
+        au = parse_url(str(arm) + ("&" if "?" in str(arm) else "?") + "laser=do0")
     out = Path(out_dir)
     raw = RawWriter(out / "raw" / RAW_NAME, {0: str(su), 1: str(au)})
     rec = Recording(str(su), str(au), su.scheme)
@@ -334,7 +359,7 @@ def replay(raw_path: str | os.PathLike, hand_eye: HandEye | None = None, naive: 
             if au.scheme == "rtde":
                 for k, pl in rtde.packages(data):
                     if k == ord("O"):
-                        rtde.recipe = _lamina.rtde_parse_setup_outputs(bytes(pl), RTDE_OUTPUTS)
+                        rtde.recipe = _lamina.rtde_parse_setup_outputs(bytes(pl), rtde_outputs(au.laser_bit))
                     elif k == ord("U") and rtde.recipe is not None:
                         if (smp := rtde.sample(t, bytes(pl))) is not None:
                             rec.samples.append(smp)

@@ -18,7 +18,7 @@ from typing import Callable
 from .. import _lamina
 from .._errors import LaminaError
 from .raw import RawWriter
-from .streams import RTDE_OUTPUTS, ArmSample, PoseLineDecoder, Reply, RtdeDecoder, Scan, ScannerDecoder, rsi_sample
+from .streams import ArmSample, PoseLineDecoder, Reply, RtdeDecoder, Scan, ScannerDecoder, rsi_sample, rtde_outputs
 from .urls import DeviceUrl, parse_range
 
 CONNECT_TIMEOUT = 3.0
@@ -282,7 +282,8 @@ class ScannerClient(_Client):
 
 
 class RtdeClient(_Client):
-    """Universal Robots RTDE: protocol v2, recipe timestamp, actual_TCP_pose, actual_q."""
+    """Universal Robots RTDE: protocol v2, recipe timestamp, actual_TCP_pose, actual_q
+    (and actual_digital_output_bits with ``?laser=doN``)."""
 
     stream_id = 1
 
@@ -295,6 +296,7 @@ class RtdeClient(_Client):
         if self.tcp is not None and len(self.tcp) != 6:
             raise ValueError(f"{url}: tcp= needs 6 numbers x,y,z,rx,ry,rz (m, rad)")
         self.decoder = RtdeDecoder(tcp=self.tcp)
+        self.outputs = rtde_outputs(url.laser_bit)
         self.controller_version: list[int] | None = None
         self._queue: list[tuple[float, int, bytes]] = []
 
@@ -323,9 +325,9 @@ class RtdeClient(_Client):
             raise DeviceError(f"{self.url}: the controller does not speak RTDE protocol version 2")
         self._send(_lamina.rtde_package(ord("v"), b""))
         self.controller_version = list(_lamina.rtde_parse_version(self._package(ord("v"))))
-        self._send(_lamina.rtde_setup_outputs(self.frequency, RTDE_OUTPUTS))
+        self._send(_lamina.rtde_setup_outputs(self.frequency, self.outputs))
         try:
-            self.decoder.recipe = _lamina.rtde_parse_setup_outputs(self._package(ord("O")), RTDE_OUTPUTS)
+            self.decoder.recipe = _lamina.rtde_parse_setup_outputs(self._package(ord("O")), self.outputs)
         except _lamina.TelegramError as e:
             raise DeviceError(f"{self.url}: {e}") from None
         self._send(_lamina.rtde_package(ord("S"), b""))

@@ -47,20 +47,44 @@ def scanner_model(kind: str, rate_hz: float | None = None) -> Scanner:
     raise ValueError(f"unknown scanner '{kind}' (lms4000 or lms400)")
 
 
-def fast_sweep(scene, hand_eye: HandEye | None = None, speed: float = 0.5, rate_hz: float = 600.0, passes: int = 1):
+def segment_durations(trajectory) -> np.ndarray:
+    """Each segment's duration (s) in the rig model (they add up to the path's)."""
+    p = np.ascontiguousarray(trajectory.poses_mm_deg, dtype=np.float64)
+    seg = np.ascontiguousarray(trajectory.segments, dtype=np.float64)
+    return np.array([_lamina.trajectory_duration(np.ascontiguousarray(p[i:i + 2]), np.ascontiguousarray(seg[i:i + 1]))
+                     for i in range(len(seg))])
+
+
+def fast_sweep(scene, hand_eye: HandEye | None = None, speed: float = 0.5, rate_hz: float = 600.0, passes: int = 1,
+               keep_laser: bool = False):
     """The scene's sweep (``lamina.sim.sweep``) driven at ``speed`` m/s with one scan every
-    1/``rate_hz`` s, laser on throughout: what a real line scanner on a moving arm sees."""
+    1/``rate_hz`` s: what a real line scanner on a moving arm sees. The laser is on
+    throughout, or with ``keep_laser`` as the sweep has it (off on the moves between
+    passes, which then have no acquisitions)."""
     from ..log import Trajectory
     from ..sim import sweep
 
     t = sweep(scene, hand_eye, passes=passes)
     p = np.asarray(t.poses_mm_deg, dtype=np.float64)
     seg = np.asarray(t.segments, dtype=np.float64).copy()
-    d = np.linalg.norm(np.diff(p[:, :3], axis=0), axis=1) / 1000.0
+    on = seg[:, 0] > 0 if keep_laser else np.ones(len(seg), dtype=bool)
     seg[:, 0] = 1.0
     seg[:, 2] = speed / 2.0 * 100.0      # s = 100 is 2 m/s (the rig model)
-    seg[:, 1] = np.maximum(1, np.round(d / speed * rate_hz))
+    seg[:, 1] = np.maximum(1, np.round(segment_durations(Trajectory(p, seg)) * rate_hz))
+    seg[~on, 0] = 0.0
+    seg[~on, 1] = 0.0
     return Trajectory(p, seg)
+
+
+def continuous(trajectory, rate_hz: float):
+    """The path as a scanner that never stops sees it: laser on everywhere, one
+    acquisition every 1/``rate_hz`` s of each segment (k from its duration)."""
+    from ..log import Trajectory
+
+    seg = np.asarray(trajectory.segments, dtype=np.float64).copy()
+    seg[:, 0] = 1.0
+    seg[:, 1] = np.maximum(1, np.round(segment_durations(trajectory) * rate_hz))
+    return Trajectory(np.asarray(trajectory.poses_mm_deg, dtype=np.float64), seg)
 
 
 @dataclass
@@ -142,7 +166,7 @@ class EmulatedRig:
                  clocks: Clocks | None = None, noise: bool = True, seed: int = 0, hand_eye: HandEye | None = None,
                  start_delay: float = 0.5, password_hash: int = 0xF4724744, scan_hz: float | None = None,
                  rtde_tcp: tuple[float, ...] | None = None, pose_rate_hz: float = 250.0,
-                 urscript_port: int | None = None):
+                 urscript_port: int | None = None, laser_do: int = 0):
         from ..sim import sweep
 
         self.kind = scanner
@@ -152,8 +176,16 @@ class EmulatedRig:
         if trajectory is None:
             trajectory = sweep(scene, self.hand_eye)
         self.trajectory = trajectory
-        self.sim = _lamina.Simulation(scene, np.ascontiguousarray(trajectory.poses_mm_deg, dtype=np.float64),
-                                      np.ascontiguousarray(trajectory.segments, dtype=np.float64),
+        # the scanner streams at its rate whatever the path's laser flag: the flag is the
+        # controller's digital output `laser_do` (what the program switches), and the
+        # acquisition keeps the scans it was on for (`rtde://…?laser=do0`)
+        scans = continuous(trajectory, self.scan_hz)
+        ends = np.cumsum(segment_durations(trajectory))
+        self._seg_end = ends
+        self._seg_on = np.asarray(trajectory.segments, dtype=np.float64)[:, 0] > 0
+        self.laser_do = laser_do
+        self.sim = _lamina.Simulation(scene, np.ascontiguousarray(scans.poses_mm_deg, dtype=np.float64),
+                                      np.ascontiguousarray(scans.segments, dtype=np.float64),
                                       scanner=self.model, hand_eye=self.hand_eye, noise=noise, seed=seed)
         self.stamps = np.asarray(self.sim.stamps)
         self.first_poses = np.asarray(self.sim.poses)
@@ -217,6 +249,12 @@ class EmulatedRig:
 
     def arm_pose(self, w: float) -> np.ndarray:
         return self.sim.arm_pose(np.array([w]))[0]
+
+    def laser_on(self, w: float) -> bool:
+        """The path's laser flag at world time w (off before the start and after the end)."""
+        if not 0.0 <= w < self._seg_end[-1]:
+            return False
+        return bool(self._seg_on[int(np.searchsorted(self._seg_end, w, side="right"))])
 
     def true_clocks(self):
         """(scanner s → host s, controller s → host s): the emulator's own clock models,
@@ -540,7 +578,8 @@ class EmulatedRig:
 
     # ---- the arm: RTDE ----
     RTDE_TYPES = {"timestamp": "DOUBLE", "actual_TCP_pose": "VECTOR6D", "actual_q": "VECTOR6D",
-                  "target_q": "VECTOR6D", "actual_TCP_speed": "VECTOR6D", "robot_mode": "INT32"}
+                  "target_q": "VECTOR6D", "actual_TCP_speed": "VECTOR6D", "robot_mode": "INT32",
+                  "actual_digital_output_bits": "UINT64"}
 
     def _ur_pose(self, w: float) -> list[float]:
         z = self.arm_pose(w)
@@ -598,6 +637,8 @@ class EmulatedRig:
                                 vals.extend(self._ur_pose(next_t - self._t0))
                             elif n == "robot_mode":
                                 vals.append(7.0)
+                            elif n == "actual_digital_output_bits":
+                                vals.append(float(1 << self.laser_do) if self.laser_on(next_t - self._t0) else 0.0)
                             else:
                                 vals.extend([0.0] * 6)
                         pkg = _lamina.rtde_data_package(recipe[0], [self.RTDE_TYPES[n] for n in recipe[1]], vals)

@@ -163,9 +163,27 @@ class ArmSample:
     stamp: float                  # the controller's own time stamp (s)
     pose: np.ndarray              # ZYZ x y z (m) α β γ (rad) of the flange
     q: np.ndarray | None = None   # joint angles (rad) where the stream has them
+    dout: int | None = None       # the controller's digital outputs (bits) where the stream has them
 
 
 RTDE_OUTPUTS = ["timestamp", "actual_TCP_pose", "actual_q"]
+
+
+def rtde_outputs(laser_bit: int | None) -> list[str]:
+    """The RTDE outputs lamina requests: only what it uses — the digital outputs too
+    when a bit of them says when the laser is on (``?laser=doN``)."""
+    return RTDE_OUTPUTS + (["actual_digital_output_bits"] if laser_bit is not None else [])
+
+
+def laser_bit(option: str | None) -> int | None:
+    """``laser=doN`` (an arm URL option): the digital output N (0–17: standard 0–7,
+    configurable 8–15, tool 16–17) that is on while the path's laser is on."""
+    if option is None:
+        return None
+    o = option.lower()
+    if o.startswith("do") and o[2:].isdigit() and 0 <= int(o[2:]) <= 17:
+        return int(o[2:])
+    raise ValueError(f"laser={option}: give the digital output that is on while the laser is, e.g. laser=do0")
 
 
 def _pose_matrix(p) -> np.ndarray:
@@ -216,7 +234,7 @@ class RtdeDecoder:
         z = _lamina.ur_pose_zyz(np.asarray([v[1:7]], dtype=float))[0]
         if self._tcp_inv is not None:
             z = _zyz(_pose_matrix(z) @ self._tcp_inv)
-        return ArmSample(host, stamp, z, np.asarray(v[7:13]))
+        return ArmSample(host, stamp, z, np.asarray(v[7:13]), int(v[13]) if len(v) > 13 else None)
 
 
 def rsi_sample(host: float, packet: bytes) -> tuple[ArmSample, int]:

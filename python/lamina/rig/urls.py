@@ -1,7 +1,7 @@
 """Device URLs: which device, where, and with which options.
 
 ``lms4000://HOST[:PORT][?cola=a|b&level=3&password=HASH&remission=1&encoder=1&range=70,110]``,
-``lms400://HOST[:PORT][?…]``, ``rtde://HOST[:PORT][?frequency=500&tcp=x,y,z,rx,ry,rz]``,
+``lms400://HOST[:PORT][?…]``, ``rtde://HOST[:PORT][?frequency=500&tcp=x,y,z,rx,ry,rz&laser=do0]``,
 ``rsi://[HOST]:PORT`` (lamina listens; HOST defaults to 127.0.0.1),
 ``poses://HOST:PORT`` (lamina connects and reads pose lines),
 ``poses+udp://[HOST]:PORT`` (lamina listens for pose-line datagrams),
@@ -32,6 +32,13 @@ class DeviceUrl:
 
     def option(self, key: str, default: str | None = None) -> str | None:
         return self.options.get(key, default)
+
+    @property
+    def laser_bit(self) -> int | None:
+        """``?laser=doN``: the controller's digital output that is on while the laser is."""
+        from .streams import laser_bit
+
+        return laser_bit(self.option("laser"))
 
     def __str__(self) -> str:
         q = "&".join(f"{k}={'***' if k in SECRET_KEYS else v}" for k, v in sorted(self.options.items()))
@@ -74,6 +81,14 @@ def parse_url(text: str) -> DeviceUrl:
         raise ValueError(f"{text}: port {port} out of range")
     if scheme in SCANNERS and opts.get("cola", "b").lower() not in ("a", "b"):
         raise ValueError(f"{text}: cola must be a or b")
+    if "laser" in opts:
+        if scheme != "rtde":
+            raise ValueError(f"{text}: laser= needs an arm stream with digital outputs (rtde://)")
+        from .streams import laser_bit
+        try:
+            laser_bit(opts["laser"])
+        except ValueError as e:
+            raise ValueError(f"{text}: {e}") from None
     if "range" in opts:
         if scheme != "lms4000":
             raise ValueError(f"{text}: range= is an LMS4000 setting (LMPoutputRange)")
