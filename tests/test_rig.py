@@ -41,10 +41,10 @@ def same_nan(a, b):
 
 
 def run(tmp_path, scene="builtin:jug", kind="lms4000", cola="b", arm="rtde", faults=None, clocks=None, speed=0.5,
-        url_extra="", duration=None, noise=False, name="run"):
+        url_extra="", duration=None, noise=False, name="run", passes=1, encoder=None):
     sc = load_scene(scene)
     rate = 600.0 if kind == "lms4000" else 190.0
-    traj = fast_sweep(sc, None, speed=speed, rate_hz=rate)
+    traj = fast_sweep(sc, None, speed=speed, rate_hz=rate, passes=passes)
     rsi_target = None
     if arm == "rsi":
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -54,7 +54,7 @@ def run(tmp_path, scene="builtin:jug", kind="lms4000", cola="b", arm="rtde", fau
         rsi_target = ("127.0.0.1", port)
     rig = EmulatedRig(sc, traj, kind, faults=faults, clocks=clocks, noise=noise, start_delay=0.6,
                       rtde_port=0 if arm == "rtde" else None, poses_port=0 if arm == "poses" else None,
-                      rsi_target=rsi_target)
+                      rsi_target=rsi_target, encoder=encoder)
     arm_url = {"rtde": f"rtde://127.0.0.1:{rig.rtde_port}", "poses": f"poses://127.0.0.1:{rig.poses_port}",
                "rsi": f"rsi://127.0.0.1:{rsi_target[1] if rsi_target else 0}"}[arm]
     query = "&".join(q for q in ((f"cola={cola}" if kind == "lms4000" else ""), url_extra) if q)
@@ -95,6 +95,14 @@ def pointwise(c, e):
     idx = np.minimum(idx, len(ke) - 1)
     ok = ke[order][idx] == ka
     return np.linalg.norm(c.points[ok] - e.points[order][idx[ok]], axis=1), ok
+
+
+def with_urls(raw_dir, dest, scanner, arm):
+    """A copy of a raw capture whose header names other device URLs (options)."""
+    raw = (raw_dir / "capture.raw").read_bytes()
+    first, _, rest = raw.split(b"\n", 2)
+    dest.write_bytes(first + b"\n" + json.dumps({"streams": {"0": scanner, "1": arm}}).encode() + b"\n" + rest)
+    return dest
 
 
 def test_device_urls():
@@ -181,12 +189,8 @@ def test_known_minimum_latencies_are_taken_out(tmp_path):
     def add(u, q):
         return u + ("&" if "?" in u else "?") + q
 
-    streams = {0: add(s["scanner"], "latency_ms=2"), 1: add(s["arm"], "latency_ms=0.5")}
-    raw = (out / "raw" / "capture.raw").read_bytes()
-    head, rest = raw.split(b"\n", 2)[:2], raw.split(b"\n", 2)[2]
-    fixed = tmp_path / "given.raw"
-    fixed.write_bytes(head[0] + b"\n" + json.dumps({"streams": {str(k): v for k, v in streams.items()}}).encode()
-                      + b"\n" + rest)
+    fixed = with_urls(out / "raw", tmp_path / "given.raw", add(s["scanner"], "latency_ms=2"),
+                      add(s["arm"], "latency_ms=0.5"))
     g = replay(fixed)
     given, _ = pointwise(g.cloud, e.cloud)
     assert g.summary["latency_given_ms"] == {"scanner": 2.0, "arm": 0.5}
@@ -248,6 +252,33 @@ def test_the_scanner_streams_through_laser_off_moves_and_the_output_gates_it(tmp
         parse_url("rtde://h?laser=dx")
     with pytest.raises(ValueError, match="rtde"):
         parse_url("poses://h:1?laser=do0")
+
+
+def test_an_encoder_on_the_scanner_is_the_sync_channel(tmp_path):
+    # the case the clock fits cannot see (scanner telegrams ≥ 2 ms late, arm packets
+    # ≥ 0.5 ms, nobody says so): an encoder wired to the scanner counts the flange's
+    # travel along x (10 ticks/mm), latched in the scanner's own time; matching it to the
+    # arm's travel finds the 1.5 ms. Two passes: the move back between them reverses x.
+    f = Faults(latency_s=0.002, arm_latency_s=0.0005)
+    rig, a, out, sc, traj = run(tmp_path, faults=f, speed=1.0, passes=2, encoder=((1.0, 0.0, 0.0), 1e4),
+                                url_extra="encoder_sync=x,10")
+    e = expected(sc, traj, "lms4000")
+    d, ok = pointwise(a.cloud, e.cloud)
+    sync = a.summary["encoder_sync"]
+    assert sync["used"] and abs(sync["offset_ms"] + 1.5) < 0.1, sync
+    s = a.summary
+    blind = replay(with_urls(out / "raw", tmp_path / "blind.raw", s["scanner"].replace("&encoder_sync=x,10", ""),
+                             s["arm"]))
+    db, _ = pointwise(blind.cloud, e.cloud)
+    assert ok.mean() > 0.999 and np.median(d) < 0.1e-3 and np.median(db) > 0.4e-3, (np.median(d), np.median(db))
+    # one straight pass at constant speed (the recording starts and ends with the motion):
+    # the travel cannot tell a time offset from the encoder's unknown zero — said, not guessed
+    rig, a, out, sc, traj = run(tmp_path, faults=f, speed=1.0, encoder=((1.0, 0.0, 0.0), 1e4),
+                                url_extra="encoder_sync=x,10", name="straight")
+    assert not a.summary["encoder_sync"]["used"] and "identifiable" in a.summary["encoder_sync"]["why"]
+    for bad in ("lms4000://h?encoder_sync=w,10", "lms4000://h?encoder_sync=x,0", "lms400://h?encoder_sync=x,10"):
+        with pytest.raises(ValueError, match="encoder_sync"):
+            parse_url(bad)
 
 
 def test_lamina_drives_a_ur_over_its_script_port(tmp_path):

@@ -31,7 +31,7 @@ from ..log import ScanLog
 from .devices import DatagramListener, DeviceError, PoseStreamClient, RtdeClient, ScannerClient
 from .raw import RawWriter, read_raw
 from .streams import RANGE_LIMITS, ArmSample, PoseLineDecoder, RtdeDecoder, Scan, ScannerDecoder, rsi_sample, rtde_outputs
-from .urls import ARMS, SCANNERS, DeviceUrl, parse_url
+from .urls import ARMS, SCANNERS, DeviceUrl, parse_encoder_sync, parse_url
 
 __all__ = ["Recording", "Assembled", "acquire", "replay", "assemble", "write_outputs"]
 
@@ -114,6 +114,7 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
     a_host = np.array([a.host for a in rec.samples])
     a_stamp = np.array([a.stamp for a in rec.samples])
     a_pose = np.ascontiguousarray([a.pose for a in rec.samples], dtype=np.float64)
+    enc_sync = None
     fit_s = _lamina.fit_clock(t_tx, host)
     fit_a = _lamina.fit_clock(a_stamp, a_host)
     # the minimum transport latency of each link (what no fit can see), if the user knows it
@@ -132,6 +133,12 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         track = _lamina.PoseTrack(np.ascontiguousarray(to_host_a(a_stamp)), a_pose)
         t_first = to_host_s(t_start + th0)
         t_last = to_host_s(t_start + th1)
+        sync = parse_encoder_sync(parse_url(rec.scanner).option("encoder_sync"))
+        if sync is not None and clocks is None:
+            enc_sync = _encoder_offset(to_host_s(t_start), [s.encoder for s in scans], *sync, track)
+            if enc_sync["used"]:
+                t_first = t_first + enc_sync["offset_s"]
+                t_last = t_last + enc_sync["offset_s"]
     p0, ok0 = track.at(np.ascontiguousarray(t_first))
     p1, ok1 = track.at(np.ascontiguousarray(t_last))
     keep = ok0 & ok1
@@ -166,11 +173,70 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         "timing": "naive host receive time" if naive else ("given clocks" if clocks else "clock fit, per-ray poses"),
         "clock_fit": {"scanner": _fit_dict(fit_s), "arm": _fit_dict(fit_a)},
         "latency_given_ms": {"scanner": lat_s * 1e3, "arm": lat_a * 1e3},
+        **({"encoder_sync": {k: v for k, v in enc_sync.items() if k != "offset_s"}} if enc_sync else {}),
         "arm_sample_period_ms": track.period * 1e3,
         "telegram_counters": [int(counters[0]), int(counters[-1])],
         **rec.stats,
     }
     return Assembled(log, last, t_first[keep], t_last[keep], rem, sc, cloud, summary)
+
+
+def _encoder_offset(t_zero: np.ndarray, counts: list, axis, per_m: float, track, tau_max: float = 0.02) -> dict:
+    """The time offset τ that the scanner's times need for its encoder counts to agree
+    with the arm's travel along `axis`: the transport latencies the clock fits cannot
+    see (both fits sit on their link's fastest packets) cancel out, as the encoder is
+    latched in the scanner at the scan's zero index (`t_zero`, host s by the fit).
+
+    Minimises the variance of q_arm(t + τ) − q_encoder over τ ∈ [−tau_max, tau_max]
+    (the variance, as the encoder's zero is unknown): a 0.1 ms grid, then golden-section
+    to 1 µs. Identifiable only if the speed along the axis changes during the recording
+    (a start, a stop, a reversal); otherwise the clock fit is kept, and said."""
+    out = {"used": False, "offset_s": 0.0, "offset_ms": 0.0, "scans": 0}
+    if any(c is None for c in counts) or len(counts) < 20:
+        out["why"] = "the scans carry no encoder counts (is the encoder wired and ?encoder on?)"
+        return out
+    c = np.asarray(counts, dtype=np.int64)
+    step = (np.diff(c) + (1 << 31)) % (1 << 32) - (1 << 31)     # u32 counts, either direction
+    q_enc = np.concatenate([[0], np.cumsum(step)]) / per_m
+    ax = np.asarray(axis, dtype=np.float64)
+    lo, hi = track.span
+    ok = (t_zero - tau_max >= lo) & (t_zero + tau_max <= hi)
+    if ok.sum() < 20:
+        out["why"] = "too few scans inside the arm's samples"
+        return out
+    t, q = t_zero[ok], q_enc[ok]
+
+    def cost(tau: float) -> float:
+        p, good = track.at(np.ascontiguousarray(t + tau))
+        d = p[good, :3] @ ax - q[good]
+        return float(np.var(d)) if good.mean() > 0.9 else float("inf")
+
+    grid = np.arange(-tau_max, tau_max + 1e-12, 1e-4)
+    costs = np.array([cost(x) for x in grid])
+    k = int(np.argmin(costs))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    g = (5 ** 0.5 - 1) / 2
+    for _ in range(40):   # 0.2 ms → 1 µs needs ~11; bounded
+        if b - a < 1e-6:
+            break
+        x1, x2 = b - g * (b - a), a + g * (b - a)
+        if cost(x1) < cost(x2):
+            b = x2
+        else:
+            a = x1
+    tau = 0.5 * (a + b)
+    best = cost(tau)
+    # identifiable: 2 ms away the residual must grow clearly above the encoder's own
+    # quantisation noise (1/ticks², 1/12 of it for a uniform error)
+    floor = (1.0 / per_m) ** 2 / 12.0
+    ring = min(cost(tau - 0.002), cost(tau + 0.002))
+    out.update(scans=int(ok.sum()), offset_s=tau, offset_ms=tau * 1e3, residual_mm=float(np.sqrt(best) * 1e3))
+    if not (ring > 4.0 * (best + floor)) or abs(tau) > tau_max - 2e-4:
+        out["why"] = ("not identifiable: the speed along the axis hardly changes (give a start, stop or reversal "
+                      "in the recording) — the clock fit is kept")
+        return out
+    out["used"] = True
+    return out
 
 
 def _output_at(times: np.ndarray, bits: list, bit: int, t: np.ndarray) -> np.ndarray:

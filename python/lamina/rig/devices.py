@@ -166,7 +166,8 @@ class ScannerClient(_Client):
         self.level = int(url.option("level", "3") or 3)
         self._hash = int(url.option("password", f"{DEFAULT_CLIENT_HASH:08X}") or "0", 16)
         self.remission = (url.option("remission", "1") or "1") not in ("0", "false", "no")
-        self.encoder = (url.option("encoder", "0") or "0") not in ("0", "false", "no")
+        self.encoder = ((url.option("encoder", "0") or "0") not in ("0", "false", "no")
+                        or url.option("encoder_sync") is not None)
         self.range = parse_range(url.option("range")) if self.kind == "lms4000" else None
         self.saved_range: tuple[int, int, int] | None = None   # the device's own (step, start, stop), 1/10000°
         self._pending: list[Reply] = []

@@ -166,7 +166,8 @@ class EmulatedRig:
                  clocks: Clocks | None = None, noise: bool = True, seed: int = 0, hand_eye: HandEye | None = None,
                  start_delay: float = 0.5, password_hash: int = 0xF4724744, scan_hz: float | None = None,
                  rtde_tcp: tuple[float, ...] | None = None, pose_rate_hz: float = 250.0,
-                 urscript_port: int | None = None, laser_do: int = 0):
+                 urscript_port: int | None = None, laser_do: int = 0,
+                 encoder: tuple[tuple[float, float, float], float] | None = None):
         from ..sim import sweep
 
         self.kind = scanner
@@ -184,6 +185,10 @@ class EmulatedRig:
         self._seg_end = ends
         self._seg_on = np.asarray(trajectory.segments, dtype=np.float64)[:, 0] > 0
         self.laser_do = laser_do
+        # an encoder wired to the scanner: (unit axis, ticks per metre) of the flange's
+        # travel, latched at each scan's zero index; sent when LMDscandatacfg asks for it
+        self.encoder = encoder
+        self._encoder_on = False
         self.sim = _lamina.Simulation(scene, np.ascontiguousarray(scans.poses_mm_deg, dtype=np.float64),
                                       np.ascontiguousarray(scans.segments, dtype=np.float64),
                                       scanner=self.model, hand_eye=self.hand_eye, noise=noise, seed=seed)
@@ -354,9 +359,13 @@ class EmulatedRig:
             ranges = ranges[a:b + 1]
             rem = None if rem is None else np.ascontiguousarray(rem[a:b + 1])
             start = m.start_deg + a * m.step_deg
+            enc = None
+            if self.encoder is not None and self._encoder_on:
+                axis, per_m = self.encoder
+                enc = int(round(per_m * float(np.dot(self.arm_pose(w_zero)[:3], axis)))) & 0xFFFF_FFFF
             return _lamina.lmd_telegram(self._dialect, np.ascontiguousarray(ranges), start, m.step_deg, i & 0xFFFF,
                                         i & 0xFFFF, self.scanner_us(w_zero), self.scanner_us(w_tx), self.scan_hz,
-                                        LMS4000["shot_hz"], remission=rem, serial=0x4000_0001)
+                                        LMS4000["shot_hz"], remission=rem, encoder=enc, serial=0x4000_0001)
         return _lamina.lms400_telegram(np.ascontiguousarray(ranges), m.start_deg, m.step_deg, self.scan_hz,
                                        self.scanner_us(w_zero), i & 0xFFFF, i & 0xFFFF,
                                        remission=None if rem is None else np.minimum(rem, 255.0))
@@ -384,7 +393,7 @@ class EmulatedRig:
                 if self._stop.is_set():
                     return
                 # the telegram is made before its time comes, as the device has it ready
-                dialect = (self._dialect, self._remission, self._range)
+                dialect = (self._dialect, self._remission, self._range, self._encoder_on)
                 tg = bytearray(self._telegram(i, ranges))
                 corrupt = bool(f.corrupt) and self._rng.random() < f.corrupt
                 if corrupt:
@@ -404,7 +413,7 @@ class EmulatedRig:
                 if drop:
                     self.stats.scans_dropped += 1
                     continue
-                if dialect != (self._dialect, self._remission, self._range):   # a client came with another dialect or range
+                if dialect != (self._dialect, self._remission, self._range, self._encoder_on):   # a client came with another dialect or range
                     tg = bytearray(self._telegram(i, ranges))
                     if corrupt:
                         tg[self._rng.randrange(9, len(tg) - 1)] ^= 0x5A
@@ -512,8 +521,9 @@ class EmulatedRig:
                     err(1)
                     return level
                 try:
-                    v = _lamina.sopas_uints(d, args, [1, 1, 1])
+                    v = _lamina.sopas_uints(d, args, [1, 1, 1, 1, 1, 1])
                     self._remission = v[2] != 0
+                    self._encoder_on = v[5] != 0
                 except _lamina.TelegramError:
                     err(0x10)
                     return level

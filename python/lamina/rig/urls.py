@@ -1,6 +1,6 @@
 """Device URLs: which device, where, and with which options.
 
-``lms4000://HOST[:PORT][?cola=a|b&level=3&password=HASH&remission=1&encoder=1&range=70,110]``,
+``lms4000://HOST[:PORT][?cola=a|b&level=3&password=HASH&remission=1&encoder=1&range=70,110&encoder_sync=x,10]``,
 ``lms400://HOST[:PORT][?…]``, ``rtde://HOST[:PORT][?frequency=500&tcp=x,y,z,rx,ry,rz&laser=do0]``,
 ``rsi://[HOST]:PORT`` (lamina listens; HOST defaults to 127.0.0.1),
 ``poses://HOST:PORT`` (lamina connects and reads pose lines),
@@ -89,6 +89,13 @@ def parse_url(text: str) -> DeviceUrl:
             laser_bit(opts["laser"])
         except ValueError as e:
             raise ValueError(f"{text}: {e}") from None
+    if "encoder_sync" in opts:
+        if scheme != "lms4000":
+            raise ValueError(f"{text}: encoder_sync= needs the LMS4000's encoder input")
+        try:
+            parse_encoder_sync(opts["encoder_sync"])
+        except ValueError as e:
+            raise ValueError(f"{text}: {e}") from None
     if "range" in opts:
         if scheme != "lms4000":
             raise ValueError(f"{text}: range= is an LMS4000 setting (LMPoutputRange)")
@@ -110,3 +117,27 @@ def parse_range(text: str | None) -> tuple[int, int, int | None] | None:
     if len(v) not in (2, 3) or not v[0] < v[1]:
         raise ValueError(f"range={text}: give START,STOP[,STEP] in degrees with START < STOP (e.g. range=70,110)")
     return round(v[0] * 1e4), round(v[1] * 1e4), (round(v[2] * 1e4) if len(v) == 3 else None)
+
+
+def parse_encoder_sync(text: str | None) -> tuple[tuple[float, float, float], float] | None:
+    """``?encoder_sync=AXIS,TICKS_PER_MM``: the encoder wired to the scanner counts the
+    tool's travel along AXIS of the base frame (``x``, ``y``, ``z`` or three numbers)
+    at TICKS_PER_MM → (unit axis, ticks per metre)."""
+    if not text:
+        return None
+    parts = text.split(",")
+    named = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+    try:
+        if len(parts) == 2 and parts[0].lower() in named:
+            axis, k = named[parts[0].lower()], float(parts[1])
+        elif len(parts) == 4:
+            axis, k = tuple(float(v) for v in parts[:3]), float(parts[3])
+        else:
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"encoder_sync={text}: give AXIS,TICKS_PER_MM, AXIS x, y, z or three numbers "
+                         "(e.g. encoder_sync=x,10)") from None
+    n = sum(v * v for v in axis) ** 0.5
+    if not n > 0 or not k > 0 or k != k:
+        raise ValueError(f"encoder_sync={text}: the axis must not be zero and the ticks per mm positive")
+    return (axis[0] / n, axis[1] / n, axis[2] / n), k * 1000.0

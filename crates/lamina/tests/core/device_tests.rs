@@ -80,11 +80,20 @@ fn lms4000_manual_lmpoutputrange() {
     let args = [
         Arg::U16(1),
         Arg::Dec { value: 833, bytes: 4 },
-        Arg::Dec { value: 700_000, bytes: 4 },
-        Arg::Dec { value: 1_100_000, bytes: 4 },
+        Arg::Dec {
+            value: 700_000,
+            bytes: 4,
+        },
+        Arg::Dec {
+            value: 1_100_000,
+            bytes: 4,
+        },
     ];
     let (a, b) = both("sWN", "LMPoutputRange", &args);
-    assert_eq!(a, [&[2u8][..], b"sWN LMPoutputRange 1 +833 +700000 +1100000", &[3]].concat());
+    assert_eq!(
+        a,
+        [&[2u8][..], b"sWN LMPoutputRange 1 +833 +700000 +1100000", &[3]].concat()
+    );
     assert_eq!(
         b,
         hex(

@@ -181,7 +181,13 @@ fn online_sync_releases_scans_with_the_true_poses() {
     let dev = |h: f64| 50.0 + (h - 2.0) * (1.0 - 80e-6);
     let pose = |h: f64| [0.5 * h, 0.1, 0.8, 0.2 * h, 0.3, -0.1];
     let (first_s, last_s) = (0.0002, 0.0018);
-    let cfg = OnlineConfig { window_s: 5.0, refit_s: 0.25, first_ray_s: first_s, last_ray_s: last_s, max_pending: 64 };
+    let cfg = OnlineConfig {
+        window_s: 5.0,
+        refit_s: 0.25,
+        first_ray_s: first_s,
+        last_ray_s: last_s,
+        max_pending: 64,
+    };
     let mut sync = OnlineSync::new(cfg).expect("config");
     // events in host-arrival order: scans every 1/500 s, arm samples every 1/250 s
     let mut ev: Vec<(f64, bool, f64)> = Vec::new(); // arrival, is_scan, true time
@@ -198,7 +204,8 @@ fn online_sync_releases_scans_with_the_true_poses() {
     for (id, &(arr, scan, t)) in ev.iter().enumerate() {
         if scan {
             let tx = t + 0.002; // the telegram leaves 2 ms after the zero index
-            sync.add_scan(id as u64, dev(t), dev(tx), arr, vec![1.0; 4]).expect("scan");
+            sync.add_scan(id as u64, dev(t), dev(tx), arr, vec![1.0; 4])
+                .expect("scan");
         } else {
             sync.add_sample(700.0 + t, arr, pose(t)).expect("sample");
         }
@@ -228,7 +235,13 @@ fn online_sync_releases_scans_with_the_true_poses() {
 
 #[test]
 fn online_sync_is_bounded_and_drops_what_it_cannot_pose() {
-    let cfg = OnlineConfig { window_s: 1.0, refit_s: 0.1, first_ray_s: 0.0, last_ray_s: 0.001, max_pending: 10 };
+    let cfg = OnlineConfig {
+        window_s: 1.0,
+        refit_s: 0.1,
+        first_ray_s: 0.0,
+        last_ray_s: 0.001,
+        max_pending: 10,
+    };
     let mut sync = OnlineSync::new(cfg).expect("config");
     // scans but no arm: at most 10 wait, the rest are dropped as backlog
     for i in 0..100 {
@@ -243,7 +256,11 @@ fn online_sync_is_bounded_and_drops_what_it_cannot_pose() {
     assert!(sync.add_scan(0, f64::INFINITY, 0.0, 0.0, vec![]).is_err());
     assert!(OnlineSync::new(OnlineConfig { window_s: 0.0, ..cfg }).is_err());
     // an arm that stalls for 0.5 s: the scans inside the gap cannot be posed
-    let mut sync = OnlineSync::new(OnlineConfig { max_pending: 1000, ..cfg }).expect("config");
+    let mut sync = OnlineSync::new(OnlineConfig {
+        max_pending: 1000,
+        ..cfg
+    })
+    .expect("config");
     let mut got = 0;
     for k in 0..2000 {
         let h = k as f64 * 0.001;
