@@ -9,7 +9,9 @@
    arrival → points latency (p50, p99), and the peak memory each minute.
 2. Timing: the T block swept at 0.5 and 1.0 m/s with the scanner's telegrams 0.5–3.5 ms
    and 2–5 ms late and the arm's 0.5–1 ms, 100 ppm scanner drift: per point, the error
-   against the ray's true hit, with the clock fit and with naive host-time stamping.
+   against the ray's true hit, with the clock fit and with naive host-time stamping; at
+   1 m/s also with the minimum latencies given, and with an encoder on the scanner as the
+   sync channel (two passes, 10 ticks/mm along x).
 
 Writes bench/out/rig.json. `python bench/bench_rig.py --minutes 10` (about 11 minutes).
 """
@@ -109,17 +111,18 @@ def load_run(minutes: float) -> dict:
 
 
 def timing_case(speed: float, scan_latency: float, scan_jitter: float, arm_latency: float, arm_jitter: float,
-                give_latency: bool = False) -> dict:
+                give_latency: bool = False, encoder: bool = False) -> dict:
     from lamina.rig.acquire import acquire, replay
 
     scene = load_scene("builtin:t")
-    traj = fast_sweep(scene, None, speed=speed, rate_hz=600.0)
+    traj = fast_sweep(scene, None, speed=speed, rate_hz=600.0, passes=2 if encoder else 1)
     f = Faults(latency_s=scan_latency, jitter_s=scan_jitter, arm_latency_s=arm_latency, arm_jitter_s=arm_jitter)
-    rig = EmulatedRig(scene, traj, "lms4000", faults=f, clocks=Clocks(scanner_drift=100e-6), noise=False, start_delay=0.6)
+    rig = EmulatedRig(scene, traj, "lms4000", faults=f, clocks=Clocks(scanner_drift=100e-6), noise=False, start_delay=0.6,
+                      encoder=((1.0, 0.0, 0.0), 1e4) if encoder else None)
     rig.start()
     out = Path(tempfile.mkdtemp(prefix="lamina-bench-timing-"))
     try:
-        q_s = f"?latency_ms={scan_latency * 1e3:g}" if give_latency else ""
+        q_s = f"?latency_ms={scan_latency * 1e3:g}" if give_latency else ("?encoder_sync=x,10" if encoder else "")
         q_a = f"?latency_ms={arm_latency * 1e3:g}" if give_latency else ""
         a, _ = acquire(f"lms4000://127.0.0.1:{rig.scanner_port}{q_s}", f"rtde://127.0.0.1:{rig.rtde_port}{q_a}", out,
                        duration=rig.duration + 0.3)
@@ -135,12 +138,14 @@ def timing_case(speed: float, scan_latency: float, scan_jitter: float, arm_laten
 
     out_d = {"speed_m_s": speed, "scanner_latency_ms": [scan_latency * 1e3, (scan_latency + scan_jitter) * 1e3],
              "arm_latency_ms": [arm_latency * 1e3, (arm_latency + arm_jitter) * 1e3],
-             "minimum_latencies_given": give_latency}
+             "minimum_latencies_given": give_latency, "encoder_sync": encoder}
     for name, c in (("clock_fit", a.cloud), ("naive", n.cloud)):
         d = errs(c)
         out_d[name] = {"median_mm": float(np.median(d) * 1e3), "p99_mm": float(np.percentile(d, 99) * 1e3),
                        "within_1mm": float((d < 1e-3).mean())}
     out_d["drift_ppm_fitted"] = a.summary["clock_fit"]["scanner"]["drift_ppm"]
+    if encoder:
+        out_d["encoder_offset_ms"] = a.summary["encoder_sync"]["offset_ms"]
     return out_d
 
 
@@ -153,10 +158,12 @@ def main() -> None:
     old = json.loads((out / "rig.json").read_text()) if (out / "rig.json").exists() else {}
     res = {"machine": machine()}
     res["timing"] = [timing_case(0.5, 0.0005, 0.003, 0.0005, 0.0005), timing_case(1.0, 0.002, 0.003, 0.0005, 0.0005),
-                     timing_case(1.0, 0.002, 0.003, 0.0005, 0.0005, give_latency=True)]
+                     timing_case(1.0, 0.002, 0.003, 0.0005, 0.0005, give_latency=True),
+                     timing_case(1.0, 0.002, 0.003, 0.0005, 0.0005, encoder=True)]
     for t in res["timing"]:
         print(f"{t['speed_m_s']} m/s, scanner {t['scanner_latency_ms']} ms, arm {t['arm_latency_ms']} ms"
-              f"{' (minimum latencies given)' if t['minimum_latencies_given'] else ''}: "
+              f"{' (minimum latencies given)' if t['minimum_latencies_given'] else ''}"
+              f"{' (encoder sync, two passes)' if t['encoder_sync'] else ''}: "
               f"fit median {t['clock_fit']['median_mm']:.3f} p99 {t['clock_fit']['p99_mm']:.3f} mm "
               f"({100 * t['clock_fit']['within_1mm']:.2f} % ≤ 1 mm); naive median {t['naive']['median_mm']:.3f} "
               f"p99 {t['naive']['p99_mm']:.3f} mm ({100 * t['naive']['within_1mm']:.2f} % ≤ 1 mm)", flush=True)

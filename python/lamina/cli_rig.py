@@ -89,6 +89,7 @@ def emulate(
     scene: str = typer.Option("builtin:tabletop", "--scene", help="builtin:NAME or scene.toml"),
     path: Optional[Path] = typer.Option(None, "--path", help="the .path the emulated arm runs (default: the scene's sweep at --speed)"),
     speed: float = typer.Option(0.5, "--speed", min=0.001, help="without --path: tool speed of the sweep (m/s)"),
+    passes: int = typer.Option(1, "--passes", min=1, max=20, help="without --path: passes of the sweep (laser off on the moves between them)"),
     lms4000: Optional[str] = typer.Option(None, "--lms4000", help="serve an LMS4000 on [HOST]:PORT (port 0: any free one)"),
     lms400: Optional[str] = typer.Option(None, "--lms400", help="serve an LMS400 on [HOST]:PORT"),
     rtde: Optional[str] = typer.Option(None, "--rtde", help="serve UR RTDE on [HOST]:PORT"),
@@ -106,6 +107,8 @@ def emulate(
     start_delay: float = typer.Option(2.0, "--start-delay", min=0.0, help="s before the arm starts moving"),
     urscript: Optional[str] = typer.Option(None, "--urscript", help="listen for a URScript program on [HOST]:PORT (UR's script port): the arm then waits for it and moves when it is the path"),
     duration: Optional[float] = typer.Option(None, "--duration", help="exit after this many s (default: until the path has run + 2 s; 0: until Ctrl-C)"),
+    laser_do: int = typer.Option(0, "--laser-do", min=0, max=17, help="the controller's digital output that follows the path's laser flag (RTDE actual_digital_output_bits)"),
+    encoder: Optional[str] = typer.Option(None, "--encoder", help="an encoder on the scanner counting the flange's travel: AXIS,TICKS_PER_MM (AXIS x|y|z or three numbers), e.g. x,10"),
 ) -> None:
     """Serve the simulator over the devices' own protocols in real time: a SICK scanner, a UR/KUKA arm or pose lines, a PG 70 (binds to 127.0.0.1 unless a host is given)."""
     from .rig.emulate import EmulatedRig, Faults, fast_sweep
@@ -123,15 +126,24 @@ def emulate(
 
         traj = Trajectory.read(path)
     else:
-        traj = fast_sweep(sc, None, speed=speed, rate_hz=600.0 if kind == "lms4000" else 190.0)
+        traj = fast_sweep(sc, None, speed=speed, rate_hz=600.0 if kind == "lms4000" else 190.0, passes=passes,
+                          keep_laser=True)
     f = Faults(latency_s=latency_ms / 1e3, jitter_s=jitter_ms / 1e3, drop=drop, corrupt=corrupt,
                disconnect_at=disconnect_at, error=error)
+    def _encoder(text):
+        from .rig.urls import parse_encoder_sync
+        try:
+            return parse_encoder_sync(text)
+        except ValueError as e:
+            raise typer.BadParameter(str(e).replace("encoder_sync=", "--encoder ")) from None
+
     rtde_addr = _addr(rtde, "--rtde") if rtde else None
     poses_addr = _addr(poses, "--poses") if poses else None
     rig = EmulatedRig(sc, traj, kind, host=host, scanner_port=port, rtde_port=rtde_addr[1] if rtde_addr else None,
                       rsi_target=_addr(rsi, "--rsi") if rsi else None, poses_port=poses_addr[1] if poses_addr else None,
                       pg70=pg70, faults=f, noise=noise, seed=seed, start_delay=start_delay,
-                      urscript_port=_addr(urscript, "--urscript")[1] if urscript else None)
+                      urscript_port=_addr(urscript, "--urscript")[1] if urscript else None, laser_do=laser_do,
+                      encoder=_encoder(encoder))
     rig.start()
     info = {"scanner": f"{kind}://{host}:{rig.scanner_port}", "scans": rig.n_scans, "path_s": rig.duration,
             "start_delay_s": start_delay}
