@@ -244,6 +244,7 @@ def test_the_scanner_streams_through_laser_off_moves_and_the_output_gates_it(tmp
     off = sum(not rig.laser_on(float(t)) for t in rig.stamps)
     assert off > 100 and rig.n_scans == len(e.log.ranges) + off      # it scanned through the move
     assert abs(a.summary["scans_laser_off"] - off) <= 2, (a.summary["scans_laser_off"], off)
+    assert a.summary["scans_without_arm_pose"] <= 2     # counted apart from the laser-off ones
     want = {r.tobytes() for r in np.nan_to_num(quantized(e.log.ranges, "lms4000"), nan=-1.0)}
     got = [r.tobytes() in want for r in np.nan_to_num(a.log.ranges, nan=-1.0)]
     # the switch is seen between two 2 ms arm samples: a scan at either end may go either way

@@ -75,7 +75,8 @@ def acquire(
         out.print_json(json.dumps(s, default=float))
         return
     fs, fa = s["clock_fit"]["scanner"], s["clock_fit"]["arm"]
-    out.print(f"{s['scans']} scans ({s['scans_received']} received, {s['scans_without_arm_pose']} without an arm pose), "
+    off = f", {s['scans_laser_off']} with the laser output off" if s.get("scans_laser_off") else ""
+    out.print(f"{s['scans']} scans ({s['scans_received']} received, {s['scans_without_arm_pose']} without an arm pose{off}), "
               f"{s['points']} points, {s['arm_samples']} arm samples over {s['duration_s']:.1f} s", highlight=False)
     out.print(f"telegrams: {s.get('telegrams', 0)} decoded, {s.get('telegrams_corrupt', 0)} corrupt, {s.get('telegrams_lost', 0)} lost; "
               f"reconnects {s.get('scanner_reconnects', 0)} (scanner) {s.get('arm_reconnects', 0)} (arm)", highlight=False)

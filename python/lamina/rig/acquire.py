@@ -142,6 +142,7 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
     p0, ok0 = track.at(np.ascontiguousarray(t_first))
     p1, ok1 = track.at(np.ascontiguousarray(t_last))
     keep = ok0 & ok1
+    no_pose = int((~keep).sum())
     # the laser gate: scans while the controller's laser output was off are not the path's
     bit = parse_url(rec.arm).laser_bit
     laser_off = 0
@@ -165,7 +166,7 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         "scanner": rec.scanner, "arm": rec.arm,
         "scans": int(keep.sum()), "points": len(cloud),
         "scans_received": len(rec.scans), "arm_samples": len(rec.samples),
-        "scans_without_arm_pose": int((~keep).sum()),
+        "scans_without_arm_pose": no_pose,
         "scans_with_another_configuration": changed,
         "scans_laser_off": laser_off,
         "rays_per_scan": n, "angles_deg": [sc.start_deg, sc.end_deg, sc.step_deg], "scan_hz": s0.scan_hz,
