@@ -86,13 +86,13 @@ impl PyHandEye {
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(PyHandEye {
-            inner: run(py, || f::HandEye::load(&path))?,
+            inner: run(py, || lamina::io::read_hand_eye(&path))?,
         })
     }
 
     /// Writes the TOML file (atomically).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        run(py, || self.inner.save(&path))
+        run(py, || lamina::io::write_hand_eye(&path, &self.inner))
     }
 
     fn to_toml(&self) -> String {

@@ -3,9 +3,10 @@
 use crate::convert::{flat, flat1, matrix_to_py, opt_rows3, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run};
 use crate::scan::cloud_to_dict;
+use lamina::geom::Cloud;
+use lamina::geom::TriMesh;
 use lamina::io as lio;
-use lamina::mesh::TriMesh;
-use lamina::scan::{Cloud, ScanLog};
+use lamina::scan::ScanLog;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -2,14 +2,14 @@
 
 use crate::convert::{flat1, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run};
+use lamina::geom::Cloud;
 use lamina::mesh as m;
-use lamina::scan::Cloud;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// A mesher's output as a dict: vertices, faces and the cloud index of each vertex.
-fn mesh_dict(py: Python<'_>, mesh: lamina::mesh::TriMesh, source: Vec<u32>) -> PyResult<Bound<'_, PyDict>> {
+fn mesh_dict(py: Python<'_>, mesh: lamina::geom::TriMesh, source: Vec<u32>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("vertices", rows_to_py(py, mesh.vertices)?)?;
     d.set_item("faces", rows_to_py(py, mesh.triangles)?)?;

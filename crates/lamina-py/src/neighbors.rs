@@ -3,8 +3,8 @@
 
 use crate::convert::{flat1, matrix_to_py, opt_rows3, rows, vec_to_py};
 use crate::errors::{invalid, run, to_py, with_threads};
+use lamina::geom::Cloud;
 use lamina::neighbors::{GraphParams, Neighbor, ProximityGraph as Graph, ThesisGraph as Thesis, ThesisParams};
-use lamina::scan::Cloud;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 

@@ -3,7 +3,8 @@
 use crate::convert::{flat, rows, rows_to_py, vec_to_py};
 use crate::errors::{run, to_py, with_threads};
 use crate::frames::PyHandEye;
-use lamina::scan::{Cloud, Scanner};
+use lamina::geom::Cloud;
+use lamina::scan::Scanner;
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -37,7 +37,7 @@ impl PyScene {
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         Ok(PyScene {
-            inner: run(py, || s::Scene::load(&path))?,
+            inner: run(py, || lamina::io::read_scene(&path))?,
         })
     }
     /// Every surface in base coordinates → (vertices, triangles).

@@ -2,6 +2,7 @@
 //!
 //! Data flows one way: scans → cloud → segments → meshes → parts → grasps.
 //! Modules, one per pipeline stage (see ARCHITECTURE.md):
+//! - [`geom`]: the base layer — `Cloud`, `TriMesh`, union–find, median, finiteness;
 //! - [`calib`]: absolute orientation and the hand-eye calibration of the laser;
 //! - [`frames`]: rotations (ZYZ, RPY, quaternions), rigid transforms, the hand-eye transform;
 //! - [`scan`]: the scanner model, scan logs, polar → base projection, point clouds;
@@ -21,6 +22,7 @@ pub mod error;
 pub mod eval;
 pub mod filter;
 pub mod frames;
+pub mod geom;
 pub mod grasp;
 pub mod io;
 pub mod live;

@@ -498,7 +498,7 @@ pub fn calibrate(log: &ScanLog, scanner: &Scanner, initial: &HandEye, opts: &Cal
     }
     let obs: Vec<Obs> = chosen.iter().map(|&i| all[i]).collect();
     let p = Problem::new(&obs, opts, log.len());
-    let lever = crate::mesh::median(obs.iter().map(|o| o.rho).collect()).max(0.1);
+    let lever = crate::geom::median(obs.iter().map(|o| o.rho).collect()).max(0.1);
     // a result the data cannot back is refused, not returned
     let final_rms = rms(&p, &st);
     let moved = (st.t - Vector3::from(t0)).norm();

@@ -1,7 +1,7 @@
 //! Distances between a mesh and the truth, both ways, on seeded area-weighted samples.
 
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 use crate::neighbors::{KdTree, NeighborSearch};
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::query::PointQueryWithLocation;

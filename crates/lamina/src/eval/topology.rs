@@ -7,7 +7,7 @@
 //! intervals along the planes' common line is compared in floating point. Pairs that
 //! share a vertex or an edge are not tested.
 
-use crate::mesh::TriMesh;
+use crate::geom::{TriMesh, UnionFind};
 use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Counts and flags; `genus` is given when the mesh is edge-manifold and oriented.
@@ -38,27 +38,6 @@ pub struct Topology {
     pub euler_characteristic: i64,
 }
 
-struct Dsu(Vec<u32>);
-impl Dsu {
-    fn new(n: usize) -> Dsu {
-        Dsu((0..n as u32).collect())
-    }
-    fn find(&mut self, mut a: u32) -> u32 {
-        while self.0[a as usize] != a {
-            let p = self.0[self.0[a as usize] as usize];
-            self.0[a as usize] = p;
-            a = p;
-        }
-        a
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            self.0[a.max(b) as usize] = a.min(b);
-        }
-    }
-}
-
 /// The mesh's topology (indices are assumed valid: `TriMesh::validate`).
 pub fn topology(m: &TriMesh) -> Topology {
     let nv = m.vertices.len();
@@ -80,23 +59,23 @@ pub fn topology(m: &TriMesh) -> Topology {
         }
     }
     let mut used = vec![false; nv];
-    let mut dsu = Dsu::new(nv);
+    let mut dsu = UnionFind::new(nv);
     for t in &faces {
         for &v in t {
             used[v as usize] = true;
         }
-        dsu.union(t[0], t[1]);
-        dsu.union(t[1], t[2]);
+        dsu.union_min(t[0], t[1]);
+        dsu.union_min(t[1], t[2]);
     }
     let n_used = used.iter().filter(|&&u| u).count();
     let components = (0..nv as u32).filter(|&v| used[v as usize] && dsu.find(v) == v).count();
     let boundary: Vec<(u32, u32)> = edges.iter().filter(|(_, e)| e.0 == 1).map(|(k, _)| *k).collect();
     let non_manifold_edges = edges.values().filter(|e| e.0 > 2).count();
     let oriented = edges.values().all(|e| e.0 <= 2 && (e.0 != 2 || e.1 == 0));
-    let mut bdsu = Dsu::new(nv);
+    let mut bdsu = UnionFind::new(nv);
     let mut on_boundary = FxHashSet::default();
     for &(a, b) in &boundary {
-        bdsu.union(a, b);
+        bdsu.union_min(a, b);
         on_boundary.insert(a);
         on_boundary.insert(b);
     }
@@ -113,12 +92,14 @@ pub fn topology(m: &TriMesh) -> Topology {
         if list.len() <= 1 {
             continue;
         }
-        let mut d = Dsu::new(list.len());
+        let mut d = UnionFind::new(list.len());
         let mut first: FxHashMap<u32, u32> = FxHashMap::default();
         for (i, &(a, b)) in list.iter().enumerate() {
             for x in [a, b] {
                 match first.get(&x) {
-                    Some(&j) => d.union(i as u32, j),
+                    Some(&j) => {
+                        d.union_min(i as u32, j);
+                    }
                     None => {
                         first.insert(x, i as u32);
                     }

@@ -10,7 +10,7 @@
 use super::finite;
 use super::pass_through::Axis;
 use crate::error::{Error, Result};
-use crate::scan::Cloud;
+use crate::geom::Cloud;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};

@@ -7,12 +7,11 @@
 //! every valid range reading before projection (a calibrated zero offset of the
 //! scanner). Other keys (a `[calibration]` table with its statistics) are ignored here.
 
-use super::rotation::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
-use super::transform::pose_from_matrix4;
 use crate::error::{Error, Result};
+use crate::geom::pose_from_matrix4;
+use crate::geom::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
 use crate::toml_value::{array, num};
 use nalgebra::Matrix4;
-use std::path::Path;
 
 /// The thesis's empirical tilt of the scan plane about the laser's y axis (degrees).
 pub const THESIS_PHI_DEG: f64 = 1.03914;
@@ -159,11 +158,6 @@ impl HandEye {
         }
     }
 
-    pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_toml_str(&text, &path.display().to_string())
-    }
-
     /// TOML text: the authoritative matrix plus readable fields.
     pub fn to_toml_string(&self) -> String {
         let m = self.matrix();
@@ -202,11 +196,6 @@ impl HandEye {
             ));
         }
         s
-    }
-
-    pub fn save(&self, path: &Path) -> Result<()> {
-        let text = self.to_toml_string();
-        crate::io::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
     }
 }
 

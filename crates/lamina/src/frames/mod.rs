@@ -7,12 +7,12 @@
 //! hand-eye TOML, or the simulator.
 
 mod hand_eye;
-mod rotation;
-mod transform;
 
 pub use hand_eye::HandEye;
-pub use rotation::{
+// the rotations and rigid transforms are the base layer's (`geom`); named here too, as
+// the frames they convert between are this stage's subject
+pub use crate::geom::{
     matrix_to_quaternion, matrix_to_rpy, matrix_to_zyz, perpendicular_pair, quaternion_to_matrix, rot_x, rot_y, rot_z,
     rpy_to_matrix, zyz_to_matrix,
 };
-pub use transform::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, pose_to_zyz, Pose};
+pub use crate::geom::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, pose_to_zyz, Pose};

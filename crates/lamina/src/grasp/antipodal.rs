@@ -29,7 +29,7 @@
 use super::gripper::Gripper;
 use crate::error::{Error, Result};
 use crate::frames::perpendicular_pair;
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::query::{intersection_test, Ray, RayCast};
 use parry3d_f64::shape::{Cuboid, TriMesh as PMesh};

@@ -6,7 +6,7 @@ use super::ply::{read_ply_bytes, write_ply_mesh, PlyEncoding};
 use super::text::utf8;
 use super::{display, ext, read_bytes, write_atomic};
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;

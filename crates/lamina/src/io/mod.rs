@@ -1,5 +1,5 @@
 //! Readers and writers: `.path` trajectories, `.carmen` scan logs, point clouds
-//! (OBJ, PLY, PCD) and triangle meshes (OBJ, PLY, STL).
+//! (OBJ, PLY, PCD), triangle meshes (OBJ, PLY, STL), hand-eye and scene files (TOML).
 //!
 //! Every parser error names the file and the line (or byte offset) and says what is
 //! wrong; no parser panics or allocates more than the file can hold. Writers go to a
@@ -20,12 +20,14 @@ pub use carmen::{read_carmen, read_carmen_str, write_carmen};
 pub use lzf::{lzf_compress, lzf_decompress};
 pub use mesh_io::{read_mesh, read_stl_bytes, write_mesh};
 pub use obj::{read_obj_cloud, read_obj_mesh_str, write_obj_cloud};
-pub use path_file::{read_path, read_path_str, write_path, PathSegment, Trajectory};
+pub use path_file::{path_text, read_path, read_path_str, write_path, PathSegment, Trajectory};
 pub use pcd::{read_pcd, read_pcd_bytes, write_pcd, PcdEncoding, PcdHeader};
 pub use ply::{read_ply, read_ply_bytes, write_ply_cloud, write_ply_mesh, PlyData, PlyEncoding};
 
 use crate::error::{Error, Result};
-use crate::scan::Cloud;
+use crate::frames::HandEye;
+use crate::geom::Cloud;
+use crate::sim::Scene;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
@@ -96,4 +98,32 @@ pub(crate) fn ext(path: &Path) -> String {
 
 pub(crate) fn display(path: &Path) -> String {
     path.display().to_string()
+}
+
+/// A hand-eye TOML file (`HandEye::from_toml_str`).
+///
+/// # Errors
+/// `Error::Io` if it cannot be read, `Error::Config` naming the file for bad content.
+pub fn read_hand_eye(path: &Path) -> Result<HandEye> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    HandEye::from_toml_str(&text, &path.display().to_string())
+}
+
+/// Writes a hand-eye TOML file atomically.
+///
+/// # Errors
+/// `Error::Io` if it cannot be written (nothing is left behind).
+pub fn write_hand_eye(path: &Path, he: &HandEye) -> Result<()> {
+    let text = he.to_toml_string();
+    write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// A scene TOML file; the meshes it names are read relative to its folder.
+///
+/// # Errors
+/// `Error::Io` / `Error::Config` naming the file (or the mesh file) and what is wrong.
+pub fn read_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Scene::from_toml_str(&text, &path.display().to_string(), &|rel| read_mesh(&dir.join(rel)))
 }

@@ -5,8 +5,8 @@ use super::text::push_f64;
 use super::text::{content_lines, parse_finite, utf8};
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
-use crate::scan::Cloud;
+use crate::geom::Cloud;
+use crate::geom::TriMesh;
 use std::io::Write;
 use std::path::Path;
 

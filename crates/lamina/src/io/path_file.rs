@@ -2,81 +2,14 @@
 //! ZYZ), even lines `e k s` between two poses (laser on/off, acquisitions, speed 0–100).
 //!
 //! Values are kept in the file's units so that a generated trajectory written and read
-//! back is identical to the bit; `Trajectory::pose_si` converts.
+//! back is identical to the bit; `Trajectory::pose_si` converts. The type is `geom::Trajectory`.
 
 use super::text::{content_lines, parse_finite, utf8};
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
+pub use crate::geom::{PathSegment, Trajectory};
 use std::io::Write;
 use std::path::Path;
-
-/// Parameters of the motion between two consecutive poses.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathSegment {
-    /// Laser acquires during this segment.
-    pub laser_on: bool,
-    /// Number of acquisitions (interpolation steps) along the segment.
-    pub steps: u32,
-    /// Speed in [0, 100] (percent of the arm's nominal speed).
-    pub speed: f64,
-}
-
-/// Poses (mm, degrees) and the segments between them: `segments.len() + 1 == poses.len()`.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Trajectory {
-    pub poses_mm_deg: Vec<[f64; 6]>,
-    pub segments: Vec<PathSegment>,
-}
-
-impl Trajectory {
-    /// Pose `i` in metres and radians.
-    pub fn pose_si(&self, i: usize) -> [f64; 6] {
-        let p = &self.poses_mm_deg[i];
-        [
-            p[0] * 1e-3,
-            p[1] * 1e-3,
-            p[2] * 1e-3,
-            p[3].to_radians(),
-            p[4].to_radians(),
-            p[5].to_radians(),
-        ]
-    }
-
-    /// Checks sizes and ranges (speed in [0, 100], finite poses).
-    pub fn validate(&self) -> Result<()> {
-        if self.poses_mm_deg.is_empty() {
-            return Err(Error::invalid("trajectory has no pose"));
-        }
-        if self.segments.len() + 1 != self.poses_mm_deg.len() {
-            return Err(Error::invalid(format!(
-                "trajectory has {} poses but {} segments (need one fewer)",
-                self.poses_mm_deg.len(),
-                self.segments.len()
-            )));
-        }
-        for (i, s) in self.segments.iter().enumerate() {
-            if !(0.0..=100.0).contains(&s.speed) {
-                return Err(Error::invalid(format!(
-                    "segment {i}: speed {} outside [0, 100]",
-                    s.speed
-                )));
-            }
-        }
-        Ok(())
-    }
-
-    /// The `.path` text.
-    pub fn to_text(&self) -> String {
-        let mut s = String::new();
-        for (i, p) in self.poses_mm_deg.iter().enumerate() {
-            s.push_str(&format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], p[3], p[4], p[5]));
-            if let Some(seg) = self.segments.get(i) {
-                s.push_str(&format!("{} {} {}\n", u8::from(seg.laser_on), seg.steps, seg.speed));
-            }
-        }
-        s
-    }
-}
 
 /// Parses `.path` text; `file` names it in messages. Blank lines and `#` comments are allowed.
 pub fn read_path_str(text: &str, file: &str) -> Result<Trajectory> {
@@ -164,6 +97,18 @@ pub fn read_path(path: &Path) -> Result<Trajectory> {
 
 pub fn write_path(path: &Path, t: &Trajectory) -> Result<()> {
     t.validate()?;
-    let text = t.to_text();
+    let text = path_text(t);
     write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// The `.path` text of a trajectory.
+pub fn path_text(t: &Trajectory) -> String {
+    let mut s = String::new();
+    for (i, p) in t.poses_mm_deg.iter().enumerate() {
+        s.push_str(&format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], p[3], p[4], p[5]));
+        if let Some(seg) = t.segments.get(i) {
+            s.push_str(&format!("{} {} {}\n", u8::from(seg.laser_on), seg.steps, seg.speed));
+        }
+    }
+    s
 }

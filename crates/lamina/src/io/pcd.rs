@@ -10,7 +10,7 @@ use super::lzf::{lzf_compress, lzf_decompress};
 use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
-use crate::scan::Cloud;
+use crate::geom::Cloud;
 use std::io::Write;
 use std::path::Path;
 

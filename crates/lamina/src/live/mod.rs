@@ -21,6 +21,7 @@
 
 use crate::error::{Error, Result};
 use crate::frames::HandEye;
+use crate::geom::UnionFind;
 use crate::mesh::{GridMesh, GridStrips, NO_POINT};
 use crate::neighbors::{GraphParams, Neighbor, ProximityGraph};
 use crate::scan::{base_from_laser, Scanner};
@@ -108,7 +109,7 @@ pub struct LiveSession {
     plane: Option<Plane>,
     next_fit: usize,
     above: Vec<bool>,
-    parent: Vec<u32>,
+    parent: UnionFind,
     buf: Vec<Neighbor>,
     last_vp: Option<[f64; 3]>,
     last_move: Option<[f64; 3]>,
@@ -118,15 +119,6 @@ pub struct LiveSession {
     passes: u32,
     /// Scan index offset: a pose jump skips one, so that no strip spans it.
     gap: u32,
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let g = parent[parent[x as usize] as usize];
-        parent[x as usize] = g;
-        x = g;
-    }
-    x
 }
 
 impl LiveSession {
@@ -164,7 +156,7 @@ impl LiveSession {
             plane: None,
             next_fit: p.first_fit,
             above: vec![],
-            parent: vec![],
+            parent: UnionFind::default(),
             buf: vec![],
             last_vp: None,
             last_move: None,
@@ -256,7 +248,7 @@ impl LiveSession {
             let mv = [vp[0] - l[0], vp[1] - l[1], vp[2] - l[2]];
             let d = (mv[0] * mv[0] + mv[1] * mv[1] + mv[2] * mv[2]).sqrt();
             if self.moves.len() >= 8 {
-                let med = crate::mesh::median(self.moves.clone());
+                let med = crate::geom::median(self.moves.clone());
                 if med > 0.0 && d > self.p.jump * med {
                     jumped = true;
                     self.gap += 1;
@@ -328,7 +320,7 @@ impl LiveSession {
         }
         // plane and objects
         self.above.resize(total, false);
-        self.parent.extend(first as u32..total as u32);
+        self.parent.grow(total);
         let refit = total >= self.next_fit;
         if refit {
             self.fit_plane()?;
@@ -371,7 +363,7 @@ impl LiveSession {
                 }
             }
         }
-        let m = 3.0 * crate::mesh::median(along).max(crate::mesh::median(across));
+        let m = 3.0 * crate::geom::median(along).max(crate::geom::median(across));
         if m > 0.0 {
             m
         } else {
@@ -401,9 +393,7 @@ impl LiveSession {
             }
         });
         self.above.iter_mut().for_each(|a| *a = false);
-        for (i, p) in self.parent.iter_mut().enumerate() {
-            *p = i as u32;
-        }
+        self.parent = UnionFind::new(self.parent.len());
         if self.plane.is_some() {
             for i in 0..n {
                 self.classify(i);
@@ -427,12 +417,8 @@ impl LiveSession {
         for nb in &buf {
             let j = nb.index as usize;
             if j != i && j < self.above.len() && self.above[j] {
-                let (a, b) = (find(&mut self.parent, i as u32), find(&mut self.parent, j as u32));
-                if a != b {
-                    // the smaller index is the root: objects are named by their first point
-                    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                    self.parent[hi as usize] = lo;
-                }
+                // the smaller index is the root: objects are named by their first point
+                self.parent.union_min(i as u32, j as u32);
             }
         }
         self.buf = buf;
@@ -444,7 +430,7 @@ impl LiveSession {
         let mut groups: rustc_hash::FxHashMap<u32, Vec<u32>> = Default::default();
         for i in 0..self.above.len() {
             if self.above[i] {
-                let r = find(&mut self.parent, i as u32);
+                let r = self.parent.find(i as u32);
                 groups.entry(r).or_default().push(i as u32);
             }
         }

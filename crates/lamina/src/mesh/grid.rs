@@ -4,9 +4,9 @@
 //! vertices to the readings used.
 //! Must not: move points.
 
-use super::median;
 use super::passes::MergeStats;
-use super::TriMesh;
+use crate::geom::median;
+use crate::geom::TriMesh;
 use nalgebra::Vector3;
 
 /// A swept cloud's readings on their (scan, ray) grid: the finite point at each grid

@@ -14,7 +14,7 @@
 //! that seam stays open. Bounded work: every boundary walk is capped.
 //! Must not: move or add vertices.
 
-use crate::mesh::median;
+use crate::geom::median;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
 

@@ -23,9 +23,9 @@
 
 use super::planarity::planar_embedding;
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::geom::Cloud;
+use crate::geom::TriMesh;
 use crate::neighbors::{GraphParams, ProximityGraph};
-use crate::scan::Cloud;
 use nalgebra::Vector3;
 use rustc_hash::FxHashSet;
 use std::collections::VecDeque;

@@ -19,10 +19,10 @@
 //! Must not: move points (smoothing belongs to the filters).
 
 use crate::error::{Error, Result};
+use crate::geom::Cloud;
 use crate::mesh::grid::{candidate, compact, orient_passes, Candidate, GridMesh, GridMeshParams};
 use crate::mesh::passes::{merge_passes, passes_of};
 use crate::mesh::ScanGrid;
-use crate::scan::Cloud;
 use nalgebra::Vector3;
 
 /// The triangles of grid quad (s, r) a, (s, r+1) b, (s+1, r) c, (s+1, r+1) d — `a` the

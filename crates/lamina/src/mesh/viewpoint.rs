@@ -17,10 +17,12 @@
 
 use super::quadedge::Delaunay;
 use crate::error::{Error, Result};
+use crate::geom::median;
+use crate::geom::Cloud;
+use crate::geom::TriMesh;
 use crate::mesh::grid::{candidate, compact, orient_passes, Candidate, GridMesh, GridMeshParams};
 use crate::mesh::passes::{merge_passes, passes_of, MergeStats};
-use crate::mesh::{median, ScanGrid, TriMesh};
-use crate::scan::Cloud;
+use crate::mesh::ScanGrid;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
 

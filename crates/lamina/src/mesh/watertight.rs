@@ -22,8 +22,8 @@
 //! Must not: read files or move the cloud's points.
 
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
-use crate::scan::Cloud;
+use crate::geom::Cloud;
+use crate::geom::TriMesh;
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
 

@@ -7,8 +7,8 @@
 
 use super::arm::Arm;
 use crate::error::{Error, Result};
+use crate::geom::TriMesh;
 use crate::grasp::Gripper;
-use crate::mesh::TriMesh;
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry3d_f64::query::{distance, intersection_test};
 use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, TriMesh as PMesh};

@@ -26,8 +26,7 @@
 
 use super::{dist_squared, Neighbor, NeighborSearch};
 use crate::error::{Error, Result};
-use crate::frames::HandEye;
-use crate::scan::{transform_log, Cloud, ScanLog, Scanner};
+use crate::geom::Cloud;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -286,16 +285,6 @@ impl ProximityGraph {
         self.kth.reserve_exact(n);
         self.next.reserve_exact(n);
         self.dead.reserve_exact(n.div_ceil(64) + 1);
-    }
-
-    /// Graph over a scan log, scan by scan; node i is point i of `lamina transform`'s
-    /// cloud (valid readings, scan by scan, ray by ray).
-    ///
-    /// # Errors
-    /// As [`transform_log`](crate::scan::transform_log) and [`insert_scan`](Self::insert_scan).
-    pub fn from_log(log: &ScanLog, scanner: &Scanner, hand_eye: &HandEye, p: GraphParams) -> Result<ProximityGraph> {
-        let c = transform_log(&log.ranges, log.rays, &log.poses, scanner, hand_eye)?;
-        ProximityGraph::from_cloud(&c, p)
     }
 
     fn set_cell(&mut self, c: f64) {

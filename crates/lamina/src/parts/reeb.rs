@@ -21,7 +21,7 @@
 //! Must not: move vertices, or read files.
 
 use crate::error::{Error, Result};
-use crate::mesh::TriMesh;
+use crate::geom::{TriMesh, UnionFind};
 use rustc_hash::FxHashMap;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -134,14 +134,6 @@ fn dijkstra(adj: &[Vec<(u32, f64)>], src: u32) -> Vec<f64> {
     d
 }
 
-fn find(p: &mut [u32], mut x: u32) -> u32 {
-    while p[x as usize] != x {
-        p[x as usize] = p[p[x as usize] as usize];
-        x = p[x as usize];
-    }
-    x
-}
-
 /// Merges every region smaller than its threshold into the neighbour it shares the
 /// longest border with, smallest first (a binary heap; border maps merged smaller into
 /// larger); regions without neighbours stay. Returns each region's final representative.
@@ -245,17 +237,13 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         u
     };
     // vertex components
-    let mut par: Vec<u32> = (0..nv as u32).collect();
+    let mut par = UnionFind::new(nv);
     for t in &m.triangles {
-        let a = find(&mut par, t[0]);
         for &v in &t[1..] {
-            let b = find(&mut par, v);
-            if a != b {
-                par[b as usize] = a;
-            }
+            par.union(t[0], v);
         }
     }
-    let comp: Vec<u32> = (0..nv as u32).map(|v| find(&mut par, v)).collect();
+    let comp: Vec<u32> = par.roots();
     // bases: farthest-point sampling per component, seeded at the lowest used index;
     // `bases` in all, shared among the components by area (at least one each), so that a
     // closing with hundreds of stray bubbles costs what one body does. Distances are not
@@ -352,14 +340,11 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         .iter()
         .map(|&x| ((x * opts.levels as f64) as usize).min(opts.levels - 1))
         .collect();
-    let mut fp: Vec<u32> = (0..nf as u32).collect();
+    let mut fp = UnionFind::new(nf);
     for faces in edge_faces.values() {
         for w in faces.windows(2) {
             if band[w[0] as usize] == band[w[1] as usize] {
-                let (a, b) = (find(&mut fp, w[0]), find(&mut fp, w[1]));
-                if a != b {
-                    fp[b as usize] = a;
-                }
+                fp.union(w[0], w[1]);
             }
         }
     }
@@ -369,7 +354,7 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
     let mut nodes: Vec<ReebNode> = vec![];
     let mut csum: Vec<nalgebra::Vector3<f64>> = vec![];
     for f in 0..nf {
-        let r = find(&mut fp, f as u32);
+        let r = fp.find(f as u32);
         let n = *node_of_root.entry(r).or_insert_with(|| {
             nodes.push(ReebNode {
                 band: band[f],
@@ -423,15 +408,12 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
     arcs.sort_unstable();
     // parts: chains of regular nodes; critical nodes join their best-connected chain
     let regular: Vec<bool> = (0..nn).map(|n| up[n].len() == 1 && down[n].len() == 1).collect();
-    let mut pp: Vec<u32> = (0..nn as u32).collect();
+    let mut pp = UnionFind::new(nn);
     let mut keys: Vec<(u32, u32)> = shared.keys().copied().collect();
     keys.sort_unstable();
     for &(a, b) in &keys {
         if regular[a as usize] && regular[b as usize] {
-            let (x, y) = (find(&mut pp, a), find(&mut pp, b));
-            if x != y {
-                pp[y as usize] = x;
-            }
+            pp.union(a, b);
         }
     }
     for n in 0..nn as u32 {
@@ -444,10 +426,7 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
             .max_by(|x, y| shared[x].total_cmp(&shared[y]).then(y.cmp(x)));
         if let Some(&(a, b)) = best {
             let o = if a == n { b } else { a };
-            let (x, y) = (find(&mut pp, o), find(&mut pp, n));
-            if x != y {
-                pp[y as usize] = x;
-            }
+            pp.union(o, n);
         }
     }
     // merge small parts into the neighbour with the longest shared boundary
@@ -466,13 +445,10 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
         let c = node_comp[n as usize];
         if comp_area[&c] < opts.min_area * biggest {
             let f = *first_of_comp.entry(c).or_insert(n);
-            let (x, y) = (find(&mut pp, f), find(&mut pp, n));
-            if x != y {
-                pp[y as usize] = x;
-            }
+            pp.union(f, n);
         }
     }
-    let roots: Vec<u32> = (0..nn as u32).map(|n| find(&mut pp, n)).collect();
+    let roots: Vec<u32> = pp.roots();
     let mut part_area = vec![0.0; nn];
     for n in 0..nn {
         part_area[roots[n] as usize] += nodes[n].area;
@@ -487,13 +463,11 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
     let merged = merge_small(&part_area, &part_border, |r| {
         opts.min_area * comp_area[&node_comp[r as usize]]
     });
-    for n in 0..nn {
-        pp[n] = merged[roots[n] as usize];
-    }
-    // number the parts by their lowest node
+    // number the parts by their lowest node (`merged` maps a root to its final
+    // representative, which maps to itself)
     let mut label: FxHashMap<u32, u32> = FxHashMap::default();
     for n in 0..nn as u32 {
-        let r = find(&mut pp, n);
+        let r = merged[roots[n as usize] as usize];
         let next = label.len() as u32;
         let l = *label.entry(r).or_insert(next);
         nodes[n as usize].part = l;

@@ -6,12 +6,10 @@
 //! product per scan. This module must not read or write files (see `io`) nor
 //! simulate anything (see `sim`).
 
-mod cloud;
 mod log;
 pub(crate) mod project;
 mod scanner;
 
-pub use cloud::Cloud;
 pub use log::{pose_of, ScanLog};
 pub use project::{base_from_laser, transform_log, transform_rays, RayProjector, RaySweep};
 pub use scanner::Scanner;

@@ -6,10 +6,10 @@
 //! points reduces to the 3×2 block times the 2×N (x, y) rows plus the translation;
 //! that is what is computed, scan by scan, in parallel over scans, in log order.
 
-use super::cloud::Cloud;
 use super::scanner::Scanner;
 use crate::error::{Error, Result};
 use crate::frames::{zyz_to_matrix, HandEye};
+use crate::geom::Cloud;
 use nalgebra::Matrix4;
 use rayon::prelude::*;
 

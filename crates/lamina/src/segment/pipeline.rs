@@ -17,8 +17,8 @@ use crate::filter::{
     Axis, CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling,
     VoxelGridParams, VoxelMode,
 };
+use crate::geom::Cloud;
 use crate::neighbors::{GraphParams, KdTree, NeighborSearch, ProximityGraph};
-use crate::scan::Cloud;
 use crate::toml_value::num;
 use std::time::Instant;
 

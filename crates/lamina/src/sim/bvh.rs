@@ -7,7 +7,7 @@
 //! front-to-back with a fixed-size stack (depth is bounded by the build: it stops
 //! splitting at depth 60), so a cast always terminates.
 
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 
 const BINS: usize = 16;
 const LEAF: usize = 4;

@@ -16,7 +16,7 @@
 use super::scene::Scene;
 use crate::error::{Error, Result};
 use crate::frames::{matrix_to_zyz, perpendicular_pair, HandEye};
-use crate::io::{PathSegment, Trajectory};
+use crate::geom::{PathSegment, Trajectory};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

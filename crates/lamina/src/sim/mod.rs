@@ -26,7 +26,7 @@ pub use sweep::{thesis_sweep, SweepParams};
 
 use crate::error::Result;
 use crate::frames::HandEye;
-use crate::io::Trajectory;
+use crate::geom::Trajectory;
 use crate::scan::{ScanLog, Scanner};
 
 /// Settings of one simulated acquisition.

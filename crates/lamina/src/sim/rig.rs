@@ -10,7 +10,7 @@
 
 use crate::error::{Error, Result};
 use crate::frames::{matrix_to_zyz, pose_from_zyz};
-use crate::io::Trajectory;
+use crate::geom::Trajectory;
 use crate::scan::Scanner;
 use nalgebra::UnitQuaternion;
 

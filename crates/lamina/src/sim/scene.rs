@@ -17,10 +17,9 @@
 use super::shapes::{builtin, BUILTIN_OBJECTS};
 use crate::error::{Error, Result};
 use crate::frames::zyz_to_matrix;
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 use crate::toml_value::{array, num};
 use nalgebra::Vector3;
-use std::path::Path;
 
 /// The support surface.
 #[derive(Debug, Clone, PartialEq)]
@@ -213,8 +212,9 @@ impl Scene {
         Ok(s)
     }
 
-    /// Parses a scene TOML text; `file` names it in messages; meshes are read relative to `dir`.
-    pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Scene> {
+    /// Parses a scene TOML text; `file` names it in messages; `load_mesh` gives the mesh
+    /// a `mesh = "…"` key names (`io::read_scene` reads it relative to the scene file).
+    pub fn from_toml_str(text: &str, file: &str, load_mesh: &dyn Fn(&str) -> Result<TriMesh>) -> Result<Scene> {
         let cfg = |msg: String| Error::Config {
             file: file.to_string(),
             msg,
@@ -276,8 +276,7 @@ impl Scene {
                     let rel = m
                         .as_str()
                         .ok_or_else(|| cfg(format!("{ctx}: `mesh` must be a path string")))?;
-                    let path = dir.join(rel);
-                    (rel.to_string(), crate::io::read_mesh(&path)?)
+                    (rel.to_string(), load_mesh(rel)?)
                 }
                 (None, Some(b)) => {
                     let b = b
@@ -310,12 +309,6 @@ impl Scene {
             return Err(cfg("the scene has neither a [table] nor any [[object]]".into()));
         }
         Ok(s)
-    }
-
-    pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Scene::from_toml_str(&text, &path.display().to_string(), &dir)
     }
 }
 

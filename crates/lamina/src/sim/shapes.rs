@@ -7,7 +7,7 @@
 //! tessellation (1 = default; the triangle count grows as detail²).
 
 use crate::frames::rot_z;
-use crate::mesh::TriMesh;
+use crate::geom::TriMesh;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{PI, TAU};
 

@@ -14,7 +14,7 @@
 use super::scene::Scene;
 use crate::error::{Error, Result};
 use crate::frames::{zyz_to_matrix, HandEye};
-use crate::io::{PathSegment, Trajectory};
+use crate::geom::{PathSegment, Trajectory};
 use nalgebra::Vector3;
 
 /// Parameters of the thesis-style sweep.

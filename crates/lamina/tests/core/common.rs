@@ -42,7 +42,7 @@ pub fn tmpdir() -> tempfile::TempDir {
 }
 
 /// A sphere of radius r: an octahedron subdivided `levels` times, pushed to the sphere.
-pub fn sphere(r: f64, levels: u32) -> lamina::mesh::TriMesh {
+pub fn sphere(r: f64, levels: u32) -> lamina::geom::TriMesh {
     let mut v: Vec<[f64; 3]> = vec![
         [1., 0., 0.],
         [-1., 0., 0.],
@@ -81,7 +81,7 @@ pub fn sphere(r: f64, levels: u32) -> lamina::mesh::TriMesh {
         let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         *p = [r * p[0] / l, r * p[1] / l, r * p[2] / l];
     }
-    lamina::mesh::TriMesh::new(v, t).expect("sphere")
+    lamina::geom::TriMesh::new(v, t).expect("sphere")
 }
 
 /// A built-in scene swept the thesis's way (`spacing` between scans), simulated with

@@ -5,7 +5,7 @@
 
 use crate::common::sphere;
 use lamina::eval::{accuracy, sample_surface, topology, Truth};
-use lamina::mesh::TriMesh;
+use lamina::geom::TriMesh;
 
 /// An n × n grid of squares (two triangles each) on z = z0, side `len`, normals +z.
 fn patch(n: u32, len: f64, z0: f64) -> TriMesh {

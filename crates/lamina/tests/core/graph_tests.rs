@@ -3,10 +3,11 @@
 
 use crate::common::Rng;
 use lamina::frames::HandEye;
+use lamina::geom::Cloud;
 use lamina::neighbors::{
     dist_squared, GraphParams, Neighbor, NeighborSearch, ProximityGraph, ThesisGraph, ThesisParams,
 };
-use lamina::scan::{transform_log, Cloud};
+use lamina::scan::transform_log;
 use lamina::sim::{simulate, thesis_sweep, Scene, SimConfig, SweepParams};
 
 /// A noisy thesis sweep of a built-in object, points above the table only (scan order kept).

@@ -3,8 +3,8 @@
 //! normals), fingers and palm free of the object (dense analytic surface samples) and of
 //! the table; and the best grasps are the expected ones.
 
+use lamina::geom::TriMesh;
 use lamina::grasp::{plan_grasps, Grasp, GraspOptions, Gripper};
-use lamina::mesh::TriMesh;
 use lamina::sim::shapes::{cuboid, revolve};
 use nalgebra::{Point3, Vector3};
 

@@ -1,6 +1,7 @@
 use crate::common::{shared, tmpdir, Rng};
+use lamina::geom::Cloud;
 use lamina::io::*;
-use lamina::scan::{Cloud, ScanLog};
+use lamina::scan::ScanLog;
 use lamina::Error;
 
 fn err_text<T: std::fmt::Debug>(r: lamina::Result<T>) -> String {

@@ -4,8 +4,10 @@
 use crate::common::sphere;
 use lamina::eval::{accuracy, topology, Truth};
 use lamina::frames::HandEye;
-use lamina::mesh::{scan_grid_mesh, ScanGridParams, TriMesh};
-use lamina::scan::{transform_log, Cloud};
+use lamina::geom::Cloud;
+use lamina::geom::TriMesh;
+use lamina::mesh::{scan_grid_mesh, ScanGridParams};
+use lamina::scan::transform_log;
 use lamina::sim::{simulate, thesis_sweep, NoiseModel, Scene, SceneObject, SimConfig, SweepParams};
 
 fn scan(mesh: &TriMesh, passes: usize, noise: bool) -> Cloud {

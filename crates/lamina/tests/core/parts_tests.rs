@@ -39,7 +39,7 @@ fn mu_is_pose_invariant_low_in_the_middle_high_at_the_ends() {
     assert!(r > 0.95, "corr {r}");
     // the same under a rigid motion
     let rot = Rotation3::from_euler_angles(0.4, -1.0, 2.2);
-    let moved = lamina::mesh::TriMesh {
+    let moved = lamina::geom::TriMesh {
         vertices: m
             .vertices
             .iter()
@@ -62,5 +62,5 @@ fn mu_is_pose_invariant_low_in_the_middle_high_at_the_ends() {
         .arcs
         .iter()
         .all(|&(a, b)| p.nodes[b as usize].band >= p.nodes[a as usize].band));
-    assert!(segment_parts(&lamina::mesh::TriMesh::default(), &PartOptions::default()).is_err());
+    assert!(segment_parts(&lamina::geom::TriMesh::default(), &PartOptions::default()).is_err());
 }

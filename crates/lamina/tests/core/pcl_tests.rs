@@ -3,9 +3,9 @@
 
 use crate::common::shared;
 use lamina::filter::*;
+use lamina::geom::Cloud;
 use lamina::io::read_pcd;
 use lamina::neighbors::KdTree;
-use lamina::scan::Cloud;
 use lamina::segment::*;
 
 fn load(name: &str) -> Option<Cloud> {

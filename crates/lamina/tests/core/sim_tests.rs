@@ -1,7 +1,7 @@
 use crate::common::Rng;
 use lamina::frames::HandEye;
+use lamina::geom::TriMesh;
 use lamina::io::{PathSegment, Trajectory};
-use lamina::mesh::TriMesh;
 use lamina::scan::{transform_log, Scanner};
 use lamina::sim::*;
 
@@ -262,7 +262,12 @@ fn misses_and_out_of_range_readings_are_reported_as_zero() {
 fn scene_toml_places_objects_on_the_table() {
     let d = crate::common::tmpdir();
     let text = "[table]\nheight = 0.05\ncenter = [0.0, 0.9]\nsize = [1.2, 0.8]\nkind = \"box\"\n\n[[object]]\nbuiltin = \"jug\"\nfit = 0.3\nposition = [0.1, 0.95]\nrotation_zyz_deg = [30, 0, 0]\n";
-    let s = Scene::from_toml_str(text, "s.toml", d.path()).expect("scene");
+    let file = d.path().join("s.toml");
+    let read = |t: &str| {
+        std::fs::write(&file, t).expect("write");
+        lamina::io::read_scene(&file)
+    };
+    let s = read(text).expect("scene");
     let (lo, hi) = s.objects[0].mesh.bounds().expect("mesh");
     assert!((lo[2] - 0.05).abs() < 1e-12, "rests on the table");
     let longest = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
@@ -284,9 +289,7 @@ fn scene_toml_places_objects_on_the_table() {
         ("", "neither a [table] nor any [[object]]"),
         ("[table\n", "s.toml"),
     ] {
-        let e = Scene::from_toml_str(bad, "s.toml", d.path())
-            .expect_err(bad)
-            .to_string();
+        let e = read(bad).expect_err(bad).to_string();
         assert!(e.contains(want), "got «{e}», want «{want}»");
     }
 }

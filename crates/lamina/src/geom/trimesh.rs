@@ -1,7 +1,7 @@
 //! An indexed triangle mesh.
 
+use super::Pose;
 use crate::error::{Error, Result};
-use crate::frames::Pose;
 use nalgebra::Point3;
 
 /// Vertices (n × 3, metres) and triangles (m × 3 vertex indices, counter-clockwise
@@ -120,27 +120,15 @@ impl TriMesh {
 
     /// The connected components (faces sharing a vertex), each a list of face indices.
     pub fn components(&self) -> Vec<Vec<usize>> {
-        let n = self.vertices.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
+        let mut sets = super::UnionFind::new(self.vertices.len());
         for t in &self.triangles {
-            let a = find(&mut parent, t[0] as usize);
             for &v in &t[1..] {
-                let b = find(&mut parent, v as usize);
-                if a != b {
-                    parent[b] = a;
-                }
+                sets.union(t[0], v);
             }
         }
-        let mut by_root: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        let mut by_root: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
         for (f, t) in self.triangles.iter().enumerate() {
-            by_root.entry(find(&mut parent, t[0] as usize)).or_default().push(f);
+            by_root.entry(sets.find(t[0])).or_default().push(f);
         }
         by_root.into_values().collect()
     }
