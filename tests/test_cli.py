@@ -99,6 +99,14 @@ def test_demo(cli, tmp_path):
     objects = sorted((tmp_path / "d" / "segment").glob("object_*.ply"))
     assert len(meshes) == len(objects) >= 4
     assert "ground truth" in r.stdout and "F@2mm" in r.stdout
+    # every file and folder the demo wrote has the mode `touch` / `mkdir` give there
+    (tmp_path / "touched").touch()
+    (tmp_path / "made").mkdir()
+    fmode = (tmp_path / "touched").stat().st_mode & 0o777
+    dmode = (tmp_path / "made").stat().st_mode & 0o777
+    wrong = [(str(p.relative_to(tmp_path)), oct(p.stat().st_mode & 0o777)) for p in (tmp_path / "d").rglob("*")
+             if p.stat().st_mode & 0o777 != (dmode if p.is_dir() else fmode)]
+    assert not wrong, wrong[:10]
     # grasps for every object, on its closed mesh
     closed = sorted((tmp_path / "d" / "closed").glob("object_*.ply"))
     assert len(closed) == len(objects)

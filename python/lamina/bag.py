@@ -16,15 +16,13 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
-import tempfile
-from collections import defaultdict, deque
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ._files import write_text_atomic
+from ._files import staged, write_text_atomic
 from ._lamina import HandEye, Scanner
 from .cloud import Cloud
 from .log import ScanLog
@@ -356,17 +354,13 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
     stem = out.with_suffix("")
     files = {"log": out, "hand_eye": Path(f"{stem}.hand_eye.toml"), "scanner": Path(f"{stem}.scanner.toml"),
              "cloud": Path(f"{stem}.ply")}
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out.parent))
-    try:
+    into = {"log.carmen": files["log"], "he.toml": files["hand_eye"], "sc.toml": files["scanner"],
+            "cloud.ply": files["cloud"]}
+    with staged(out.parent, into=into) as stage:
         ScanLog(b.ranges, poses, b.stamps).write(stage / "log.carmen")
         HandEye(flange_laser.matrix()).save(stage / "he.toml")
         write_scanner(stage / "sc.toml", b.scanner)
         cloud = Cloud(points=pts, viewpoints=vps, scan=scan_i.astype(np.uint32), ray=ray_i.astype(np.uint32))
         cloud.write(stage / "cloud.ply")
-        for src, key in (("log.carmen", "log"), ("he.toml", "hand_eye"), ("sc.toml", "scanner"), ("cloud.ply", "cloud")):
-            os.replace(stage / src, files[key])
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return {"files": files, "scans": s, "rays": n, "points": len(pts), "bag_version": b.bag_version,
             "laser_frame": laser, "flange_frame": flange, "base_frame": base_frame, "scanner": b.scanner}

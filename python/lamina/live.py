@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +17,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from . import _lamina
-from ._files import write_text_atomic
+from ._files import staged, write_text_atomic
 from ._lamina import HandEye, LiveSession, Scanner
 
 __all__ = ["LiveSession", "Source", "open_source", "run_live", "LiveResult"]
@@ -56,7 +54,12 @@ def _device_source(spec: str, arm: str, hand_eye: HandEye | None, duration: floa
     first telegram (waited for up to ``connect_timeout`` s)."""
     import queue
 
-    from .rig.devices import DatagramListener, PoseStreamClient, RtdeClient, ScannerClient
+    from .rig.devices import (
+        DatagramListener,
+        PoseStreamClient,
+        RtdeClient,
+        ScannerClient,
+    )
     from .rig.online import OnlineAssembler
     from .rig.streams import RANGE_LIMITS
     from .rig.urls import parse_url
@@ -248,10 +251,8 @@ def write_live(r: LiveResult, out_dir: str | os.PathLike) -> dict[str, Path]:
     from .cloud import Cloud
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
     names = []
-    try:
+    with staged(out) as stage:
         c = r.session.cloud()
         Cloud(points=c["points"], viewpoints=c["viewpoints"], scan=c["scan"], ray=c["ray"]).write(stage / "cloud.ply")
         v, f, src = r.final["vertices"], r.final["faces"], r.final["source"]
@@ -274,8 +275,4 @@ def write_live(r: LiveResult, out_dir: str | os.PathLike) -> dict[str, Path]:
             names.append(n)
         write_text_atomic(stage / "summary.json", json.dumps(r.summary(), indent=1))
         names.append("summary.json")
-        for n in names:
-            os.replace(stage / n, out / n)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return {n: out / n for n in names}

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._files import FILE_MODE
 from ._lamina import KdTree, ProximityGraph, ThesisGraph
 from .cloud import Cloud
 
@@ -75,6 +76,7 @@ class Neighbors:
         (written to a temporary file and moved in: nothing partial)."""
         path = Path(path)
         fd, tmp = tempfile.mkstemp(prefix=".lamina-", suffix=".npz", dir=path.parent or ".")
+        os.fchmod(fd, FILE_MODE)   # as `touch` would make it, not mkstemp's 0600
         os.close(fd)
         try:
             np.savez(tmp, indices=self.indices, distances=self.distances, seconds_build=self.seconds_build,

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import _lamina
+from ._files import staged
 
 __all__ = ["segment_parts", "write_labelled_ply", "read_labelled_ply", "write_parts"]
 
@@ -69,11 +68,9 @@ def write_parts(vertices, faces, result: dict, out_dir: str | os.PathLike) -> di
     """Writes ``labelled.ply``, ``part_NN.ply`` and ``reeb.json`` into ``out_dir`` (all or
     nothing: staged beside it, then moved in)."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
     v, f = np.asarray(vertices), np.asarray(faces)
     fp = np.asarray(result["face_part"])
-    stage = Path(tempfile.mkdtemp(dir=out_dir.parent, prefix=f".{out_dir.name}."))
-    try:
+    with staged(out_dir, beside=True) as stage:
         write_labelled_ply(stage / "labelled.ply", v, f, fp)
         names = []
         for k in range(result["parts"]):
@@ -90,9 +87,4 @@ def write_parts(vertices, faces, result: dict, out_dir: str | os.PathLike) -> di
                           for a, b in result["arcs"]],
                  "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum())} for k in range(result["parts"])]}
         (stage / "reeb.json").write_text(json.dumps(graph, indent=1))
-        out_dir.mkdir(exist_ok=True)
-        for p in stage.iterdir():
-            os.replace(p, out_dir / p.name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return {"labelled": out_dir / "labelled.ply", "parts": [out_dir / n for n in names], "graph": out_dir / "reeb.json"}

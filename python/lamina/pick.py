@@ -13,16 +13,14 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 from . import _lamina
-from ._files import write_text_atomic
+from ._files import staged, write_text_atomic
 from .evaluation import sample_surface
 from .grasping import DEFAULT_GRIPPER, plan_grasps
 
@@ -473,15 +471,8 @@ def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, phy
         raise ValueError(f"physics must be 'reconstructed' or 'truth', not {physics!r}")
     r.report["scene"] = os.fspath(d)
     r.report["object_file"] = os.fspath(files[target])
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
-    try:
+    with staged(out_dir) as stage:
         write_trajectory_csv(stage / "trajectory.csv", r.samples)
         write_text_atomic(stage / "report.json", json.dumps(r.report, indent=1))
         write_text_atomic(stage / "world.xml", r.mjcf)
-        for n in ("trajectory.csv", "report.json", "world.xml"):
-            os.replace(stage / n, out / n)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return r

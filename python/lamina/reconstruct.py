@@ -14,14 +14,13 @@ drops them — the raw points of each object, taken from the log (``--from``).
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import _lamina
+from ._files import staged
 from .cloud import Cloud
 
 __all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
@@ -180,13 +179,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
                 raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)
         meshes[f.name] = reconstruct(c, method, mls, **kw)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out_dir))
-    try:
+    with staged(out_dir) as stage:
         for name, m in meshes.items():
             m.write(stage / name)
-        for name in meshes:
-            os.replace(stage / name, out_dir / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return meshes

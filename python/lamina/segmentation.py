@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import _lamina
+from ._files import staged
 from ._lamina import (
     convex_hull_2d,
     convex_hull_3d,
@@ -92,10 +91,8 @@ class Segmentation:
         """Writes ``table.ply``, ``object_NN.ply``, ``summary.json`` and ``config.toml``
         (the effective configuration) into ``out_dir``, all or nothing."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
         files: dict[str, Path] = {}
-        try:
+        with staged(out) as stage:
             if self.table is not None:
                 self.table.write(stage / "table.ply")
                 files["table"] = out / "table.ply"
@@ -106,10 +103,6 @@ class Segmentation:
             (stage / "config.toml").write_text(self.config)
             files["summary"] = out / "summary.json"
             files["config"] = out / "config.toml"
-            for p in stage.iterdir():
-                os.replace(p, out / p.name)
-        finally:
-            shutil.rmtree(stage, ignore_errors=True)
         self.files = files
         return files
 

@@ -7,8 +7,6 @@ in chunks (for progress and Ctrl-C) and writes what the acquisition program writ
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -16,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from . import _lamina
+from ._files import staged
 from ._lamina import HandEye, RayMesh, Scanner, Scene
 from .cloud import Cloud
 from .log import ScanLog, Trajectory
@@ -64,8 +63,6 @@ class SimResult:
         ``ground_truth.ply`` and ``truth/NN_name.ply`` (each object) into ``out_dir``. The files are made in a staging folder
         and moved in only when all are written, so a failure leaves nothing partial."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
         names = {
             "log": "scan.carmen",
             "cloud_obj": "cloud.obj",
@@ -73,7 +70,7 @@ class SimResult:
             "path": "sweep.path",
             "ground_truth": "ground_truth.ply",
         }
-        try:
+        with staged(out) as stage:
             self.log.write(stage / names["log"])
             self.cloud.write(stage / names["cloud_obj"])
             self.cloud.write(stage / names["cloud_ply"])
@@ -83,12 +80,6 @@ class SimResult:
             (stage / "truth").mkdir()
             for k, (name, v, f) in enumerate(self.scene.objects()):
                 _lamina.write_mesh(os.fspath(stage / "truth" / f"{k:02d}_{name}.ply"), v, f)
-            for n in names.values():
-                os.replace(stage / n, out / n)
-            shutil.rmtree(out / "truth", ignore_errors=True)
-            os.replace(stage / "truth", out / "truth")
-        finally:
-            shutil.rmtree(stage, ignore_errors=True)
         return {k: out / n for k, n in names.items()}
 
 

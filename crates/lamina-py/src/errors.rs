@@ -21,19 +21,44 @@ pyo3::create_exception!(
     LaminaError,
     "A configuration (TOML) file or option is wrong."
 );
-pyo3::create_exception!(
-    _lamina,
-    InvalidInputError,
-    LaminaError,
-    "A parameter or input value is out of its domain."
-);
+
+/// `InvalidInputError(LaminaError, ValueError)`: a parameter or input value out of its
+/// domain — a `ValueError` too, so that code catching Python's usual exception for
+/// bad values catches lamina's. Made once, at import (two bases: not expressible with
+/// `create_exception!`).
+static INVALID_INPUT: pyo3::sync::GILOnceCell<Py<pyo3::types::PyType>> = pyo3::sync::GILOnceCell::new();
+
+fn invalid_input_type(py: Python<'_>) -> PyResult<&Bound<'_, pyo3::types::PyType>> {
+    INVALID_INPUT
+        .get_or_try_init(py, || {
+            let bases = (
+                py.get_type::<LaminaError>(),
+                py.get_type::<pyo3::exceptions::PyValueError>(),
+            );
+            let ns = pyo3::types::PyDict::new(py);
+            ns.set_item("__module__", "lamina._lamina")?;
+            ns.set_item("__doc__", "A parameter or input value is out of its domain.")?;
+            let t = py
+                .get_type::<pyo3::types::PyType>()
+                .call1(("InvalidInputError", bases, ns))?;
+            Ok::<_, PyErr>(t.downcast_into::<pyo3::types::PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+fn invalid_input(msg: String) -> PyErr {
+    Python::with_gil(|py| match invalid_input_type(py) {
+        Ok(t) => PyErr::from_type(t.clone(), msg),
+        Err(e) => e,
+    })
+}
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("LaminaError", py.get_type::<LaminaError>())?;
     m.add("ParseError", py.get_type::<ParseError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
-    m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;
+    m.add("InvalidInputError", invalid_input_type(py)?)?;
     Ok(())
 }
 
@@ -44,13 +69,13 @@ pub fn to_py(e: lamina::Error) -> PyErr {
         E::Parse { .. } | E::ParseBinary { .. } => ParseError::new_err(msg),
         E::NotFound(_) => PyFileNotFoundError::new_err(msg),
         E::Io { .. } => PyOSError::new_err(msg),
-        E::Invalid(_) => InvalidInputError::new_err(msg),
+        E::Invalid(_) => invalid_input(msg),
         E::Config { .. } => ConfigError::new_err(msg),
     }
 }
 
 pub fn invalid(msg: impl Into<String>) -> PyErr {
-    InvalidInputError::new_err(msg.into())
+    invalid_input(msg.into())
 }
 
 /// Runs core work with the GIL released; a core error becomes its exception and a

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -24,13 +22,22 @@ from typing import Callable
 import numpy as np
 
 from .. import _lamina
-from .._files import write_text_atomic
+from .._files import staged, write_text_atomic
 from .._lamina import HandEye, Scanner
 from ..cloud import Cloud
 from ..log import ScanLog
 from .devices import DatagramListener, DeviceError, PoseStreamClient, RtdeClient, ScannerClient
 from .raw import RawWriter, read_raw
-from .streams import RANGE_LIMITS, ArmSample, PoseLineDecoder, RtdeDecoder, Scan, ScannerDecoder, rsi_sample, rtde_outputs
+from .streams import (
+    RANGE_LIMITS,
+    ArmSample,
+    PoseLineDecoder,
+    RtdeDecoder,
+    Scan,
+    ScannerDecoder,
+    rsi_sample,
+    rtde_outputs,
+)
 from .urls import ARMS, SCANNERS, DeviceUrl, parse_encoder_sync, parse_url
 
 __all__ = ["Recording", "Assembled", "acquire", "replay", "assemble", "write_outputs"]
@@ -258,10 +265,8 @@ def write_outputs(a: Assembled, out_dir: str | os.PathLike) -> dict[str, Path]:
     from ..bag import write_scanner
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".lamina-", dir=out))
     names = ["scan.carmen", "timing.csv", "scanner.toml", "cloud.ply", "summary.json"]
-    try:
+    with staged(out) as stage:
         a.log.write(stage / "scan.carmen")
         rows = np.column_stack([np.arange(len(a.t_first)), a.t_first, a.t_last, a.last_poses])
         hdr = "scan,t_first_s,t_last_s,x_last,y_last,z_last,alpha_last,beta_last,gamma_last"
@@ -273,10 +278,6 @@ def write_outputs(a: Assembled, out_dir: str | os.PathLike) -> dict[str, Path]:
         write_scanner(stage / "scanner.toml", a.scanner)
         a.cloud.write(stage / "cloud.ply")
         write_text_atomic(stage / "summary.json", json.dumps(a.summary, indent=1, default=float))
-        for nm in names:
-            os.replace(stage / nm, out / nm)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
     return {nm: out / nm for nm in names}
 
 

@@ -81,26 +81,19 @@ def parse_url(text: str) -> DeviceUrl:
         raise ValueError(f"{text}: port {port} out of range")
     if scheme in SCANNERS and opts.get("cola", "b").lower() not in ("a", "b"):
         raise ValueError(f"{text}: cola must be a or b")
-    if "laser" in opts:
-        if scheme != "rtde":
-            raise ValueError(f"{text}: laser= needs an arm stream with digital outputs (rtde://)")
-        from .streams import laser_bit
+    from .streams import laser_bit
+
+    # option: (the device it belongs to, what else is said, its parser)
+    checked = {"laser": ("rtde", "laser= needs an arm stream with digital outputs (rtde://)", laser_bit),
+               "encoder_sync": ("lms4000", "encoder_sync= needs the LMS4000's encoder input", parse_encoder_sync),
+               "range": ("lms4000", "range= is an LMS4000 setting (LMPoutputRange)", parse_range)}
+    for key, (device, wrong_device, parse) in checked.items():
+        if key not in opts:
+            continue
+        if scheme != device:
+            raise ValueError(f"{text}: {wrong_device}")
         try:
-            laser_bit(opts["laser"])
-        except ValueError as e:
-            raise ValueError(f"{text}: {e}") from None
-    if "encoder_sync" in opts:
-        if scheme != "lms4000":
-            raise ValueError(f"{text}: encoder_sync= needs the LMS4000's encoder input")
-        try:
-            parse_encoder_sync(opts["encoder_sync"])
-        except ValueError as e:
-            raise ValueError(f"{text}: {e}") from None
-    if "range" in opts:
-        if scheme != "lms4000":
-            raise ValueError(f"{text}: range= is an LMS4000 setting (LMPoutputRange)")
-        try:
-            parse_range(opts["range"])
+            parse(opts[key])
         except ValueError as e:
             raise ValueError(f"{text}: {e}") from None
     return DeviceUrl(scheme, host, port, "", opts)
