@@ -60,7 +60,7 @@ def descriptor(vertices, faces, seed: int = 0) -> dict:
     pts = _sample(v, f, 5000, rng)
     ev = np.linalg.eigvalsh(np.cov((pts - pts.mean(0)).T))
     ext = np.sort(4.0 * np.sqrt(np.maximum(ev, 0.0)))[::-1]
-    vol = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0))
+    vol = abs(_lamina.mesh_mass_properties(v, f)[0])
     return {"mu": (h_mu / h_mu.sum()).tolist(), "d2": (h_d2 / h_d2.sum()).tolist(),
             "size": [*ext.tolist(), float(area.sum()), vol]}
 

@@ -34,24 +34,13 @@ PHASES = {1: "fast approach", 2: "pre-grasp and close", 3: "lift", 4: "fast tran
 
 # ---------------------------------------------------------------- the object's physics
 def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
-    """(mass kg, centre of mass, 3 × 3 inertia about it) of a closed mesh (signed tetrahedra)."""
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    vol6 = np.einsum("ij,ij->i", a, np.cross(b, c))
-    vol = vol6.sum() / 6.0
+    """(mass kg, centre of mass, 3 × 3 inertia about it) of a closed mesh (the core's
+    signed tetrahedra, ``TriMesh::mass_properties``)."""
+    vol, com, inertia = _lamina.mesh_mass_properties(np.ascontiguousarray(v, dtype=np.float64),
+                                                     np.ascontiguousarray(f, dtype=np.uint32))
     if not vol > 1e-9:
         raise ValueError("the mesh encloses no volume (is it closed and outward-oriented?)")
-    com = ((a + b + c) * vol6[:, None]).sum(0) / (24.0 * vol)
-    a, b, c = a - com, b - com, c - com
-    # second moments of each tetrahedron (origin at the COM), Tonon 2004
-    s = a + b + c
-    cov = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            t = (a[:, i] * a[:, j] + b[:, i] * b[:, j] + c[:, i] * c[:, j] + s[:, i] * s[:, j])
-            cov[i, j] = (vol6 * t).sum() / 120.0
-    m = density * vol
-    inertia = density * (np.trace(cov) * np.eye(3) - cov)
-    return m, com, inertia
+    return density * vol, com, density * inertia
 
 
 def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: float = 0.006, seed: int = 0,

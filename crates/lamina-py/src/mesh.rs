@@ -191,7 +191,27 @@ fn proximity_mesh<'py>(
     Ok(d)
 }
 
+/// Mass properties of the solid a closed mesh bounds, at unit density →
+/// (signed volume m³, centre of mass [3], inertia about it 3 × 3 m⁵; multiply by the
+/// density for kg·m²). `lamina::geom::TriMesh::mass_properties`.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn mesh_mass_properties<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+) -> PyResult<(f64, Bound<'py, numpy::PyArray1<f64>>, Bound<'py, numpy::PyArray2<f64>>)> {
+    let mesh = crate::io::mesh_from_py(&vertices, &faces)?;
+    let mp = run(py, || Ok(mesh.mass_properties()))?;
+    Ok((
+        mp.volume,
+        vec_to_py(py, mp.centroid.to_vec()),
+        rows_to_py(py, mp.inertia.to_vec())?,
+    ))
+}
+
 pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
+    md.add_function(wrap_pyfunction!(mesh_mass_properties, md)?)?;
     md.add_function(wrap_pyfunction!(proximity_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(viewpoint_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;

@@ -3,7 +3,7 @@
 //!
 //! - rotations (ZYZ, roll-pitch-yaw, quaternions) and rigid transforms ([`Pose`]);
 //! - [`Cloud`]: points with optional normals, viewpoints, scan/ray indices, intensity;
-//! - [`TriMesh`]: an indexed triangle mesh (area, volume, components);
+//! - [`TriMesh`]: an indexed triangle mesh (area, mass properties, components);
 //! - [`Trajectory`]: arm poses and the segments between them (in the `.path` file's
 //!   mm and degrees, so that a written and re-read path is identical to the bit;
 //!   `pose_si` gives metres and radians);
@@ -28,5 +28,5 @@ pub use rotation::{
 };
 pub use stats::{all_finite, first_non_finite, median, median_in_place};
 pub use trajectory::{PathSegment, Trajectory};
-pub use trimesh::TriMesh;
+pub use trimesh::{MassProperties, TriMesh};
 pub use union_find::UnionFind;

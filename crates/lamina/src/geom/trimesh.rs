@@ -4,6 +4,18 @@ use super::Pose;
 use crate::error::{Error, Result};
 use nalgebra::Point3;
 
+/// What [`TriMesh::mass_properties`] gives (unit density; multiply mass and inertia by
+/// the density).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Signed volume (m³; positive for a closed, outward-oriented mesh).
+    pub volume: f64,
+    /// Centre of mass (NaN when the volume is zero).
+    pub centroid: [f64; 3],
+    /// Inertia tensor about the centre of mass per unit density (m⁵), row-major.
+    pub inertia: [[f64; 3]; 3],
+}
+
 /// Vertices (n × 3, metres) and triangles (m × 3 vertex indices, counter-clockwise
 /// seen from outside).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -109,13 +121,48 @@ impl TriMesh {
 
     /// Signed volume (positive for a closed, outward-oriented mesh).
     pub fn signed_volume(&self) -> f64 {
-        self.triangles
+        self.mass_properties().volume
+    }
+
+    /// Volume, centre of mass and second moments of the solid a closed mesh bounds, at
+    /// unit density, from the signed tetrahedra (origin, a, b, c) of its faces (Tonon
+    /// 2004). For an open mesh the numbers are those of the cone from the origin.
+    pub fn mass_properties(&self) -> MassProperties {
+        use nalgebra::{Matrix3, Vector3};
+        let tets: Vec<([Vector3<f64>; 3], f64)> = self
+            .triangles
             .iter()
             .map(|t| {
-                let [a, b, c] = t.map(|i| nalgebra::Vector3::from(self.vertices[i as usize]));
-                a.dot(&b.cross(&c)) / 6.0
+                let [a, b, c] = t.map(|i| Vector3::from(self.vertices[i as usize]));
+                ([a, b, c], a.dot(&b.cross(&c)))
             })
-            .sum()
+            .collect();
+        let volume: f64 = tets.iter().map(|(_, v6)| v6).sum::<f64>() / 6.0;
+        if volume.abs() <= f64::MIN_POSITIVE {
+            return MassProperties {
+                volume,
+                centroid: [f64::NAN; 3],
+                inertia: [[f64::NAN; 3]; 3],
+            };
+        }
+        let c: Vector3<f64> = tets
+            .iter()
+            .map(|([a, b, d], v6)| (a + b + d) * *v6)
+            .sum::<Vector3<f64>>()
+            / (24.0 * volume);
+        // second moments about the centre of mass, Σ v6 · (aaᵀ + bbᵀ + ccᵀ + ssᵀ) / 120
+        let mut cov = Matrix3::zeros();
+        for ([a, b, d], v6) in &tets {
+            let (a, b, d) = (a - c, b - c, d - c);
+            let s = a + b + d;
+            cov += (a * a.transpose() + b * b.transpose() + d * d.transpose() + s * s.transpose()) * (*v6 / 120.0);
+        }
+        let inertia = Matrix3::identity() * cov.trace() - cov;
+        MassProperties {
+            volume,
+            centroid: [c.x, c.y, c.z],
+            inertia: [0, 1, 2].map(|i| [0, 1, 2].map(|j| inertia[(i, j)])),
+        }
     }
 
     /// The connected components (faces sharing a vertex), each a list of face indices.
@@ -184,5 +231,77 @@ impl TriMesh {
             out.triangles.push(nt);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TriMesh;
+
+    /// An axis-aligned box [0, a] × [0, b] × [0, c], outward faces, moved by `t`.
+    fn cuboid(a: f64, b: f64, c: f64, t: [f64; 3]) -> TriMesh {
+        let v = [
+            [0., 0., 0.],
+            [a, 0., 0.],
+            [a, b, 0.],
+            [0., b, 0.],
+            [0., 0., c],
+            [a, 0., c],
+            [a, b, c],
+            [0., b, c],
+        ];
+        TriMesh {
+            vertices: v.iter().map(|p| [p[0] + t[0], p[1] + t[1], p[2] + t[2]]).collect(),
+            triangles: vec![
+                [0, 2, 1],
+                [0, 3, 2],
+                [4, 5, 6],
+                [4, 6, 7],
+                [0, 1, 5],
+                [0, 5, 4],
+                [1, 2, 6],
+                [1, 6, 5],
+                [2, 3, 7],
+                [2, 7, 6],
+                [3, 0, 4],
+                [3, 4, 7],
+            ],
+        }
+    }
+
+    #[test]
+    fn mass_properties_of_a_box_are_the_textbook_ones() {
+        let (a, b, c) = (0.3, 0.2, 0.5);
+        let mp = cuboid(a, b, c, [1.0, -2.0, 0.5]).mass_properties();
+        let v = a * b * c;
+        assert!((mp.volume - v).abs() < 1e-15);
+        for (got, want) in mp.centroid.iter().zip([1.0 + a / 2.0, -2.0 + b / 2.0, 0.5 + c / 2.0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        // I = V/12 · diag(b² + c², a² + c², a² + b²), no products of inertia
+        let want = [
+            v / 12.0 * (b * b + c * c),
+            v / 12.0 * (a * a + c * c),
+            v / 12.0 * (a * a + b * b),
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                let w = if i == j { want[i] } else { 0.0 };
+                assert!(
+                    (mp.inertia[i][j] - w).abs() < 1e-15,
+                    "I[{i}][{j}] = {} vs {w}",
+                    mp.inertia[i][j]
+                );
+            }
+        }
+        // inside out: the volume changes sign; no volume: no centre
+        let mut inv = cuboid(a, b, c, [0.0; 3]);
+        inv.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        assert!((inv.signed_volume() + v).abs() < 1e-15);
+        let flat = TriMesh {
+            vertices: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        assert!(flat.mass_properties().centroid[0].is_nan());
     }
 }

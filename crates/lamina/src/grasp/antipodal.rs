@@ -216,16 +216,9 @@ impl Body {
 
 /// Mass properties of a closed mesh (volume, centroid); the vertex mean for open ones.
 fn mass_properties(m: &TriMesh) -> (f64, Vector3<f64>) {
-    let mut vol = 0.0;
-    let mut c = Vector3::zeros();
-    for t in &m.triangles {
-        let [a, b, d] = t.map(|i| Vector3::from(m.vertices[i as usize]));
-        let v = a.dot(&b.cross(&d)) / 6.0;
-        vol += v;
-        c += v * (a + b + d) / 4.0;
-    }
-    if vol.abs() > 1e-12 {
-        (vol.abs(), c / vol)
+    let mp = m.mass_properties();
+    if mp.volume.abs() > 1e-12 {
+        (mp.volume.abs(), Vector3::from(mp.centroid))
     } else {
         let n = m.vertices.len().max(1) as f64;
         (
