@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _lamina
 from ._files import FILE_MODE
 from ._lamina import KdTree, ProximityGraph, ThesisGraph
 from .cloud import Cloud
@@ -40,9 +41,7 @@ def graph_from_log(log, scanner=None, hand_eye=None, v: int = 10, **kw) -> Proxi
 
 
 def _runs(scan: np.ndarray) -> list[tuple[int, int]]:
-    cut = np.flatnonzero(np.diff(scan.astype(np.int64)) != 0) + 1
-    bounds = np.concatenate([[0], cut, [len(scan)]])
-    return [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    return _lamina.scan_runs(np.ascontiguousarray(scan, dtype=np.uint32))
 
 
 def thesis_graph_from_cloud(cloud: Cloud, **kw) -> ThesisGraph:

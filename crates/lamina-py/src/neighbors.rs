@@ -300,6 +300,12 @@ impl KdTree {
     }
 }
 
+/// `[start, end)` of each run of equal scan ids, in cloud order (`lamina::geom::scan_runs`).
+#[pyfunction]
+fn scan_runs(scan: PyReadonlyArray1<'_, u32>) -> Vec<(usize, usize)> {
+    lamina::geom::scan_runs(&flat1(&scan))
+}
+
 /// kiddo 5's ImmutableKdTree, built and queried for every point (k nearest other points)
 /// on one thread, for the benchmarks only → (build s, query s, ids, distances).
 #[cfg(feature = "bench")]
@@ -336,6 +342,7 @@ fn kiddo_knn<'py>(py: Python<'py>, points: PyReadonlyArray2<'py, f64>, k: usize)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(scan_runs, m)?)?;
     m.add_class::<ProximityGraph>()?;
     m.add_class::<ThesisGraph>()?;
     m.add_class::<KdTree>()?;

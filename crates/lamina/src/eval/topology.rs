@@ -7,6 +7,7 @@
 //! intervals along the planes' common line is compared in floating point. Pairs that
 //! share a vertex or an edge are not tested.
 
+use crate::geom::vec3::{cross, dot, sub};
 use crate::geom::{TriMesh, UnionFind};
 use rustc_hash::{FxHashMap, FxHashSet};
 
@@ -243,19 +244,6 @@ pub(crate) fn tri_tri(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> bool {
     ia.0 <= ib.1 && ib.0 <= ia.1
 }
 
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn normal(t: &[[f64; 3]; 3]) -> [f64; 3] {
     cross(&sub(&t[1], &t[0]), &sub(&t[2], &t[0]))
 }

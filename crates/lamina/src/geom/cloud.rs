@@ -19,7 +19,33 @@ pub struct Cloud {
     pub intensity: Option<Vec<f64>>,
 }
 
+/// `[start, end)` of each run of equal values in `scan` (scan ids in cloud order).
+pub fn scan_runs(scan: &[u32]) -> Vec<(usize, usize)> {
+    let mut runs = vec![];
+    let mut a = 0;
+    for i in 1..=scan.len() {
+        if i == scan.len() || scan[i] != scan[a] {
+            if i > a {
+                runs.push((a, i));
+            }
+            a = i;
+        }
+    }
+    runs
+}
+
 impl Cloud {
+    /// `[start, end)` of each scan's points (runs of equal scan ids; the whole cloud when
+    /// it has no scan ids).
+    pub fn scan_runs(&self) -> Vec<(usize, usize)> {
+        let n = self.points.len();
+        match &self.scan {
+            Some(s) if s.len() == n => scan_runs(s),
+            _ if n > 0 => vec![(0, n)],
+            _ => vec![],
+        }
+    }
+
     pub fn from_points(points: Vec<[f64; 3]>) -> Self {
         Cloud {
             points,

@@ -7,7 +7,7 @@
 //! - [`Trajectory`]: arm poses and the segments between them (in the `.path` file's
 //!   mm and degrees, so that a written and re-read path is identical to the bit;
 //!   `pose_si` gives metres and radians);
-//! - [`UnionFind`], [`median`], finiteness checks.
+//! - [`UnionFind`], [`median`], finiteness checks, [`vec3`] (array vector arithmetic).
 //!
 //! Must not: depend on any stage module (scan, mesh, sim, …) or read and write files
 //! (`io` does). Stages depend on this module, never on each other sideways for these.
@@ -19,8 +19,9 @@ mod stats;
 mod trajectory;
 mod trimesh;
 mod union_find;
+pub mod vec3;
 
-pub use cloud::Cloud;
+pub use cloud::{scan_runs, Cloud};
 pub use pose::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, pose_to_zyz, Pose};
 pub use rotation::{
     matrix_to_quaternion, matrix_to_rpy, matrix_to_zyz, perpendicular_pair, quaternion_to_matrix, rot_x, rot_y, rot_z,

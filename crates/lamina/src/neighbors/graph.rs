@@ -270,7 +270,7 @@ impl ProximityGraph {
     pub fn from_cloud(cloud: &Cloud, p: GraphParams) -> Result<ProximityGraph> {
         let mut g = ProximityGraph::new(p)?;
         g.reserve(cloud.len());
-        for (a, b) in scan_runs(cloud) {
+        for (a, b) in cloud.scan_runs() {
             let vp = cloud.viewpoints.as_ref().map(|v| v[a]);
             g.insert_scan(&cloud.points[a..b], vp)?;
         }
@@ -1220,26 +1220,6 @@ fn enter(pts: &[[f64; 3]], l: &mut [u32], xq: &[f64; 3], d2: f64, i: u32, c2: f6
         dist_squared(xq, &pts[l[v - 1] as usize])
     } else {
         c2
-    }
-}
-
-/// `[start, end)` of each run of equal scan ids (the whole cloud if it has none).
-pub(crate) fn scan_runs(cloud: &Cloud) -> Vec<(usize, usize)> {
-    let n = cloud.points.len();
-    match &cloud.scan {
-        Some(s) if s.len() == n => {
-            let mut runs = vec![];
-            let mut a = 0;
-            for i in 1..=n {
-                if i == n || s[i] != s[a] {
-                    runs.push((a, i));
-                    a = i;
-                }
-            }
-            runs
-        }
-        _ if n > 0 => vec![(0, n)],
-        _ => vec![],
     }
 }
 

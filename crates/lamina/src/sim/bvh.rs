@@ -7,6 +7,7 @@
 //! front-to-back with a fixed-size stack (depth is bounded by the build: it stops
 //! splitting at depth 60), so a cast always terminates.
 
+use crate::geom::vec3::{cross, dot, sub};
 use crate::geom::TriMesh;
 
 const BINS: usize = 16;
@@ -81,20 +82,6 @@ impl Aabb {
         }
         2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0])
     }
-}
-
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 impl Bvh {
