@@ -5,7 +5,7 @@ PIP     := $(PY) -m pip
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: help venv build demo test test-rust test-py bench fmt lint clean
+.PHONY: help venv build demo test test-rust test-py bench fmt lint typecheck clean
 
 help: ## this list
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 12
@@ -38,8 +38,15 @@ bench: build ## install the peers (Open3D, scipy) and run the benchmarks
 fmt: ## format Rust code
 	cargo fmt --all
 
-lint: ## clippy
+lint: venv ## rustfmt --check, clippy, ruff (the [lint] extra; mypy: make typecheck)
+	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	$(PIP) install -q "ruff==0.17.7"
+	$(VENV)/bin/ruff check python tests bench
+
+typecheck: venv ## mypy over the Python package (not clean yet: see CODE_STYLE.md)
+	$(PIP) install -q "mypy>=1.10"
+	$(PY) -m mypy python/lamina
 
 clean: ## remove build products
 	cargo clean

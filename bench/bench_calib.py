@@ -25,10 +25,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import lamina  # noqa: E402
-from lamina.calibration import (absolute_orientation, calibrate, calibration_trajectory, difference,  # noqa: E402
-                                perturbed)
-
 from common import machine  # noqa: E402
+from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory, difference, perturbed  # noqa: E402
 
 SEEDS = (1, 2, 3)
 
@@ -94,12 +92,12 @@ def absolute_orientation_peers():
         src = rng.uniform(-0.5, 0.5, (n, 3))
         dst = src @ r_true.T + t_true + rng.normal(0, 1e-3, (n, 3))
 
-        def scipy_fit():
+        def scipy_fit(src=src, dst=dst):
             cs, cd = src.mean(0), dst.mean(0)
             r, _ = Rotation.align_vectors(dst - cd, src - cs)
             return r.as_matrix()
 
-        def o3d_fit():
+        def o3d_fit(src=src, dst=dst, n=n):
             import open3d as o3d
 
             ps = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
@@ -108,8 +106,9 @@ def absolute_orientation_peers():
             t = o3d.pipelines.registration.TransformationEstimationPointToPoint().compute_transformation(ps, pd, corr)
             return np.asarray(t)[:3, :3]
 
-        for name, f in (("lamina Horn", lambda: absolute_orientation(src, dst, method="horn").rotation),
-                        ("lamina Umeyama", lambda: absolute_orientation(src, dst, method="umeyama").rotation),
+        for name, f in (("lamina Horn", lambda src=src, dst=dst: absolute_orientation(src, dst, method="horn").rotation),
+                        ("lamina Umeyama",
+                         lambda src=src, dst=dst: absolute_orientation(src, dst, method="umeyama").rotation),
                         ("scipy align_vectors", scipy_fit), ("Open3D point-to-point", o3d_fit)):
             best = float("inf")
             for _ in range(5):
@@ -148,7 +147,7 @@ def main() -> None:
     spread = [run("sphere", 300, 30, 1.0, seed, scene, other) for seed in range(8)]
     dts, drs = [r["dt_mm"] for r in spread], [r["dr_deg"] for r in spread]
     ok = sum(t < 0.5 and a < 0.05 for t, a in zip(dts, drs))
-    print(f"\nsphere, 9000 scans, README perturbation, seeds 0–7: |Δt| mm " + ", ".join(f"{t:.3f}" for t in dts)
+    print("\nsphere, 9000 scans, README perturbation, seeds 0–7: |Δt| mm " + ", ".join(f"{t:.3f}" for t in dts)
           + f" (mean {np.mean(dts):.2f}, worst {max(dts):.2f}); angle ° worst {max(drs):.3f}; "
           f"within 0.5 mm and 0.05°: {ok} of 8")
     ao = absolute_orientation_peers()

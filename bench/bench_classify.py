@@ -18,9 +18,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import lamina  # noqa: E402
-from lamina import classify as C  # noqa: E402
-
 from common import machine  # noqa: E402
+from lamina import classify as C  # noqa: E402
 
 TEST_POSES = [(45, 11, 1), (135, 12, 2), (225, 13, 1), (315, 14, 2), (20, 15, 2), (110, 16, 1), (200, 17, 2),
               (290, 18, 1)]

@@ -11,7 +11,6 @@ Run: make bench   (or .venv/bin/python bench/bench_foundation.py)
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -110,8 +109,8 @@ def bench_raycast() -> dict:
     for name, (o, d) in sets.items():
         row = {"rays": int(len(o))}
         t_l, idx = mesh.cast(o, d, threads=1)
-        row["lamina_1core_rays_per_s"] = len(o) / best_of(lambda: mesh.cast(o, d, threads=1), 3)
-        row["lamina_allcores_rays_per_s"] = len(o) / best_of(lambda: mesh.cast(o, d, threads=0), 3)
+        row["lamina_1core_rays_per_s"] = len(o) / best_of(lambda o=o, d=d: mesh.cast(o, d, threads=1), 3)
+        row["lamina_allcores_rays_per_s"] = len(o) / best_of(lambda o=o, d=d: mesh.cast(o, d, threads=0), 3)
         row["hit_fraction"] = float(np.isfinite(t_l).mean())
         if o3d is not None:
             rays = o3d.core.Tensor(np.hstack([o, d]).astype(np.float32))
@@ -120,8 +119,9 @@ def bench_raycast() -> dict:
             both = np.isfinite(t_o) & np.isfinite(t_l)
             row["agreement"] = float((np.isfinite(t_o) == np.isfinite(t_l)).mean())
             row["median_abs_t_diff_m"] = float(np.median(np.abs(t_o[both] - t_l[both]))) if both.any() else None
-            row["embree_1core_rays_per_s"] = len(o) / best_of(lambda: scene.cast_rays(rays, nthreads=1), 3)
-            row["embree_allcores_rays_per_s"] = len(o) / best_of(lambda: scene.cast_rays(rays, nthreads=0), 3)
+            row["embree_1core_rays_per_s"] = len(o) / best_of(lambda rays=rays: scene.cast_rays(rays, nthreads=1), 3)
+            row["embree_allcores_rays_per_s"] = len(o) / best_of(lambda rays=rays: scene.cast_rays(rays, nthreads=0),
+                                                                 3)
             row["embree_over_lamina_1core"] = row["embree_1core_rays_per_s"] / row["lamina_1core_rays_per_s"]
         out["sets"][name] = row
     return out

@@ -26,11 +26,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import lamina  # noqa: E402
+from common import machine  # noqa: E402
 from lamina import _lamina  # noqa: E402
 from lamina.cloud import Cloud  # noqa: E402
 from lamina.neighbors import graph_from_cloud, thesis_graph_from_cloud  # noqa: E402
-
-from common import machine  # noqa: E402
 
 K = 10
 OBJECTS = ["doll", "jug", "horse", "table", "t"]
@@ -70,8 +69,8 @@ def timed(fn, repeat: int = 1):
 
 
 def row(name: str, cloud: Cloud) -> dict:
-    from scipy.spatial import cKDTree
     import open3d as o3d
+    from scipy.spatial import cKDTree
 
     pts = np.ascontiguousarray(cloud.points, dtype=np.float64)
     n = len(pts)

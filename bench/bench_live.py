@@ -18,13 +18,11 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import numpy as np  # noqa: E402
-
+from common import machine  # noqa: E402
 from lamina import _lamina  # noqa: E402
 from lamina._lamina import LiveSession  # noqa: E402
 from lamina.live import open_source, run_live  # noqa: E402
 from lamina.sim import load_scene, simulate  # noqa: E402
-
-from common import machine  # noqa: E402
 
 SPACING_500HZ = 0.002 * 190 / 500
 

@@ -26,11 +26,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import lamina  # noqa: E402
+from common import machine  # noqa: E402
 from lamina import filter as F  # noqa: E402
 from lamina.evaluation import evaluate  # noqa: E402
 from lamina.reconstruct import proximity, quad_edge, scan_grid, smooth, watertight  # noqa: E402
-
-from common import machine  # noqa: E402
 
 MESHES = HERE.parent.parent / "shared" / "data" / "meshes"
 BUILTIN = ["doll", "jug", "horse", "table", "t"]

@@ -19,12 +19,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import numpy as np  # noqa: E402
-
+from common import machine  # noqa: E402
 from lamina.classify import BUILTIN_CLASSES, scan_builtin  # noqa: E402
 from lamina.pick import pick  # noqa: E402
 from lamina.sim import load_scene  # noqa: E402
-
-from common import machine  # noqa: E402
 
 GOALS = [(-0.3, 0.7, 0.0), (0.3, 0.7, 0.0), (0.25, 1.1, 0.0)]
 

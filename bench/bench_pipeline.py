@@ -23,9 +23,8 @@ CACHE = HERE / "out" / "tabletop_1m.npy"
 
 
 def dataset(name: str):
-    import numpy as np
-
     import lamina
+    import numpy as np
 
     if name == "lms400":
         return lamina.Cloud.read(SHARED / "pcl" / "table_scene_lms400_downsampled.pcd").points
@@ -39,10 +38,9 @@ def dataset(name: str):
 
 def child(name: str, threads: int) -> dict:
     """Runs in a process whose OMP_NUM_THREADS = threads (Open3D)."""
+    import lamina
     import numpy as np
     import open3d as o3d
-
-    import lamina
     from lamina import filter as F
     from lamina import segmentation as S
 

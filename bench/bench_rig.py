@@ -31,7 +31,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import numpy as np  # noqa: E402
-
+from common import machine  # noqa: E402
 from lamina.log import Trajectory  # noqa: E402
 from lamina.rig.devices import RtdeClient, ScannerClient  # noqa: E402
 from lamina.rig.emulate import Clocks, EmulatedRig, Faults, fast_sweep, scanner_model  # noqa: E402
@@ -39,8 +39,6 @@ from lamina.rig.online import OnlineAssembler  # noqa: E402
 from lamina.rig.raw import RawWriter  # noqa: E402
 from lamina.rig.urls import parse_url  # noqa: E402
 from lamina.sim import load_scene, simulate  # noqa: E402
-
-from common import machine  # noqa: E402
 
 
 def long_path(minutes: float, out: Path) -> Path:

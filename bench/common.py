@@ -6,9 +6,8 @@ import os
 import platform
 import time
 
-import numpy as np
-
 import lamina
+import numpy as np
 
 
 def best_of(fn, repeat: int = 5) -> float:

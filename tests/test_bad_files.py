@@ -4,10 +4,9 @@ error"), and nothing written where the output would go."""
 
 import os
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina import _lamina
 
 

@@ -10,10 +10,9 @@ import numpy as np
 import pytest
 
 rosbags = pytest.importorskip("rosbags")
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
-
 import lamina  # noqa: E402
-from lamina.bag import TfBuffer, Tf, import_bag, read_bag, read_scanner  # noqa: E402
+from lamina.bag import Tf, TfBuffer, read_bag, read_scanner  # noqa: E402
+from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 N = 71  # −35° … +35° in 1° steps
 DT_RAY = 0.001  # 70 ms per sweep: the arm moves 2 cm meanwhile
@@ -134,7 +133,7 @@ def test_import_bag_both_formats(tmp_path, version, cli):
     c = lamina.Cloud.read(tmp_path / "o" / "scan.ply")
     assert len(c) == 9 * N
     assert np.abs(c.points[:, 2]).max() < 2e-6
-    for p, v, s, k in zip(c.points[::37], c.viewpoints[::37], c.scan[::37], c.ray[::37]):
+    for _p, v, s, k in zip(c.points[::37], c.viewpoints[::37], c.scan[::37], c.ray[::37]):
         t = t0s[s] + DT_RAY * (N - 1 - k)
         assert np.allclose(v, laser_at(t)[0], atol=1e-6)
     # one pose per scan (the .carmen through lamina's own transform) leaves the plane by ≈ v_z · 35 ms

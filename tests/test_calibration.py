@@ -6,10 +6,9 @@ the front: files, options, errors, and that the result is used by the other comm
 import json
 import math
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory, difference, perturbed
 
 

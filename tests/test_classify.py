@@ -4,9 +4,8 @@ refused. (The full confusion matrix — 8 held-aside poses per object — is ben
 
 import json
 
-import pytest
-
 import lamina
+import pytest
 from lamina.classify import BUILTIN_CLASSES, Database, classify, distance, scan_builtin
 
 

@@ -3,10 +3,9 @@ clear line with nothing partial on bad input."""
 
 import json
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +71,7 @@ def test_transform_bad_input_one_line_nothing_written(cli, tmp_path, content, ma
     dest = tmp_path / "out.ply"
     r = cli("transform", str(log), "--out", str(dest))
     assert r.returncode == 1
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("lamina: error:") and match in lines[0], r.stderr
     assert not dest.exists()
     assert list(tmp_path.iterdir()) == ([log] if content is not None else [])

@@ -2,10 +2,9 @@
 
 import json
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina.evaluation import evaluate, topology
 
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import os
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina import _lamina
 from lamina._files import staged, write_text_atomic
 

@@ -1,9 +1,8 @@
 """Filters against independent numpy computations and PCL's published numbers."""
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina import filter as F
 
 

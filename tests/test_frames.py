@@ -3,10 +3,9 @@ against matrices built here with numpy."""
 
 import math
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 
 
 def rz(a):

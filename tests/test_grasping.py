@@ -6,24 +6,21 @@ table); and on a reconstructed tabletop, every object gets a grasp."""
 import json
 import math
 
-import numpy as np
-import pytest
-
 import lamina
-from lamina.grasping import DEFAULT_GRIPPER, plan_grasps
-
+import numpy as np
 from conftest import box_mesh as _box_mesh
+from lamina.grasping import DEFAULT_GRIPPER, plan_grasps
 
 
 def _gripper_boxes(opening, behind=0.05):
     """The PG 70's boxes in the gripper frame, written out from docs/grasping.md."""
     t, w, L, pad, palm = 0.012, 0.020, 0.060, 0.020, (0.110, 0.060, 0.090)
-    l = L + behind
-    zc = pad / 2 - l / 2
+    length = L + behind
+    zc = pad / 2 - length / 2
     x = opening / 2 + t / 2
     base = pad / 2 - L
     pz = palm[2] + behind
-    return [((-x, 0, zc), (t / 2, w / 2, l / 2)), ((x, 0, zc), (t / 2, w / 2, l / 2)),
+    return [((-x, 0, zc), (t / 2, w / 2, length / 2)), ((x, 0, zc), (t / 2, w / 2, length / 2)),
             ((0, 0, base - pz / 2), (palm[0] / 2, palm[1] / 2, pz / 2))]
 
 

@@ -1,9 +1,8 @@
 """Readers and writers from Python: round trips, PCL's sample data, bad input."""
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 
 
 def sample_cloud(n=500, seed=0):

@@ -5,10 +5,9 @@ all written, a ROS bag as a source, and bad sources refused in one line."""
 
 import json
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina import _lamina
 from lamina.live import open_source, run_live
 from lamina.reconstruct import scan_grid

@@ -1,9 +1,8 @@
 """The proximity graphs from Python and `lamina knn`, against brute force (numpy)."""
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina.cloud import Cloud
 from lamina.neighbors import KdTree, ProximityGraph, ThesisGraph, graph_from_cloud, knn, thesis_graph_from_cloud
 

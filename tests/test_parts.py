@@ -4,9 +4,8 @@ refused. (What the parts are worth on noisy scans: docs/parts.md.)"""
 
 import json
 
-import numpy as np
-
 import lamina
+import numpy as np
 
 
 def _capsule():

@@ -12,11 +12,18 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from lamina import _lamina  # noqa: E402
-from lamina.pick import (ARM, TRAJECTORY_HEADER, convex_pieces, mass_properties, pick, pick_scene_dir,  # noqa: E402
-                         read_trajectory_csv, world_mjcf)
-
 from conftest import box_mesh  # noqa: E402
+from lamina import _lamina  # noqa: E402
+from lamina.pick import (  # noqa: E402
+    ARM,
+    TRAJECTORY_HEADER,
+    convex_pieces,
+    mass_properties,
+    pick,
+    pick_scene_dir,
+    read_trajectory_csv,
+    world_mjcf,
+)
 
 BOX = box_mesh((-0.02, 0.87, 0.0), (0.02, 0.93, 0.08))  # 4 × 6 × 8 cm on the table at (0, 0.9)
 OTHER = box_mesh((0.15, 0.85, 0.0), (0.25, 0.95, 0.15))

@@ -11,7 +11,6 @@ import pytest
 hyp = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
-
 from lamina import InvalidInputError, LaminaError, _lamina  # noqa: E402
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
@@ -86,7 +85,7 @@ def test_knn_matches_brute_force(p, k):
     r = _ok_or_invalid(_lamina.knn, p, k)
     if r is None:
         return
-    idx, dist = r[0], r[1]
+    dist = r[1]
     f = np.all(np.isfinite(p), axis=1)
     q = p[f]
     if len(q) == 0:

@@ -1,10 +1,9 @@
 """`lamina reconstruct` and the scan-grid mesher from Python, scored with lamina.evaluation
 against the simulator's ground truth."""
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina.cloud import Cloud
 from lamina.evaluation import evaluate, topology
 from lamina.reconstruct import object_points, reconstruct, scan_grid

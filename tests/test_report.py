@@ -9,10 +9,9 @@ import shutil
 import subprocess
 import zlib
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina.report import png_bytes, render
 
 

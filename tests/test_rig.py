@@ -13,10 +13,9 @@ import subprocess
 import sys
 import time
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from lamina import _lamina
 from lamina.rig.acquire import acquire, replay
 from lamina.rig.devices import DeviceError

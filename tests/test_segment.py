@@ -3,12 +3,11 @@ simulated tabletop against its ground truth, and the `lamina segment` command.""
 
 import json
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
-from lamina import segmentation as S
 from conftest import point_triangle_distance
+from lamina import segmentation as S
 
 
 def test_ransac_finds_a_known_plane_and_returns_none_without_one():

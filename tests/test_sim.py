@@ -1,9 +1,8 @@
 """The simulated rig, checked against geometry computed here with numpy."""
 
+import lamina
 import numpy as np
 import pytest
-
-import lamina
 from conftest import point_triangle_distance, ray_hits
 
 

@@ -5,16 +5,13 @@ the objects, the meshes, the parts and the grasps."""
 
 import os
 
-import numpy as np
 import pytest
 
 rr = pytest.importorskip("rerun")
-import rerun.dataframe as rdf  # noqa: E402
-
 import lamina  # noqa: E402
-from lamina import _lamina  # noqa: E402
-
+import rerun.dataframe as rdf  # noqa: E402
 from conftest import box_mesh  # noqa: E402
+from lamina import _lamina  # noqa: E402
 
 
 def _entities(path):

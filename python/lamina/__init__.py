@@ -12,6 +12,7 @@ Quick start
 True
 """
 
+# ruff: noqa: I001  (the stage modules come last, as attributes of the package)
 from ._errors import ConfigError, InvalidInputError, LaminaError, ParseError
 from ._lamina import (
     HandEye,
@@ -41,6 +42,7 @@ from . import evaluation  # noqa: E402  (a mesh against the truth)
 from . import calibration  # noqa: E402  (absolute orientation, hand-eye calibration)
 
 __all__ = [
+    "calibration", "evaluation", "filter", "neighbors", "segmentation",
     "LiveSession",
     "LaminaError",
     "ParseError",

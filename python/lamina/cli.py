@@ -225,7 +225,8 @@ def segment(
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
-    from .segmentation import default_config, segment as run
+    from .segmentation import default_config
+    from .segmentation import segment as run
 
     if print_config:
         print(default_config() if config is None else config.read_text(), end="")
@@ -285,7 +286,8 @@ def reconstruct(
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
     """Mesh a scan (or every object of a segmentation): neighbouring readings become triangles (the viewpoint triangulation by default), with depth-jump and grazing-view tests; or close each object (--method watertight)."""
-    from .reconstruct import METHODS, reconstruct as run, reconstruct_dir
+    from .reconstruct import METHODS, reconstruct_dir
+    from .reconstruct import reconstruct as run
 
     if method not in METHODS:
         _fail(f"--method {method}: not one of {', '.join(METHODS)}")
@@ -613,7 +615,8 @@ def classify(
     """Recognise objects: nearest example in a database of shape descriptors (geodesic-integral histogram, D2 shape distribution, size), with a score."""
     import json
 
-    from .classify import Database, builtin_database, classify as run_classify
+    from .classify import Database, builtin_database
+    from .classify import classify as run_classify
 
     if build_db:
         t0 = time.perf_counter()
@@ -713,9 +716,8 @@ def demo(
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
 ) -> None:
     """Acquire the jug from an emulated LMS4000 and UR arm (real protocols, jitter), then simulate the built-in tabletop (five objects on a table) with LMS400 noise and run the chain: segment, mesh, close, classify, parts, grasps, pick."""
-    from .segmentation import segment as run
-
     from .cli_rig import demo_acquire
+    from .segmentation import segment as run
 
     demo_acquire(Path(out_dir))
     t0 = time.perf_counter()

@@ -304,7 +304,7 @@ class RtdeClient(_Client):
     def _package(self, kind: int, timeout: float = ANSWER_TIMEOUT) -> bytes:
         deadline = self.clock() + timeout
         while True:
-            for i, (t, k, p) in enumerate(self._queue):
+            for i, (_t, k, p) in enumerate(self._queue):
                 if k == kind:
                     del self._queue[i]
                     return p
