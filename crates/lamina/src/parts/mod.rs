@@ -2,7 +2,103 @@
 //! graph over level bands, and the segmentation of the faces into one part per arc.
 //!
 //! This module labels faces; it must not change the mesh, classify, or read files.
+//!
+//! 1. **μ(v) = Σ_b g(v, b) · area(b)**: geodesic distances g (Dijkstra on the edge graph)
+//!    from `bases` base vertices spread by farthest-point sampling, each weighted by the
+//!    area of the faces nearest to it; normalised per connected component to [0, 1]
+//!    ((μ − min) / (max − min)). μ is small in the middle of a shape and large at the
+//!    ends of its protrusions, and does not depend on the pose.
+//! 2. **Reeb graph** over `levels` equal bands of μ: a node is a connected set of faces
+//!    (through shared edges) whose centroid μ falls in one band; two nodes of adjacent
+//!    bands sharing an edge are joined. Nodes carry their band, μ range, area and centroid.
+//! 3. **Parts**: a node is *regular* when it has exactly one neighbour in the band below
+//!    and one in the band above; chains of regular nodes between critical nodes are the
+//!    graph's arcs, one part each; a critical node joins the adjacent part it shares the
+//!    longest boundary with (a lone node is its own part). Parts under `min_area` of the
+//!    component's area are merged into the neighbour they share the longest boundary with;
+//!    a whole component under `min_area` of the largest one (a stray bubble) is one part.
+//!
+//! Bounded: one Dijkstra per base vertex (O(bases · E log V); the farthest-point sampling's
+//! own searches are the geodesics used), linear passes otherwise;
+//! merging stops when no part is below the threshold or one part is left.
+//!
+//! Files: `mu.rs` (the surface's graph, μ), `reeb.rs` (the Reeb graph), `merge.rs` (parts).
 
+mod merge;
+mod mu;
 mod reeb;
 
-pub use reeb::{segment_parts, PartOptions, Parts, ReebNode};
+use crate::error::{Error, Result};
+use crate::geom::{TriMesh, UnionFind};
+use rustc_hash::FxHashMap;
+
+/// Options of [`segment_parts`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartOptions {
+    /// Base vertices for μ (per mesh; fewer if the mesh has fewer vertices).
+    pub bases: usize,
+    /// Bands of μ in the Reeb graph.
+    pub levels: usize,
+    /// Parts smaller than this fraction of their component's area are merged.
+    pub min_area: f64,
+}
+
+impl Default for PartOptions {
+    fn default() -> Self {
+        PartOptions {
+            bases: 150,
+            levels: 16,
+            min_area: 0.03,
+        }
+    }
+}
+
+/// A Reeb-graph node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReebNode {
+    pub band: usize,
+    pub mu: (f64, f64),
+    pub area: f64,
+    pub centroid: [f64; 3],
+    /// The part its faces belong to.
+    pub part: u32,
+}
+
+/// The segmentation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parts {
+    /// μ per vertex, normalised to [0, 1] per component.
+    pub mu: Vec<f64>,
+    /// Part of each face, 0..parts.
+    pub face_part: Vec<u32>,
+    pub parts: usize,
+    pub nodes: Vec<ReebNode>,
+    /// Reeb-graph arcs (node pairs, lower band first).
+    pub arcs: Vec<(u32, u32)>,
+}
+
+/// Segments `m` into parts (see the module header).
+///
+/// # Errors
+/// `Error::Invalid` for an empty mesh or options out of range.
+pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
+    m.validate()?;
+    if m.triangles.is_empty() {
+        return Err(Error::invalid("parts: the mesh has no triangles"));
+    }
+    if opts.bases == 0 || !(2..=1000).contains(&opts.levels) || !(0.0..1.0).contains(&opts.min_area) {
+        return Err(Error::invalid("parts: bases ≥ 1, levels in 2–1000, min_area in [0, 1)"));
+    }
+    let surface = mu::Surface::new(m);
+    let mu = mu::geodesic_integral(m, &surface, opts.bases);
+    let mut g = reeb::ReebGraph::new(m, &surface, &mu, opts.levels);
+    let parts = merge::assign_parts(m, &surface, &mut g, opts.min_area);
+    let face_part: Vec<u32> = g.node_of.iter().map(|&n| g.nodes[n as usize].part).collect();
+    Ok(Parts {
+        mu,
+        face_part,
+        parts,
+        nodes: g.nodes,
+        arcs: g.arcs,
+    })
+}

@@ -1,0 +1,226 @@
+//! μ, the geodesic integral of Hilaga et al. (2001), over a mesh's edge graph: the
+//! surface's graph (edges, face adjacency, areas, components) and μ on its vertices.
+
+use super::*;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// A mesh's edge graph and what every step needs of it.
+pub(super) struct Surface {
+    pub(super) nv: usize,
+    /// Per vertex: (neighbour, edge length).
+    pub(super) adj: Vec<Vec<(u32, f64)>>,
+    /// Per edge (min, max vertex): the faces around it.
+    pub(super) edge_faces: FxHashMap<(u32, u32), Vec<u32>>,
+    pub(super) area: Vec<f64>,
+    pub(super) used: Vec<bool>,
+    /// Per vertex: its connected component's root.
+    pub(super) comp: Vec<u32>,
+}
+
+impl Surface {
+    pub(super) fn new(m: &TriMesh) -> Surface {
+        let nv = m.vertices.len();
+        let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
+        // edge graph and face adjacency
+        let mut adj: Vec<Vec<(u32, f64)>> = vec![vec![]; nv];
+        let mut edge_faces: FxHashMap<(u32, u32), Vec<u32>> = FxHashMap::default();
+        for (f, t) in m.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                let key = (a.min(b), a.max(b));
+                let list = edge_faces.entry(key).or_default();
+                if list.is_empty() {
+                    let l = (p(a) - p(b)).norm();
+                    adj[a as usize].push((b, l));
+                    adj[b as usize].push((a, l));
+                }
+                list.push(f as u32);
+            }
+        }
+        let area: Vec<f64> = m
+            .triangles
+            .iter()
+            .map(|t| 0.5 * (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0]))).norm())
+            .collect();
+        let used: Vec<bool> = {
+            let mut u = vec![false; nv];
+            for t in &m.triangles {
+                for &v in t {
+                    u[v as usize] = true;
+                }
+            }
+            u
+        };
+        // vertex components
+        let mut par = UnionFind::new(nv);
+        for t in &m.triangles {
+            for &v in &t[1..] {
+                par.union(t[0], v);
+            }
+        }
+        let comp: Vec<u32> = par.roots();
+        Surface {
+            nv,
+            adj,
+            edge_faces,
+            area,
+            used,
+            comp,
+        }
+    }
+}
+
+#[derive(PartialEq)]
+pub(super) struct Item(pub(super) f64, pub(super) u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// For every vertex, the index (into `sources`) of its nearest source along the edges
+/// (`u32::MAX` where none reaches): one multi-source Dijkstra; ties go to the lower index.
+pub(super) fn nearest_source(adj: &[Vec<(u32, f64)>], sources: &[u32]) -> Vec<u32> {
+    let mut d = vec![f64::INFINITY; adj.len()];
+    let mut label = vec![u32::MAX; adj.len()];
+    let mut h = BinaryHeap::new();
+    for (k, &s) in sources.iter().enumerate() {
+        if d[s as usize] > 0.0 {
+            d[s as usize] = 0.0;
+            label[s as usize] = k as u32;
+            h.push(Item(0.0, s));
+        }
+    }
+    while let Some(Item(dv, v)) = h.pop() {
+        if dv > d[v as usize] {
+            continue;
+        }
+        for &(w, l) in &adj[v as usize] {
+            let nd = dv + l;
+            if nd < d[w as usize] || (nd == d[w as usize] && label[v as usize] < label[w as usize]) {
+                d[w as usize] = nd;
+                label[w as usize] = label[v as usize];
+                h.push(Item(nd, w));
+            }
+        }
+    }
+    label
+}
+
+pub(super) fn dijkstra(adj: &[Vec<(u32, f64)>], src: u32) -> Vec<f64> {
+    let mut d = vec![f64::INFINITY; adj.len()];
+    d[src as usize] = 0.0;
+    let mut h = BinaryHeap::new();
+    h.push(Item(0.0, src));
+    while let Some(Item(dv, v)) = h.pop() {
+        if dv > d[v as usize] {
+            continue;
+        }
+        for &(w, l) in &adj[v as usize] {
+            let nd = dv + l;
+            if nd < d[w as usize] {
+                d[w as usize] = nd;
+                h.push(Item(nd, w));
+            }
+        }
+    }
+    d
+}
+
+/// μ per vertex, normalised per component to [0, 1], from `n_bases` base vertices.
+pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec<f64> {
+    let (nv, adj, area, used, comp) = (s.nv, &s.adj, &s.area, &s.used, &s.comp);
+    // bases: farthest-point sampling per component, seeded at the lowest used index;
+    // `bases` in all, shared among the components by area (at least one each), so that a
+    // closing with hundreds of stray bubbles costs what one body does. Distances are not
+    // kept per base (that was bases × vertices of memory): the sampling keeps the running
+    // minimum, one multi-source pass assigns each vertex its nearest base, and μ is
+    // summed base by base in a second round of Dijkstra.
+    let mut comp_area: FxHashMap<u32, f64> = FxHashMap::default();
+    for (f, t) in m.triangles.iter().enumerate() {
+        *comp_area.entry(comp[t[0] as usize]).or_default() += area[f];
+    }
+    let total_area: f64 = comp_area.values().sum();
+    let mut bases: Vec<u32> = vec![];
+    let mut dist = vec![f64::INFINITY; nv];
+    let mut roots: Vec<u32> = (0..nv).filter(|&v| used[v]).map(|v| comp[v]).collect();
+    roots.sort_unstable();
+    roots.dedup();
+    let mut members: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
+    for v in 0..nv as u32 {
+        if used[v as usize] {
+            members.entry(comp[v as usize]).or_default().push(v);
+        }
+    }
+    for &r in &roots {
+        let share = comp_area.get(&r).copied().unwrap_or(0.0) / total_area.max(f64::MIN_POSITIVE);
+        let budget = ((n_bases as f64 * share).round() as usize).clamp(1, n_bases);
+        let verts = &members[&r];
+        let mut next = verts[0];
+        for _ in 0..budget {
+            bases.push(next);
+            let d = dijkstra(adj, next);
+            for &v in verts {
+                dist[v as usize] = dist[v as usize].min(d[v as usize]);
+            }
+            let far = verts
+                .iter()
+                .copied()
+                .filter(|&v| dist[v as usize].is_finite())
+                .max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]));
+            match far {
+                Some(v) if dist[v as usize] > 0.0 => next = v,
+                _ => break,
+            }
+        }
+    }
+    // each base's weight: the area of the faces whose first vertex is nearest to it
+    let nearest = nearest_source(adj, &bases);
+    let mut weight = vec![0.0; bases.len()];
+    for (f, t) in m.triangles.iter().enumerate() {
+        let k = nearest[t[0] as usize];
+        if k != u32::MAX {
+            weight[k as usize] += area[f];
+        }
+    }
+    let mut mu = vec![0.0; nv];
+    for (k, &b) in bases.iter().enumerate() {
+        let d = dijkstra(adj, b);
+        for v in 0..nv {
+            if d[v].is_finite() {
+                mu[v] += d[v] * weight[k];
+            }
+        }
+    }
+    // smooth μ a little (10 passes of μ ← (μ + mean of the neighbours) / 2): the
+    // reconstruction's noise otherwise makes islands in the level bands
+    for _ in 0..10 {
+        let prev = mu.clone();
+        for v in 0..nv {
+            if adj[v].is_empty() {
+                continue;
+            }
+            let m: f64 = adj[v].iter().map(|&(w, _)| prev[w as usize]).sum::<f64>() / adj[v].len() as f64;
+            mu[v] = 0.5 * (prev[v] + m);
+        }
+    }
+    // normalise per component
+    let mut range: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
+    for v in (0..nv).filter(|&v| used[v]) {
+        let e = range.entry(comp[v]).or_insert((f64::INFINITY, f64::NEG_INFINITY));
+        e.0 = e.0.min(mu[v]);
+        e.1 = e.1.max(mu[v]);
+    }
+    for v in (0..nv).filter(|&v| used[v]) {
+        let (lo, hi) = range[&comp[v]];
+        mu[v] = if hi > lo { (mu[v] - lo) / (hi - lo) } else { 0.0 };
+    }
+    mu
+}
