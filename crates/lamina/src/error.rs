@@ -32,6 +32,28 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// A TOML file that serde could not read into its type, in one line: the file, the
+    /// line, the key on that line (when the error points into one) and what is wrong.
+    pub fn toml(file: &str, text: &str, e: &toml::de::Error) -> Self {
+        let what = e.message().trim().replace('\n', "; ");
+        let msg = match e.span() {
+            Some(sp) => {
+                let start = sp.start.min(text.len());
+                let line = text[..start].matches('\n').count() + 1;
+                let src = text.lines().nth(line - 1).unwrap_or("");
+                match src.split_once('=').map(|(k, _)| k.trim()).filter(|k| !k.is_empty()) {
+                    Some(k) => format!("line {line}, key `{k}`: {what}"),
+                    None => format!("line {line}: {what}"),
+                }
+            }
+            None => what,
+        };
+        Error::Config {
+            file: file.to_string(),
+            msg,
+        }
+    }
+
     pub fn parse(file: impl Into<String>, line: usize, msg: impl Into<String>) -> Self {
         Error::Parse {
             file: file.into(),

@@ -9,10 +9,13 @@
 //! box below the fingers' bases.
 
 use crate::error::{Error, Result};
-use crate::toml_value::{array, num};
+use serde::{Deserialize, Serialize};
 
-/// A parallel-jaw gripper (metres, newtons, kilograms).
-#[derive(Debug, Clone, PartialEq)]
+/// A parallel-jaw gripper (metres, newtons, kilograms). Its TOML file has these keys
+/// (read and written by serde; a missing key keeps the PG 70's value, an unknown one is
+/// an error).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Gripper {
     pub name: String,
     pub min_opening: f64,
@@ -81,62 +84,24 @@ impl Gripper {
 
     /// Parses a gripper TOML (keys as in `Gripper::to_toml_string`); missing keys keep
     /// the PG 70's values; unknown keys are errors.
+    ///
+    /// # Errors
+    /// `Error::Config` naming `file`, and the line and key (TOML's message) or what the
+    /// numbers fail (`validate`).
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self> {
         let cfg = |msg: String| Error::Config {
             file: file.to_string(),
             msg,
         };
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
-        let mut g = Gripper::default();
-        for (k, val) in &v {
-            let x = || num(val).ok_or_else(|| cfg(format!("`{k}` must be a number")));
-            match k.as_str() {
-                "name" => {
-                    g.name = val
-                        .as_str()
-                        .ok_or_else(|| cfg("`name` must be a string".into()))?
-                        .to_string()
-                }
-                "min_opening" => g.min_opening = x()?,
-                "max_opening" => g.max_opening = x()?,
-                "payload" => g.payload = x()?,
-                "finger_width" => g.finger_width = x()?,
-                "finger_thickness" => g.finger_thickness = x()?,
-                "finger_length" => g.finger_length = x()?,
-                "pad" => g.pad = x()?,
-                "force" => {
-                    let f = array::<2>(&v, "force").map_err(cfg)?.expect("present");
-                    g.force = (f[0], f[1]);
-                }
-                "palm" => g.palm = array::<3>(&v, "palm").map_err(cfg)?.expect("present"),
-                other => return Err(cfg(format!("unknown key `{other}`"))),
-            }
-        }
+        let g: Gripper = toml::from_str(text).map_err(|e| Error::toml(file, text, &e))?;
         g.validate().map_err(|e| cfg(e.to_string()))?;
         Ok(g)
     }
 
-    /// The gripper as TOML (metres, newtons, kilograms).
+    /// The gripper as TOML (metres, newtons, kilograms), written by the serializer.
     pub fn to_toml_string(&self) -> String {
-        format!(
-            "# lamina gripper: metres, newtons, kilograms (docs/grasping.md)\n\
-             name = {:?}\nmin_opening = {:?}\nmax_opening = {:?}\nforce = [{:?}, {:?}]\npayload = {:?}\n\
-             finger_width = {:?}\nfinger_thickness = {:?}\nfinger_length = {:?}\npad = {:?}\n\
-             palm = [{:?}, {:?}, {:?}]\n",
-            self.name,
-            self.min_opening,
-            self.max_opening,
-            self.force.0,
-            self.force.1,
-            self.payload,
-            self.finger_width,
-            self.finger_thickness,
-            self.finger_length,
-            self.pad,
-            self.palm[0],
-            self.palm[1],
-            self.palm[2]
-        )
+        let body = toml::to_string(self).unwrap_or_else(|e| format!("# not serialisable: {e}\n"));
+        format!("# lamina gripper: metres, newtons, kilograms (docs/grasping.md)\n{body}")
     }
 
     /// The gripper's boxes at `opening`, in the gripper frame: (centre, half extents) of

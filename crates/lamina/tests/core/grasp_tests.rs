@@ -232,3 +232,29 @@ fn obstacles_too_heavy_and_bad_input() {
     assert!(Gripper::from_toml_str("max_opening = -1", "g.toml").is_err());
     assert!(Gripper::from_toml_str("colour = 1", "g.toml").is_err());
 }
+
+#[test]
+fn gripper_file_errors_name_file_line_and_key() {
+    let e = Gripper::from_toml_str("max_opening = 0.08\ncolour = 1\n", "g.toml").expect_err("unknown key");
+    let m = e.to_string();
+    assert!(
+        m.starts_with("g.toml: line 2, key `colour`: unknown field `colour`"),
+        "{m}"
+    );
+    let m = Gripper::from_toml_str("pad = \"wide\"\n", "g.toml")
+        .expect_err("type")
+        .to_string();
+    assert!(m.contains("line 1, key `pad`") && m.contains("expected f64"), "{m}");
+    let m = Gripper::from_toml_str("[x\n", "g.toml")
+        .expect_err("syntax")
+        .to_string();
+    assert!(m.starts_with("g.toml: line 1") && !m.contains('\n'), "{m}");
+    // integers are numbers too; the defaults fill what is not given, and print back
+    let g = Gripper::from_toml_str("max_opening = 1\n", "g.toml").expect("integer");
+    assert_eq!((g.max_opening, g.pad), (1.0, Gripper::default().pad));
+    let d = Gripper::default();
+    assert_eq!(
+        Gripper::from_toml_str(&d.to_toml_string(), "d.toml").expect("round trip"),
+        d
+    );
+}
