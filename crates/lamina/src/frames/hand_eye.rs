@@ -10,8 +10,8 @@
 use crate::error::{Error, Result};
 use crate::geom::pose_from_matrix4;
 use crate::geom::{matrix_to_rpy, matrix_to_zyz, zyz_to_matrix};
-use crate::toml_value::{array, num};
 use nalgebra::Matrix4;
+use serde::{Deserialize, Serialize};
 
 /// The thesis's empirical tilt of the scan plane about the laser's y axis (degrees).
 pub const THESIS_PHI_DEG: f64 = 1.03914;
@@ -97,105 +97,75 @@ impl HandEye {
         ]
     }
 
-    /// Parses the TOML text of a hand-eye file; `name` is used in messages.
+    /// Parses the TOML text of a hand-eye file; `name` is used in messages. Keys: `matrix`
+    /// (4 rows of 4, or 16 numbers, row-major, metres — authoritative), else
+    /// `translation_mm` with `rotation_zyz_deg`; `rotation_rpy_deg` is for reading only;
+    /// `range_offset_mm`; a `[calibration]` table (what `lamina calibrate` reports) is kept
+    /// out of the way; any other key is an error.
     pub fn from_toml_str(text: &str, name: &str) -> Result<Self> {
         let cfg = |msg: String| Error::Config {
             file: name.to_string(),
             msg,
         };
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
-        let offset = match v.get("range_offset_mm") {
+        let f: HandEyeFile = toml::from_str(text).map_err(|e| Error::toml(name, text, &e))?;
+        let offset = match f.range_offset_mm {
             None => 0.0,
-            Some(x) => match num(x) {
-                Some(mm) if mm.is_finite() && mm.abs() < 1000.0 => mm * 1e-3,
-                _ => {
-                    return Err(cfg(format!(
-                        "`range_offset_mm` must be a number of millimetres below 1 m, got {x}"
-                    )))
-                }
-            },
-        };
-        Self::parse_transform(&v, &cfg).map(|h| h.with_range_offset(offset))
-    }
-
-    fn parse_transform(v: &toml::Table, cfg: &dyn Fn(String) -> Error) -> Result<Self> {
-        if let Some(m) = v.get("matrix") {
-            let rows = m
-                .as_array()
-                .ok_or_else(|| cfg("`matrix` must be an array of 4 rows".into()))?;
-            let mut flat = Vec::with_capacity(16);
-            for r in rows {
-                match r {
-                    toml::Value::Array(cols) => {
-                        for c in cols {
-                            flat.push(num(c).ok_or_else(|| cfg(format!("`matrix` entry {c} is not a number")))?);
-                        }
-                    }
-                    other => {
-                        flat.push(num(other).ok_or_else(|| cfg(format!("`matrix` entry {other} is not a number")))?)
-                    }
-                }
+            Some(mm) if mm.is_finite() && mm.abs() < 1000.0 => mm * 1e-3,
+            Some(mm) => {
+                return Err(cfg(format!(
+                    "`range_offset_mm` must be a number of millimetres below 1 m, got {mm}"
+                )))
             }
+        };
+        let he = if let Some(rows) = f.matrix {
+            let flat: Vec<f64> = rows
+                .into_iter()
+                .flat_map(|r| match r {
+                    RowOrNumber::Row(v) => v,
+                    RowOrNumber::Number(x) => vec![x],
+                })
+                .collect();
             if flat.len() != 16 {
                 return Err(cfg(format!(
                     "`matrix` must have 16 numbers (4×4 row-major), found {}",
                     flat.len()
                 )));
             }
-            let m = Matrix4::from_row_slice(&flat);
-            return HandEye::from_matrix(&m).map_err(|e| cfg(format!("`matrix`: {e}")));
-        }
-        let t = array::<3>(v, "translation_mm").map_err(cfg)?;
-        let a = array::<3>(v, "rotation_zyz_deg").map_err(cfg)?;
-        match (t, a) {
-            (Some(t), Some(a)) => Ok(HandEye::from_translation_zyz(
-                t.map(|x| x * 1e-3),
-                a.map(f64::to_radians),
-            )),
-            _ => Err(cfg(
-                "no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into()
-            )),
-        }
+            HandEye::from_matrix(&Matrix4::from_row_slice(&flat)).map_err(|e| cfg(format!("`matrix`: {e}")))?
+        } else {
+            match (f.translation_mm, f.rotation_zyz_deg) {
+                (Some(t), Some(a)) => HandEye::from_translation_zyz(t.map(|x| x * 1e-3), a.map(f64::to_radians)),
+                _ => {
+                    return Err(cfg(
+                        "no `matrix` key (nor `translation_mm` with `rotation_zyz_deg`)".into()
+                    ))
+                }
+            }
+        };
+        Ok(he.with_range_offset(offset))
     }
 
-    /// TOML text: the authoritative matrix plus readable fields.
+    /// TOML text: the authoritative matrix plus readable fields, written by the serializer.
     pub fn to_toml_string(&self) -> String {
         let m = self.matrix();
         let r = m.fixed_view::<3, 3>(0, 0).into_owned();
-        let zyz = matrix_to_zyz(&r).map(readable);
-        let rpy = matrix_to_rpy(&r).map(readable);
-        let t = self.translation().map(|v| readable_mm(v * 1e3));
-        let mut s = String::from(
+        let f = HandEyeFile {
+            matrix: Some(
+                (0..4)
+                    .map(|i| RowOrNumber::Row((0..4).map(|j| m[(i, j)]).collect()))
+                    .collect(),
+            ),
+            translation_mm: Some(self.translation().map(|v| readable_mm(v * 1e3))),
+            rotation_zyz_deg: Some(matrix_to_zyz(&r).map(readable)),
+            rotation_rpy_deg: Some(matrix_to_rpy(&r).map(readable)),
+            range_offset_mm: (self.range_offset != 0.0).then(|| readable_mm(self.range_offset * 1e3)),
+            _calibration: None,
+        };
+        let body = toml::to_string(&f).unwrap_or_else(|e| format!("# not serialisable: {e}\n"));
+        format!(
             "# lamina hand-eye transform: laser frame -> tool (flange) frame.\n\
-             # `matrix` (4x4, row-major, metres) is authoritative; the other keys are for reading.\n",
-        );
-        s.push_str("matrix = [\n");
-        for i in 0..4 {
-            s.push_str(&format!(
-                "  [{:?}, {:?}, {:?}, {:?}],\n",
-                m[(i, 0)],
-                m[(i, 1)],
-                m[(i, 2)],
-                m[(i, 3)]
-            ));
-        }
-        s.push_str("]\n");
-        s.push_str(&format!("translation_mm = [{:?}, {:?}, {:?}]\n", t[0], t[1], t[2]));
-        s.push_str(&format!(
-            "rotation_zyz_deg = [{:?}, {:?}, {:?}]\n",
-            zyz[0], zyz[1], zyz[2]
-        ));
-        s.push_str(&format!(
-            "rotation_rpy_deg = [{:?}, {:?}, {:?}]\n",
-            rpy[0], rpy[1], rpy[2]
-        ));
-        if self.range_offset != 0.0 {
-            s.push_str(&format!(
-                "range_offset_mm = {:?}\n",
-                readable_mm(self.range_offset * 1e3)
-            ));
-        }
-        s
+             # `matrix` (4x4, row-major, metres) is authoritative; the other keys are for reading.\n{body}"
+        )
     }
 }
 
@@ -206,4 +176,31 @@ fn readable(rad: f64) -> f64 {
 
 fn readable_mm(mm: f64) -> f64 {
     (mm * 1e9).round() / 1e9
+}
+
+/// A hand-eye file as TOML has it.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HandEyeFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    matrix: Option<Vec<RowOrNumber>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    translation_mm: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rotation_zyz_deg: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rotation_rpy_deg: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    range_offset_mm: Option<f64>,
+    /// What `lamina calibrate` appends (its report); not read.
+    #[serde(rename = "calibration", skip_serializing)]
+    _calibration: Option<toml::Table>,
+}
+
+/// A matrix row, or one number of a flat row-major list.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RowOrNumber {
+    Row(Vec<f64>),
+    Number(f64),
 }
