@@ -130,7 +130,7 @@ fn fit(points: &[[f64; 3]], q: &[f64; 3], nb: &[Neighbor], p: &MlsParams) -> Opt
         }
         if let Some(ch) = a.cholesky() {
             let sol = ch.solve(&b);
-            if sol.iter().all(|x| x.is_finite()) {
+            if crate::geom::all_finite(sol.as_slice()) {
                 coef = sol.iter().copied().collect();
             }
         }

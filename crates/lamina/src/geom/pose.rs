@@ -38,7 +38,7 @@ pub fn pose_to_matrix4(p: &Pose) -> Matrix4<f64> {
 /// `Error::Invalid` naming the defect (non-finite entry, not orthonormal, reflection,
 /// bad last row).
 pub fn pose_from_matrix4(m: &Matrix4<f64>, tol: f64) -> Result<Pose> {
-    if m.iter().any(|v| !v.is_finite()) {
+    if !super::all_finite(m.as_slice()) {
         return Err(Error::invalid("transform matrix has a non-finite entry"));
     }
     let last = [m[(3, 0)], m[(3, 1)], m[(3, 2)], m[(3, 3)]];

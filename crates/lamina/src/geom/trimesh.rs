@@ -44,7 +44,7 @@ impl TriMesh {
                 "triangle {i} {t:?} refers to a vertex beyond the {n} vertices"
             )));
         }
-        if let Some(i) = self.vertices.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+        if let Some(i) = crate::geom::first_non_finite(&self.vertices) {
             return Err(Error::invalid(format!("vertex {i} has a non-finite coordinate")));
         }
         Ok(())

@@ -106,7 +106,7 @@ pub fn read_stl_bytes(data: &[u8], file: &str) -> Result<TriMesh> {
                     let o = 12 + 12 * k + 4 * c;
                     *vc = f32::from_le_bytes(rec[o..o + 4].try_into().expect("4 bytes")) as f64;
                 }
-                if v.iter().any(|c| !c.is_finite()) {
+                if !crate::geom::all_finite(&v) {
                     return Err(Error::ParseBinary {
                         file: file.into(),
                         offset: (84 + 50 * t) as u64,

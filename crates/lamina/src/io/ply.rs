@@ -383,7 +383,7 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     out.cloud.scan = scans;
     out.cloud.ray = rays;
     out.cloud.intensity = ints;
-    if let Some(i) = out.cloud.points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+    if let Some(i) = crate::geom::first_non_finite(&out.cloud.points) {
         return Err(Error::parse(
             file,
             header_lines,

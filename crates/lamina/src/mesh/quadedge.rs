@@ -245,7 +245,7 @@ impl Delaunay {
     /// # Errors
     /// `Error::Invalid` for a non-finite point or one outside the bounding triangle.
     pub fn insert(&mut self, x: [f64; 2]) -> Result<u32> {
-        if !x.iter().all(|v| v.is_finite()) {
+        if !crate::geom::all_finite(&x) {
             return Err(Error::invalid("quad-edge: a point is not finite"));
         }
         let (s0, s1, s2) = (self.pts[0], self.pts[1], self.pts[2]);

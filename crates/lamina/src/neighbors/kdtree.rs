@@ -157,7 +157,7 @@ impl KdTree {
     fn search_k(&self, query: &[f64; 3], k: usize, bound_sq: f64, out: &mut Vec<Neighbor>) {
         out.clear();
         let k = k.min(self.pts.len());
-        if k == 0 || !query.iter().all(|v| v.is_finite()) {
+        if k == 0 || !crate::geom::all_finite(query) {
             return;
         }
         out.reserve(SLACK * k);
@@ -328,7 +328,7 @@ impl NeighborSearch for KdTree {
 
     fn within_unsorted(&self, query: &[f64; 3], r: f64, out: &mut Vec<Neighbor>) {
         out.clear();
-        if self.pts.is_empty() || !(r >= 0.0) || !query.iter().all(|v| v.is_finite()) {
+        if self.pts.is_empty() || !(r >= 0.0) || !crate::geom::all_finite(query) {
             return;
         }
         let (mut off, d) = self.root_offsets(query);

@@ -168,7 +168,7 @@ pub fn knn_all(search: &dyn NeighborSearch, points: &[[f64; 3]], k: usize) -> (V
         .zip(d2.par_chunks_mut(k))
         .zip(points.par_iter())
         .for_each_init(Vec::new, |buf, ((ri, rd), p)| {
-            if p.iter().all(|v| v.is_finite()) {
+            if crate::geom::all_finite(p) {
                 search.knn(p, k, buf);
                 for (j, nb) in buf.iter().enumerate() {
                     ri[j] = nb.index;
@@ -208,7 +208,7 @@ pub fn within_all(search: &dyn NeighborSearch, points: &[[f64; 3]], r: f64) -> V
         .par_iter()
         .map(|p| {
             let mut v = Vec::new();
-            if p.iter().all(|c| c.is_finite()) {
+            if crate::geom::all_finite(p) {
                 search.within_unsorted(p, r, &mut v);
             }
             v

@@ -137,7 +137,7 @@ impl ThesisGraph {
             let n = self.pts.len() as u32;
             self.pts.push(*x);
             self.adj.extend(std::iter::repeat_n(NONE, self.p.v));
-            let ok = x.iter().all(|c| c.is_finite());
+            let ok = crate::geom::all_finite(x);
             self.alive.push(ok);
             if !ok {
                 continue;

@@ -78,7 +78,7 @@ impl ScanLog {
                 self.rays
             )));
         }
-        if let Some(i) = self.poses.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = crate::geom::first_non_finite(&self.poses) {
             return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
         }
         Ok(())

@@ -132,7 +132,7 @@ pub fn transform_log(
             poses.len()
         )));
     }
-    if let Some(i) = poses.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+    if let Some(i) = crate::geom::first_non_finite(poses) {
         return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
     }
     let table = scanner.sin_cos_table();
@@ -260,7 +260,7 @@ impl RayProjector {
                 last.len()
             )));
         }
-        if let Some(i) = last.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = crate::geom::first_non_finite(last) {
             return Err(Error::invalid(format!("scan {i} has a non-finite last-ray pose")));
         }
         if ranges.len() != rays * first.len() {
@@ -270,7 +270,7 @@ impl RayProjector {
                 first.len()
             )));
         }
-        if let Some(i) = first.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = crate::geom::first_non_finite(first) {
             return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
         }
         let one = |s: usize| {

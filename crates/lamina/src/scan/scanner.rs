@@ -47,7 +47,7 @@ impl Scanner {
             self.range_max,
             self.rate_hz,
         ];
-        if all.iter().any(|v| !v.is_finite()) {
+        if !crate::geom::all_finite(&all) {
             return Err(Error::invalid("scanner parameters must be finite"));
         }
         if self.step <= 0.0 {

@@ -36,7 +36,7 @@ pub fn convex_hull_2d(pts: &[[f64; 2]]) -> Vec<usize> {
 pub fn convex_hull_3d(points: &[[f64; 3]]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
     let pts: Vec<Point3<f64>> = points
         .iter()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .filter(|p| crate::geom::all_finite(*p))
         .map(|p| Point3::new(p[0], p[1], p[2]))
         .collect();
     if pts.len() < 4 {

@@ -137,7 +137,7 @@ pub fn ransac_plane(points: &[[f64; 3]], cand: &[usize], p: &PlaneParams) -> Res
         )));
     }
     if let Some((a, eps)) = p.axis {
-        if !(a.iter().all(|v| v.is_finite()) && a.iter().any(|v| *v != 0.0) && eps >= 0.0) {
+        if !(crate::geom::all_finite(&a) && a.iter().any(|v| *v != 0.0) && eps >= 0.0) {
             return Err(Error::invalid("plane axis must be a non-zero vector and eps_angle ≥ 0"));
         }
     }

@@ -106,7 +106,7 @@ impl OnlineSync {
     /// # Errors
     /// `Error::Invalid` for non-finite values (the sample is not taken).
     pub fn add_sample(&mut self, stamp: f64, host: f64, pose: [f64; 6]) -> Result<()> {
-        if !stamp.is_finite() || !host.is_finite() || pose.iter().any(|v| !v.is_finite()) {
+        if !stamp.is_finite() || !host.is_finite() || !crate::geom::all_finite(&pose) {
             return Err(Error::invalid("arm sample with a non-finite value"));
         }
         if let Some(&(s, _, _)) = self.arm.back() {

@@ -34,7 +34,7 @@ impl PoseTrack {
         let mut p = Vec::with_capacity(stamps.len());
         let mut q = Vec::with_capacity(stamps.len());
         for (i, (&s, pose)) in stamps.iter().zip(poses).enumerate() {
-            if !s.is_finite() || pose.iter().any(|v| !v.is_finite()) {
+            if !s.is_finite() || !crate::geom::all_finite(pose) {
                 return Err(Error::invalid(format!("arm sample {i} is not finite")));
             }
             if let Some(&last) = t.last() {

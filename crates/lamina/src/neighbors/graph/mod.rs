@@ -223,7 +223,7 @@ pub struct ProximityGraph {
 
 #[inline]
 fn finite(p: &[f64; 3]) -> bool {
-    p.iter().all(|v| v.is_finite())
+    crate::geom::all_finite(p)
 }
 
 impl ProximityGraph {
