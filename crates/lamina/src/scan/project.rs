@@ -87,6 +87,21 @@ pub(crate) fn fill_scan_moving(
     j
 }
 
+/// S × N ranges for S poses, every pose finite.
+fn check_scans(ranges: &[f64], rays: usize, poses: &[[f64; 6]]) -> Result<()> {
+    if ranges.len() != rays * poses.len() {
+        return Err(Error::invalid(format!(
+            "{} ranges for {} scans of {rays} rays",
+            ranges.len(),
+            poses.len()
+        )));
+    }
+    if let Some(i) = crate::geom::first_non_finite(poses) {
+        return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
+    }
+    Ok(())
+}
+
 /// `base_from_laser` (4×4) for a tool pose `x y z α β γ` and a hand-eye transform:
 /// `base_from_tool · tool_from_laser`, with `base_from_tool` built straight from the
 /// ZYZ angles (no quaternion in between).
@@ -125,16 +140,7 @@ pub fn transform_log(
             scanner.step.to_degrees()
         )));
     }
-    if ranges.len() != rays * poses.len() {
-        return Err(Error::invalid(format!(
-            "{} ranges for {} scans of {rays} rays",
-            ranges.len(),
-            poses.len()
-        )));
-    }
-    if let Some(i) = crate::geom::first_non_finite(poses) {
-        return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
-    }
+    check_scans(ranges, rays, poses)?;
     let table = scanner.sin_cos_table();
     if rays == 0 || poses.is_empty() {
         return Ok(Cloud {
@@ -263,16 +269,7 @@ impl RayProjector {
         if let Some(i) = crate::geom::first_non_finite(last) {
             return Err(Error::invalid(format!("scan {i} has a non-finite last-ray pose")));
         }
-        if ranges.len() != rays * first.len() {
-            return Err(Error::invalid(format!(
-                "{} ranges for {} scans of {rays} rays",
-                ranges.len(),
-                first.len()
-            )));
-        }
-        if let Some(i) = crate::geom::first_non_finite(first) {
-            return Err(Error::invalid(format!("scan {i} has a non-finite pose")));
-        }
+        check_scans(ranges, rays, first)?;
         let one = |s: usize| {
             let sweep = RaySweep::new(&first[s], &last[s], rays);
             let r = &ranges[s * rays..(s + 1) * rays];
