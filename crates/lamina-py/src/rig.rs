@@ -134,17 +134,12 @@ fn sopas_error(dialect: &str, args: &[u8]) -> PyResult<(u16, String)> {
 /// given widths), e.g. `sopas_uints('b', args, [1])` for `sAN SetAccessMode <ok>`.
 #[pyfunction]
 fn sopas_uints(dialect: &str, args: &[u8], widths: Vec<u8>) -> PyResult<Vec<u64>> {
-    let mut f = cola::Fields::new(mode(dialect)?, args, 0);
-    widths
-        .iter()
-        .map(|w| match w {
-            1 => f.u8().map(|v| v as u64),
-            2 => f.u16().map(|v| v as u64),
-            4 => f.u32().map(|v| v as u64),
-            _ => Err(DecodeError::new(0, format!("width {w}"))),
-        })
-        .collect::<Result<_, _>>()
-        .map_err(terr)
+    if let Some(w) = widths.iter().find(|w| ![1, 2, 4].contains(*w)) {
+        return Err(terr(DecodeError::new(0, format!("width {w}"))));
+    }
+    // unsigned widths of at most 4 bytes: non-negative in i64
+    let v = sopas_ints(dialect, args, widths.iter().map(|&w| w as i8).collect())?;
+    Ok(v.into_iter().map(|x| x as u64).collect())
 }
 
 /// Integer arguments of a SOPAS answer with signedness: widths 1, 2, 4 unsigned,
@@ -800,14 +795,24 @@ fn transform_rays<'py>(
 #[pyclass(module = "lamina._lamina", name = "OnlineSync")]
 pub struct PyOnlineSync {
     inner: timing::OnlineSync,
-    projector: Option<(Scanner, lamina::frames::HandEye, lamina::scan::RayProjector)>,
+    /// With a scanner given: the projection of released scans (its per-ray table made once).
+    projector: Option<lamina::scan::RayProjector>,
 }
 
 #[pymethods]
 impl PyOnlineSync {
     #[new]
-    #[pyo3(signature = (first_ray_s, last_ray_s, window_s=20.0, refit_s=0.5, max_pending=4096))]
-    fn new(first_ray_s: f64, last_ray_s: f64, window_s: f64, refit_s: f64, max_pending: usize) -> PyResult<Self> {
+    #[pyo3(signature = (first_ray_s, last_ray_s, window_s=20.0, refit_s=0.5, max_pending=4096, scanner=None, hand_eye=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        first_ray_s: f64,
+        last_ray_s: f64,
+        window_s: f64,
+        refit_s: f64,
+        max_pending: usize,
+        scanner: Option<PyScanner>,
+        hand_eye: Option<PyHandEye>,
+    ) -> PyResult<Self> {
         let cfg = timing::OnlineConfig {
             window_s,
             refit_s,
@@ -817,7 +822,13 @@ impl PyOnlineSync {
         };
         Ok(PyOnlineSync {
             inner: timing::OnlineSync::new(cfg).map_err(to_py)?,
-            projector: None,
+            projector: scanner
+                .map(|sc| {
+                    let he = hand_eye.map(|h| h.inner).unwrap_or_default();
+                    lamina::scan::RayProjector::new(&sc.inner, &he, sc.inner.rays())
+                })
+                .transpose()
+                .map_err(to_py)?,
         })
     }
     /// An arm sample: controller stamp, host receive time (s), ZYZ pose (m, rad).
@@ -840,15 +851,15 @@ impl PyOnlineSync {
     }
     /// The scans now covered → None, or (ids, host time of the first ray, first-ray
     /// poses n × 6, last-ray poses n × 6, the cloud dict of `transform_rays` or None);
-    /// with `scanner`, the scans are projected (cloud `scan` = row in ids).
-    #[pyo3(signature = (now, scanner=None, hand_eye=None))]
+    /// with `project` and a scanner given at construction, the scans are projected
+    /// (cloud `scan` = row in ids).
+    #[pyo3(signature = (now, project=true))]
     #[allow(clippy::type_complexity)]
     fn drain<'py>(
         &mut self,
         py: Python<'py>,
         now: f64,
-        scanner: Option<PyScanner>,
-        hand_eye: Option<PyHandEye>,
+        project: bool,
     ) -> PyResult<
         Option<(
             Bound<'py, PyArray1<u64>>,
@@ -858,25 +869,13 @@ impl PyOnlineSync {
             Option<Bound<'py, pyo3::types::PyDict>>,
         )>,
     > {
-        let want = scanner.map(|sc| (sc.inner, hand_eye.map(|h| h.inner).unwrap_or_default()));
-        let (inner, cache) = (&mut self.inner, &mut self.projector);
+        let (inner, projector) = (&mut self.inner, self.projector.as_ref().filter(|_| project));
         let (ready, cloud) = run(py, || {
             let ready = inner.drain(now);
-            let Some((sc, he)) = want else {
+            let Some(proj) = projector.filter(|_| !ready.is_empty()) else {
                 return Ok((ready, None));
             };
-            if ready.is_empty() {
-                return Ok((ready, None));
-            }
-            let n = sc.rays();
-            // the per-ray table is made once for a scanner and hand-eye
-            let stale = cache.as_ref().is_none_or(|(s, h, _)| *s != sc || *h != he);
-            if stale {
-                *cache = Some((sc, he.clone(), lamina::scan::RayProjector::new(&sc, &he, n)?));
-            }
-            let Some((_, _, proj)) = cache.as_ref() else {
-                return Ok((ready, None));
-            };
+            let n = proj.rays();
             let mut r = Vec::with_capacity(n * ready.len());
             let (mut a, mut b) = (Vec::with_capacity(ready.len()), Vec::with_capacity(ready.len()));
             for s in &ready {

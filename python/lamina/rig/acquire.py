@@ -15,6 +15,7 @@ import json
 import os
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -105,8 +106,6 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
     if len(rec.samples) < 2:
         raise ValueError(f"{rec.arm}: {len(rec.samples)} arm samples received (need at least 2)")
     # the layout most scans have (a telegram or two in flight while the range changes differ)
-    from collections import Counter
-
     layout = Counter((len(s.ranges), s.start_deg, s.step_deg) for s in rec.scans).most_common(1)[0][0]
     s0 = next(s for s in rec.scans if (len(s.ranges), s.start_deg, s.step_deg) == layout)
     n = len(s0.ranges)

@@ -205,11 +205,7 @@ class ScannerClient(_Client):
         self._pending.clear()
         d = self.dialect
         if self.kind == "lms4000":
-            r = self._command(_lamina.sopas_command(d, "sMN", "SetAccessMode", [("u8", self.level), ("u32", self._hash)]),
-                              [("sAN", "SetAccessMode")])
-            if _lamina.sopas_uints(d, r[0].args, [1])[0] != 1:
-                raise DeviceError(f"{self.url}: login refused (wrong password for user level {self.level}; "
-                                  "give the SOPAS hash as ?password=HASH)")
+            self._login()
             if self.range is not None:
                 self._set_range()
             # distance, remission on/off (percent), encoder channel 1 or none, every scan
@@ -229,6 +225,21 @@ class ScannerClient(_Client):
             if code != 0:
                 raise DeviceError(f"{self.url}: mLRreqdata answered error {code}")
 
+    def _login(self) -> None:
+        """``SetAccessMode`` at the URL's level with its password hash (LMS4000)."""
+        d = self.dialect
+        r = self._command(_lamina.sopas_command(d, "sMN", "SetAccessMode", [("u8", self.level), ("u32", self._hash)]),
+                          [("sAN", "SetAccessMode")])
+        if _lamina.sopas_uints(d, r[0].args, [1])[0] != 1:
+            raise DeviceError(f"{self.url}: login refused (wrong password for user level {self.level}; "
+                              "give the SOPAS hash as ?password=HASH)")
+
+    def _write_range(self, step: int, start: int, stop: int) -> None:
+        """``sWN LMPoutputRange 1 +step +start +stop`` (1/10000°); applied on ``Run``."""
+        self._command(_lamina.sopas_command(self.dialect, "sWN", "LMPoutputRange",
+                                            [("u16", 1), ("dec32", step), ("dec32", start), ("dec32", stop)]),
+                      [("sWA", "LMPoutputRange")])
+
     def _set_range(self) -> None:
         """The output range (start…stop °, step): read the device's own first (restored
         at the end), then write ours; the device applies it on ``Run``."""
@@ -238,20 +249,12 @@ class ScannerClient(_Client):
         if self.saved_range is None:
             self.saved_range = (step, start, stop)
         lo, hi, want_step = self.range
-        step = want_step if want_step is not None else self.saved_range[0]
-        self._command(_lamina.sopas_command(d, "sWN", "LMPoutputRange", [("u16", 1), ("dec32", step),
-                                                                           ("dec32", lo), ("dec32", hi)]),
-                      [("sWA", "LMPoutputRange")])
+        self._write_range(want_step if want_step is not None else self.saved_range[0], lo, hi)
 
     def _restore_range(self) -> None:
-        d = self.dialect
-        step, start, stop = self.saved_range
-        self._command(_lamina.sopas_command(d, "sMN", "SetAccessMode", [("u8", self.level), ("u32", self._hash)]),
-                      [("sAN", "SetAccessMode")])
-        self._command(_lamina.sopas_command(d, "sWN", "LMPoutputRange", [("u16", 1), ("dec32", step),
-                                                                           ("dec32", start), ("dec32", stop)]),
-                      [("sWA", "LMPoutputRange")])
-        self._command(_lamina.sopas_command(d, "sMN", "Run"), [("sAN", "Run")])
+        self._login()
+        self._write_range(*self.saved_range)
+        self._command(_lamina.sopas_command(self.dialect, "sMN", "Run"), [("sAN", "Run")])
 
     def _stream(self) -> None:
         for r in self._pending:

@@ -293,11 +293,7 @@ class EmulatedRig:
 
     def _sleep_until(self, due: float) -> None:
         """Sleeps until world time `due` (or until stopped)."""
-        while not self._stop.is_set():
-            left = due - self.world()
-            if left <= 0:
-                return
-            time.sleep(min(left, 0.05))
+        self._sleep_until_m(self._t0 + due)
 
     def _sleep_until_m(self, due: float) -> None:
         """Sleeps until monotonic time `due` (or until stopped)."""

@@ -84,7 +84,8 @@ class OnlineAssembler:
                 period = 1.0 / (s.scan_hz if s.scan_hz > 0 else 190.0)
                 self._sync = _lamina.OnlineSync(self._scanner.start_deg / 360.0 * period,
                                                 self._scanner.end_deg / 360.0 * period, window_s=self.window_s,
-                                                refit_s=self.refit_s, max_pending=self.max_pending)
+                                                refit_s=self.refit_s, max_pending=self.max_pending,
+                                                scanner=self._scanner, hand_eye=self.he)
                 for e in self._early:
                     self._sync.add_sample(e.stamp, e.host, tuple(e.pose))
                 self._early.clear()
@@ -92,11 +93,18 @@ class OnlineAssembler:
             self._next_id += 1
             self._sync.add_scan(i, s.t_start_us * 1e-6, s.t_tx_us * 1e-6, s.host, s.ranges)
             self._scans[i] = s
-            if len(self._scans) > self.max_pending:   # dropped by the core as backlog
-                for k in [k for k in self._scans if k <= i - self.max_pending]:
-                    del self._scans[k]
+            self._forget_before(i - self.max_pending + 1)   # what the core dropped as backlog
         self.stats.cpu_s += time.thread_time() - t_cpu
         self._drain()
+
+    def _forget_before(self, first: int) -> None:
+        """Drops the records of scans older than id `first` (ids only grow, and the dict
+        keeps insertion order: they are at its front)."""
+        while self._scans:
+            k = next(iter(self._scans))
+            if k >= first:
+                return
+            del self._scans[k]
 
     def _drain(self) -> None:
         t_cpu = time.thread_time()
@@ -105,17 +113,14 @@ class OnlineAssembler:
                 sync = self._sync
                 if sync is None:
                     return
-                out = sync.drain(self.clock(), None if self.on_ready is not None else self._scanner, self.he)
+                out = sync.drain(self.clock(), project=self.on_ready is None)
                 self.stats.refits = sync.refits
                 if out is None:
                     self.stats.dropped_no_pose = sync.dropped_no_pose
                     return
                 ids, t_first, p0, p1, cloud = out
                 scans = [self._scans.pop(int(i)) for i in ids]
-                # scans the core dropped (no pose) are older than the released ones
-                oldest = int(ids[0])
-                for k in [k for k in self._scans if k < oldest]:
-                    del self._scans[k]
+                self._forget_before(int(ids[0]))   # the core dropped older ones (no pose)
                 self.stats.dropped_no_pose = sync.dropped_no_pose
             if self.on_ready is not None:
                 for j, s in enumerate(scans):

@@ -7,7 +7,6 @@ use std::collections::BinaryHeap;
 
 /// A mesh's edge graph and what every step needs of it.
 pub(super) struct Surface {
-    pub(super) nv: usize,
     /// Per vertex: (neighbour, edge length).
     pub(super) adj: Vec<Vec<(u32, f64)>>,
     /// Per edge (min, max vertex): the faces around it.
@@ -61,7 +60,6 @@ impl Surface {
         }
         let comp: Vec<u32> = par.roots();
         Surface {
-            nv,
             adj,
             edge_faces,
             area,
@@ -136,7 +134,7 @@ pub(super) fn dijkstra(adj: &[Vec<(u32, f64)>], src: u32) -> Vec<f64> {
 
 /// μ per vertex, normalised per component to [0, 1], from `n_bases` base vertices.
 pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec<f64> {
-    let (nv, adj, area, used, comp) = (s.nv, &s.adj, &s.area, &s.used, &s.comp);
+    let (nv, adj, area, used, comp) = (s.adj.len(), &s.adj, &s.area, &s.used, &s.comp);
     // bases: farthest-point sampling per component, seeded at the lowest used index;
     // `bases` in all, shared among the components by area (at least one each), so that a
     // closing with hundreds of stray bubbles costs what one body does. Distances are not
