@@ -34,16 +34,20 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     /// A TOML file that serde could not read into its type, in one line: the file, the
     /// line, the key on that line (when the error points into one) and what is wrong.
+    /// A refused key reads "unknown key 'k' (expected …)"; the field adapters' messages
+    /// (`must be …`, `config.rs`) read after the key: "line 3: `position` must be 2 numbers".
     pub fn toml(file: &str, text: &str, e: &toml::de::Error) -> Self {
-        let what = e.message().trim().replace('\n', "; ");
+        let what = Self::toml_message(e);
         let msg = match e.span() {
             Some(sp) => {
                 let start = sp.start.min(text.len());
                 let line = text[..start].matches('\n').count() + 1;
                 let src = text.lines().nth(line - 1).unwrap_or("");
-                match src.split_once('=').map(|(k, _)| k.trim()).filter(|k| !k.is_empty()) {
-                    Some(k) => format!("line {line}, key `{k}`: {what}"),
-                    None => format!("line {line}: {what}"),
+                let key = src.split_once('=').map(|(k, _)| k.trim()).filter(|k| !k.is_empty());
+                match key {
+                    Some(k) if what.starts_with("must ") => format!("line {line}: `{k}` {what}"),
+                    Some(k) if !what.starts_with("unknown key") => format!("line {line}, key `{k}`: {what}"),
+                    _ => format!("line {line}: {what}"),
                 }
             }
             None => what,
@@ -51,6 +55,18 @@ impl Error {
         Error::Config {
             file: file.to_string(),
             msg,
+        }
+    }
+
+    /// serde's message on one line, a refused key in lamina's words.
+    pub(crate) fn toml_message(e: &toml::de::Error) -> String {
+        let what = e.message().trim().replace('\n', "; ");
+        match what.strip_prefix("unknown field `").and_then(|r| r.split_once('`')) {
+            Some((k, rest)) => match rest.trim_start_matches(',').trim() {
+                "" => format!("unknown key '{k}'"),
+                known => format!("unknown key '{k}' ({known})"),
+            },
+            None => what,
         }
     }
 

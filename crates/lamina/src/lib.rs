@@ -17,6 +17,7 @@
 //! - [`live`]: scan-by-scan processing (cloud, graph, mesh, plane, objects kept up to date).
 
 pub mod calib;
+mod config;
 pub mod device;
 pub mod error;
 pub mod eval;
@@ -34,6 +35,5 @@ pub mod scan;
 pub mod segment;
 pub mod sim;
 pub mod timing;
-mod toml_value;
 
 pub use error::{Error, Result};

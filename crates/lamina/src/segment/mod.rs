@@ -6,12 +6,19 @@
 //! Steps take points and parameter structs and return indices or models; the pipeline
 //! owns the order and the bookkeeping. This module must not mesh.
 
+mod config;
 mod euclidean_cluster;
 mod hull;
 mod pipeline;
 mod prism;
 mod ransac_plane;
 
+pub use crate::config::OneOrThree;
+pub use config::{
+    ClusterSection, CropBoxSection, DownsampleKind, MlsSection, NeighborKind, NeighborsSection, NormalsSection,
+    PassThroughSection, PipelineFile, PlaneSection, PrismSection, RadiusOutlierSection, SorSection, UpsamplingKind,
+    VoxelGridSection,
+};
 pub use euclidean_cluster::{euclidean_clusters, ClusterParams};
 pub use hull::{convex_hull_2d, convex_hull_3d};
 pub use pipeline::{run_pipeline, PipelineConfig, PipelineResult, PlaneReport, StageReport};

@@ -7,6 +7,7 @@
 //! mean viewpoint, or the origin for clouds without viewpoints). The prism keeps what
 //! stands on it; clusters are cut from the points that are left.
 
+use super::config::PipelineFile;
 use super::euclidean_cluster::{euclidean_clusters, ClusterParams};
 use super::hull::convex_hull_2d;
 use super::prism::{plane_basis, polygonal_prism, project_on_plane, uv, PrismParams};
@@ -14,12 +15,11 @@ use super::ransac_plane::{ransac_plane, Plane, PlaneParams};
 use crate::error::{Error, Result};
 use crate::filter::{
     crop_box, estimate_normals, moving_least_squares, pass_through, radius_outlier, statistical_outlier, voxel_grid,
-    Axis, CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling,
-    VoxelGridParams, VoxelMode,
+    CropBoxParams, MlsParams, NormalParams, PassThroughParams, RadiusOutlierParams, SorParams, Upsampling,
+    VoxelGridParams,
 };
 use crate::geom::Cloud;
 use crate::neighbors::{GraphParams, KdTree, NeighborSearch, ProximityGraph};
-use crate::toml_value::num;
 use std::time::Instant;
 
 /// Which neighbour structure the stages use (`[neighbors] method`); both are exact, so
@@ -54,374 +54,37 @@ pub struct PipelineConfig {
     pub prism: Option<PrismParams>,
     pub cluster: Option<ClusterParams>,
     pub neighbors: NeighborMethod,
-    /// The TOML table the configuration was read from (kept for `set` and reports).
-    raw: toml::Table,
+    /// The file the configuration was read from (kept for `set` and reports).
+    pub(super) file: PipelineFile,
 }
-
-const STAGES: [&str; 10] = [
-    "passthrough",
-    "crop_box",
-    "sor",
-    "radius_outlier",
-    "mls",
-    "voxel_grid",
-    "normals",
-    "plane",
-    "prism",
-    "cluster",
-];
-
-const DEFAULT_TOML: &str = r#"
-[neighbors]
-method = "kdtree"
-v = 10
-
-[passthrough]
-enabled = false
-field = "z"
-limits = [-1e9, 1e9]
-negative = false
-
-[crop_box]
-enabled = false
-min = [-1.0, -1.0, -1.0]
-max = [1.0, 1.0, 1.0]
-negative = false
-
-[sor]
-enabled = true
-mean_k = 20
-stddev_mul = 3.0
-negative = false
-
-[radius_outlier]
-enabled = false
-radius = 0.01
-min_neighbors = 5
-negative = false
-
-[mls]
-enabled = true
-search_radius = 0.015
-polynomial_order = 2
-upsampling = "none"
-upsampling_radius = 0.005
-upsampling_step = 0.003
-
-[voxel_grid]
-enabled = true
-leaf = 0.003
-downsample = "centroid"
-min_points_per_voxel = 0
-
-[normals]
-enabled = false
-k_search = 20
-radius_search = 0.0
-
-[plane]
-enabled = true
-threshold = 0.012
-iterations = 1000
-probability = 0.99
-count = 1
-optimize = true
-axis = [0.0, 0.0, 0.0]
-eps_angle_deg = 10.0
-seed = 0
-
-[prism]
-enabled = true
-height_min = 0.01
-height_max = 0.5
-
-[cluster]
-enabled = true
-tolerance = 0.03
-min_size = 100
-max_size = 10000000
-"#;
 
 impl Default for PipelineConfig {
     fn default() -> Self {
-        let raw: toml::Table = DEFAULT_TOML.parse().expect("the built-in defaults parse");
-        PipelineConfig::from_table(raw, "defaults").expect("the built-in defaults are valid")
-    }
-}
-
-struct Reader<'a> {
-    t: &'a toml::Table,
-    stage: &'a str,
-    file: &'a str,
-}
-
-impl Reader<'_> {
-    fn err(&self, key: &str, what: &str) -> Error {
-        Error::Config {
-            file: self.file.into(),
-            msg: format!("{}.{key}: {what}", self.stage),
-        }
-    }
-    fn get(&self, key: &str) -> Result<&toml::Value> {
-        self.t.get(key).ok_or_else(|| self.err(key, "missing"))
-    }
-    fn f(&self, key: &str) -> Result<f64> {
-        num(self.get(key)?)
-            .filter(|x| !x.is_nan())
-            .ok_or_else(|| self.err(key, "must be a number"))
-    }
-    fn u(&self, key: &str) -> Result<usize> {
-        match self.get(key)? {
-            toml::Value::Integer(i) if *i >= 0 => Ok(*i as usize),
-            _ => Err(self.err(key, "must be a whole number ≥ 0")),
-        }
-    }
-    fn b(&self, key: &str) -> Result<bool> {
-        self.get(key)?
-            .as_bool()
-            .ok_or_else(|| self.err(key, "must be true or false"))
-    }
-    fn s(&self, key: &str) -> Result<&str> {
-        self.get(key)?.as_str().ok_or_else(|| self.err(key, "must be a string"))
-    }
-    fn v<const N: usize>(&self, key: &str) -> Result<[f64; N]> {
-        match self.get(key)? {
-            toml::Value::Array(a) if a.len() == N => {
-                let mut o = [0.0; N];
-                for (x, v) in o.iter_mut().zip(a) {
-                    *x = num(v).ok_or_else(|| self.err(key, &format!("must be {N} numbers")))?;
-                }
-                Ok(o)
-            }
-            _ => Err(self.err(key, &format!("must be {N} numbers"))),
-        }
-    }
-    /// A scalar or a 3-vector.
-    fn v3_or_f(&self, key: &str) -> Result<[f64; 3]> {
-        match self.get(key)? {
-            toml::Value::Array(_) => self.v::<3>(key),
-            v => num(v)
-                .map(|x| [x; 3])
-                .ok_or_else(|| self.err(key, "must be a number or 3 numbers")),
-        }
+        PipelineFile::default()
+            .resolve("defaults")
+            .expect("the built-in defaults are valid")
     }
 }
 
 impl PipelineConfig {
     /// Parses a configuration; stages and keys not given keep their defaults, unknown
-    /// ones are errors.
+    /// ones are errors (`PipelineFile`).
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self> {
-        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Config {
-            file: file.into(),
-            msg: e.to_string(),
-        })?;
-        let mut raw: toml::Table = DEFAULT_TOML.parse().expect("defaults parse");
-        for (stage, v) in user {
-            let Some(toml::Value::Table(dst)) = raw.get_mut(&stage) else {
-                return Err(Error::Config {
-                    file: file.into(),
-                    msg: format!("unknown stage [{stage}] (stages: {})", STAGES.join(", ")),
-                });
-            };
-            let toml::Value::Table(src) = v else {
-                return Err(Error::Config {
-                    file: file.into(),
-                    msg: format!("[{stage}] must be a table"),
-                });
-            };
-            for (k, x) in src {
-                if !dst.contains_key(&k) {
-                    let known: Vec<&String> = dst.keys().collect();
-                    return Err(Error::Config {
-                        file: file.into(),
-                        msg: format!("{stage}.{k}: unknown parameter (known: {known:?})"),
-                    });
-                }
-                dst.insert(k, x);
-            }
-        }
-        Self::from_table(raw, file)
+        PipelineFile::from_toml_str(text, file)?.resolve(file)
     }
 
     /// Sets one parameter, `STAGE.PARAM=VALUE` style (`VALUE` in TOML syntax; bare words
     /// are taken as strings).
     pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        let bad = |m: String| Error::Config {
-            file: "--set".into(),
-            msg: m,
-        };
-        let (stage, param) = key
-            .split_once('.')
-            .ok_or_else(|| bad(format!("'{key}' is not STAGE.PARAM")))?;
-        let parsed: toml::Value = match format!("x = {value}").parse::<toml::Table>() {
-            Ok(mut t) => t.remove("x").expect("just parsed"),
-            Err(_) => toml::Value::String(value.to_string()),
-        };
-        let mut raw = self.raw.clone();
-        let Some(toml::Value::Table(dst)) = raw.get_mut(stage) else {
-            return Err(bad(format!("unknown stage '{stage}' (stages: {})", STAGES.join(", "))));
-        };
-        if !dst.contains_key(param) {
-            return Err(bad(format!("{stage}.{param}: unknown parameter")));
-        }
-        dst.insert(param.to_string(), parsed);
-        *self = Self::from_table(raw, "--set")?;
+        let mut f = self.file.clone();
+        f.set(key, value)?;
+        *self = f.resolve("--set")?;
         Ok(())
     }
 
-    /// The effective configuration as TOML.
+    /// The effective configuration as TOML (the file it was read from, with `set`s).
     pub fn to_toml_string(&self) -> String {
-        toml::to_string(&self.raw).unwrap_or_default()
-    }
-
-    fn from_table(raw: toml::Table, file: &str) -> Result<Self> {
-        let stage = |name: &'static str| -> Result<Option<Reader>> {
-            let t = raw
-                .get(name)
-                .and_then(|v| v.as_table())
-                .expect("every stage has defaults");
-            let r = Reader { t, stage: name, file };
-            Ok(if r.b("enabled")? { Some(r) } else { None })
-        };
-        let passthrough = match stage("passthrough")? {
-            None => None,
-            Some(r) => {
-                let l = r.v::<2>("limits")?;
-                Some(PassThroughParams {
-                    axis: Axis::parse(r.s("field")?).map_err(|e| r.err("field", &e.to_string()))?,
-                    min: l[0],
-                    max: l[1],
-                    negative: r.b("negative")?,
-                })
-            }
-        };
-        let crop_box = match stage("crop_box")? {
-            None => None,
-            Some(r) => Some(CropBoxParams {
-                min: r.v::<3>("min")?,
-                max: r.v::<3>("max")?,
-                negative: r.b("negative")?,
-            }),
-        };
-        let nb = Reader {
-            t: raw.get("neighbors").and_then(|v| v.as_table()).expect("defaults"),
-            stage: "neighbors",
-            file,
-        };
-        let neighbors = match nb.s("method")? {
-            "kdtree" => NeighborMethod::KdTree,
-            "graph" => {
-                let v = nb.u("v")?;
-                if v == 0 || v > crate::neighbors::MAX_V {
-                    return Err(nb.err("v", &format!("must be in 1..={}", crate::neighbors::MAX_V)));
-                }
-                NeighborMethod::Graph { v }
-            }
-            other => return Err(nb.err("method", &format!("'{other}' is not kdtree or graph"))),
-        };
-        let sor = match stage("sor")? {
-            None => None,
-            Some(r) => Some(SorParams {
-                mean_k: r.u("mean_k")?,
-                stddev_mul: r.f("stddev_mul")?,
-                negative: r.b("negative")?,
-            }),
-        };
-        let radius_outlier = match stage("radius_outlier")? {
-            None => None,
-            Some(r) => Some(RadiusOutlierParams {
-                radius: r.f("radius")?,
-                min_neighbors: r.u("min_neighbors")?,
-                negative: r.b("negative")?,
-            }),
-        };
-        let mls = match stage("mls")? {
-            None => None,
-            Some(r) => Some(MlsParams {
-                search_radius: r.f("search_radius")?,
-                polynomial_order: r.u("polynomial_order")?,
-                upsampling: match r.s("upsampling")? {
-                    "none" => Upsampling::None,
-                    "sample_local_plane" => Upsampling::SampleLocalPlane {
-                        radius: r.f("upsampling_radius")?,
-                        step: r.f("upsampling_step")?,
-                    },
-                    o => return Err(r.err("upsampling", &format!("'{o}' is not none or sample_local_plane"))),
-                },
-            }),
-        };
-        let voxel_grid = match stage("voxel_grid")? {
-            None => None,
-            Some(r) => Some(VoxelGridParams {
-                leaf: r.v3_or_f("leaf")?,
-                mode: match r.s("downsample")? {
-                    "centroid" => VoxelMode::Centroid,
-                    "center" => VoxelMode::Center,
-                    o => return Err(r.err("downsample", &format!("'{o}' is not centroid or center"))),
-                },
-                min_points_per_voxel: r.u("min_points_per_voxel")?,
-                filter: None,
-            }),
-        };
-        let normals = match stage("normals")? {
-            None => None,
-            Some(r) => {
-                let rad = r.f("radius_search")?;
-                Some(if rad > 0.0 {
-                    NormalParams::Radius(rad)
-                } else {
-                    NormalParams::K(r.u("k_search")?)
-                })
-            }
-        };
-        let (plane, plane_count) = match stage("plane")? {
-            None => (None, 0),
-            Some(r) => {
-                let axis = r.v::<3>("axis")?;
-                let constrained = axis.iter().any(|v| *v != 0.0);
-                (
-                    Some(PlaneParams {
-                        threshold: r.f("threshold")?,
-                        iterations: r.u("iterations")?,
-                        probability: r.f("probability")?,
-                        optimize: r.b("optimize")?,
-                        axis: constrained.then(|| (axis, r.f("eps_angle_deg").unwrap_or(10.0).to_radians())),
-                        seed: r.u("seed")? as u64,
-                    }),
-                    r.u("count")?,
-                )
-            }
-        };
-        let prism = match stage("prism")? {
-            None => None,
-            Some(r) => Some(PrismParams {
-                height_min: r.f("height_min")?,
-                height_max: r.f("height_max")?,
-            }),
-        };
-        let cluster = match stage("cluster")? {
-            None => None,
-            Some(r) => Some(ClusterParams {
-                tolerance: r.f("tolerance")?,
-                min_size: r.u("min_size")?,
-                max_size: r.u("max_size")?,
-            }),
-        };
-        Ok(PipelineConfig {
-            passthrough,
-            crop_box,
-            sor,
-            radius_outlier,
-            mls,
-            voxel_grid,
-            normals,
-            plane,
-            plane_count,
-            prism,
-            cluster,
-            neighbors,
-            raw,
-        })
+        self.file.to_toml_string()
     }
 
     /// The neighbour structure over `cloud`'s points (a stage asking for k neighbours

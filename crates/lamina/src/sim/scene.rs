@@ -15,11 +15,12 @@
 //! ```
 
 use super::shapes::{builtin, BUILTIN_OBJECTS};
+use crate::config::{opt_finite, opt_finite_numbers};
 use crate::error::{Error, Result};
 use crate::frames::zyz_to_matrix;
 use crate::geom::TriMesh;
-use crate::toml_value::{array, num};
 use nalgebra::Vector3;
+use serde::Deserialize;
 
 /// The support surface.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,91 +220,55 @@ impl Scene {
             file: file.to_string(),
             msg,
         };
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| cfg(e.to_string()))?;
-        for k in v.keys() {
-            if k != "table" && k != "object" {
-                return Err(cfg(format!("unknown key '{k}' (expected [table] and [[object]])")));
-            }
-        }
+        let f: SceneFile = toml::from_str(text).map_err(|e| Error::toml(file, text, &e))?;
         let mut s = Scene::default();
-        if let Some(t) = v.get("table") {
-            let t = t.as_table().ok_or_else(|| cfg("`table` must be a table".into()))?;
+        if let Some(t) = f.table {
             let d = Table::default();
-            let kind = t.get("kind").map_or(Ok("plane"), |k| {
-                k.as_str().ok_or(cfg("table.kind must be a string".into()))
-            })?;
-            let thickness = match kind {
+            let thickness = match t.kind.as_deref().unwrap_or("plane") {
                 "plane" => None,
-                "box" => Some(get_f(t, "thickness", "table", file)?.unwrap_or(0.03)),
+                "box" => Some(t.thickness.unwrap_or(0.03)),
                 o => return Err(cfg(format!("table.kind '{o}' is not 'plane' or 'box'"))),
             };
-            let size = get_arr::<2>(t, "size", "table", file)?.unwrap_or(d.size);
+            let size = t.size.unwrap_or(d.size);
             if !(size[0] > 0.0 && size[1] > 0.0) || thickness.is_some_and(|x| x <= 0.0) {
                 return Err(cfg("table size and thickness must be > 0".into()));
             }
             s.table = Some(Table {
-                height: get_f(t, "height", "table", file)?.unwrap_or(d.height),
-                center: get_arr::<2>(t, "center", "table", file)?.unwrap_or(d.center),
+                height: t.height.unwrap_or(d.height),
+                center: t.center.unwrap_or(d.center),
                 size,
                 thickness,
             });
         }
-        let objs = match v.get("object") {
-            None => vec![],
-            Some(toml::Value::Array(a)) => a.clone(),
-            Some(_) => return Err(cfg("`object` must be an array of tables ([[object]])".into())),
-        };
-        for (i, o) in objs.iter().enumerate() {
+        for (i, o) in f.object.into_iter().enumerate() {
             let ctx = format!("object {}", i + 1);
-            let o = o.as_table().ok_or_else(|| cfg(format!("{ctx} is not a table")))?;
-            for k in o.keys() {
-                if ![
-                    "mesh",
-                    "builtin",
-                    "fit",
-                    "scale",
-                    "position",
-                    "rotation_zyz_deg",
-                    "name",
-                ]
-                .contains(&k.as_str())
-                {
-                    return Err(cfg(format!("{ctx}: unknown key '{k}'")));
-                }
-            }
-            let (name, mesh) = match (o.get("mesh"), o.get("builtin")) {
-                (Some(m), None) => {
-                    let rel = m
-                        .as_str()
-                        .ok_or_else(|| cfg(format!("{ctx}: `mesh` must be a path string")))?;
-                    (rel.to_string(), load_mesh(rel)?)
+            let (name, mesh) = match (o.mesh, o.builtin) {
+                (Some(rel), None) => {
+                    let m = load_mesh(&rel)?;
+                    (rel, m)
                 }
                 (None, Some(b)) => {
-                    let b = b
-                        .as_str()
-                        .ok_or_else(|| cfg(format!("{ctx}: `builtin` must be a string")))?;
-                    let m = builtin(b, 1.0).ok_or_else(|| {
+                    let m = builtin(&b, 1.0).ok_or_else(|| {
                         cfg(format!(
                             "{ctx}: unknown builtin '{b}' (known: {})",
                             BUILTIN_OBJECTS.join(", ")
                         ))
                     })?;
-                    (b.to_string(), m)
+                    (b, m)
                 }
                 _ => return Err(cfg(format!("{ctx}: give exactly one of `mesh` or `builtin`"))),
             };
-            let name = o.get("name").and_then(|n| n.as_str()).map_or(name, str::to_string);
-            let pos = get_arr::<2>(o, "position", &ctx, file)?
-                .or_else(|| s.table.as_ref().map(|t| t.center))
-                .unwrap_or([0.0, 0.0]);
-            let rot = get_arr::<3>(o, "rotation_zyz_deg", &ctx, file)?.unwrap_or([0.0; 3]);
             let p = Placement {
-                fit: get_f(o, "fit", &ctx, file)?,
-                scale: get_f(o, "scale", &ctx, file)?,
-                position: pos,
-                rotation_zyz: rot.map(f64::to_radians),
+                fit: o.fit,
+                scale: o.scale,
+                position: o
+                    .position
+                    .or_else(|| s.table.as_ref().map(|t| t.center))
+                    .unwrap_or([0.0, 0.0]),
+                rotation_zyz: o.rotation_zyz_deg.unwrap_or([0.0; 3]).map(f64::to_radians),
             };
-            s.place(&name, &mesh, &p).map_err(|e| cfg(e.to_string()))?;
+            s.place(o.name.as_deref().unwrap_or(&name), &mesh, &p)
+                .map_err(|e| cfg(e.to_string()))?;
         }
         if s.table.is_none() && s.objects.is_empty() {
             return Err(cfg("the scene has neither a [table] nor any [[object]]".into()));
@@ -312,22 +277,41 @@ impl Scene {
     }
 }
 
-fn get_f(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<f64>> {
-    match t.get(key) {
-        None => Ok(None),
-        Some(v) => match num(v) {
-            Some(x) if x.is_finite() => Ok(Some(x)),
-            _ => Err(Error::Config {
-                file: file.into(),
-                msg: format!("{ctx}: `{key}` must be a finite number, found {v}"),
-            }),
-        },
-    }
+/// The scene file as written: `[table]` and `[[object]]`, nothing else.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    table: Option<TableFile>,
+    #[serde(default)]
+    object: Vec<ObjectFile>,
 }
 
-fn get_arr<const N: usize>(t: &toml::Table, key: &str, ctx: &str, file: &str) -> Result<Option<[f64; N]>> {
-    array::<N>(t, key).map_err(|msg| Error::Config {
-        file: file.into(),
-        msg: format!("{ctx}: {msg}"),
-    })
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TableFile {
+    #[serde(default, deserialize_with = "opt_finite")]
+    height: Option<f64>,
+    #[serde(default, deserialize_with = "opt_finite_numbers")]
+    center: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "opt_finite_numbers")]
+    size: Option<[f64; 2]>,
+    kind: Option<String>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    thickness: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    mesh: Option<String>,
+    builtin: Option<String>,
+    name: Option<String>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    fit: Option<f64>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    scale: Option<f64>,
+    #[serde(default, deserialize_with = "opt_finite_numbers")]
+    position: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "opt_finite_numbers")]
+    rotation_zyz_deg: Option<[f64; 3]>,
 }

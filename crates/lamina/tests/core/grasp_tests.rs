@@ -238,7 +238,7 @@ fn gripper_file_errors_name_file_line_and_key() {
     let e = Gripper::from_toml_str("max_opening = 0.08\ncolour = 1\n", "g.toml").expect_err("unknown key");
     let m = e.to_string();
     assert!(
-        m.starts_with("g.toml: line 2, key `colour`: unknown field `colour`"),
+        m.starts_with("g.toml: line 2: unknown key 'colour' (expected one of"),
         "{m}"
     );
     let m = Gripper::from_toml_str("pad = \"wide\"\n", "g.toml")

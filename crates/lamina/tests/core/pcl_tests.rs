@@ -174,3 +174,96 @@ fn cluster_extraction_tutorial_on_real_lms400_data() {
         assert!((*g as f64 - w as f64).abs() <= 0.03 * w as f64, "{sizes:?} vs {want:?}");
     }
 }
+
+#[test]
+fn pipeline_file_defaults_print_and_read_back() {
+    use lamina::segment::{NeighborKind, OneOrThree, PipelineFile};
+    let d = PipelineFile::default();
+    let text = d.to_toml_string();
+    assert_eq!(PipelineFile::from_toml_str(&text, "d.toml").expect("reads"), d);
+    assert_eq!(
+        PipelineConfig::from_toml_str(&text, "d.toml").expect("resolves"),
+        PipelineConfig::default()
+    );
+    // the printed defaults are the thesis's chain (docs/pipeline.md)
+    for line in [
+        "[sor]\nenabled = true\nmean_k = 20\nstddev_mul = 3.0",
+        "leaf = 0.003",
+        "threshold = 0.012",
+    ] {
+        assert!(text.contains(line), "{line} not in\n{text}");
+    }
+    // a partial file keeps the other defaults; integers are numbers; one leaf or three
+    let f = PipelineFile::from_toml_str(
+        "[voxel_grid]\nleaf = [1, 2, 3]\n[neighbors]\nmethod = \"graph\"\n",
+        "p.toml",
+    )
+    .expect("partial");
+    assert_eq!(f.voxel_grid.leaf, OneOrThree::Three([1.0, 2.0, 3.0]));
+    assert_eq!((f.neighbors.method, &f.sor), (NeighborKind::Graph, &d.sor));
+    let c = f.resolve("p.toml").expect("valid");
+    assert_eq!(c.voxel_grid.expect("on").leaf, [1.0, 2.0, 3.0]);
+}
+
+#[test]
+fn pipeline_file_errors_name_file_line_and_key() {
+    let err = |t: &str| PipelineConfig::from_toml_str(t, "p.toml").expect_err(t).to_string();
+    let cases = [
+        (
+            "[sor]\nmean_k = 20\nk = 3\n",
+            "p.toml: line 3: unknown key 'k' (expected one of `enabled`, `mean_k`",
+        ),
+        ("[nostage]\n", "p.toml: line 1: unknown key 'nostage'"),
+        (
+            "[plane]\nthreshold = \"a\"\n",
+            "p.toml: line 2: `threshold` must be a number",
+        ),
+        (
+            "[sor]\n\nmean_k = -1\n",
+            "p.toml: line 3: `mean_k` must be a whole number ≥ 0",
+        ),
+        ("[crop_box]\nmin = [1, 2]\n", "p.toml: line 2: `min` must be 3 numbers"),
+        (
+            "[voxel_grid]\nleaf = [1, 2]\n",
+            "p.toml: line 2: `leaf` must be a number or 3 numbers",
+        ),
+        (
+            "[mls]\nupsampling = \"lots\"\n",
+            "p.toml: line 2, key `upsampling`: unknown variant `lots`",
+        ),
+        (
+            "[neighbors]\nmethod = \"graph\"\nv = 0\n",
+            "p.toml: neighbors.v: must be in 1..=",
+        ),
+        (
+            "[passthrough]\nenabled = true\nfield = \"w\"\n",
+            "p.toml: passthrough.field:",
+        ),
+    ];
+    for (text, want) in cases {
+        let m = err(text);
+        assert!(
+            m.starts_with(want) && !m.contains('\n'),
+            "«{m}» for {text:?}, want «{want}»"
+        );
+    }
+    // --set: the same checks, named by STAGE.PARAM
+    let mut c = PipelineConfig::default();
+    for (k, v, want) in [
+        ("plane.threshold", "abc", "--set: plane.threshold: must be a number"),
+        (
+            "voxel_grid.lief",
+            "0.01",
+            "--set: voxel_grid.lief: unknown parameter (known: downsample, enabled, leaf",
+        ),
+        ("nostage.x", "1", "--set: unknown stage 'nostage'"),
+        ("sor", "1", "--set: 'sor' is not STAGE.PARAM"),
+    ] {
+        let m = c.set(k, v).expect_err(k).to_string();
+        assert!(m.starts_with(want), "«{m}», want «{want}»");
+    }
+    assert_eq!(c, PipelineConfig::default(), "a refused --set changes nothing");
+    c.set("sor.enabled", "false").expect("set");
+    c.set("mls.upsampling", "sample_local_plane").expect("bare word");
+    assert!(c.sor.is_none() && c.to_toml_string().contains("upsampling = \"sample_local_plane\""));
+}
