@@ -5,8 +5,8 @@ conventions.
 
 For every scan: the flange pose in the base frame at the scan's middle ray (the
 ``.carmen`` ODOM line), the laser's pose at every ray — interpolated between the poses at
-the first and the last ray, as laser_geometry's transformLaserScanToPointCloud does — for a
-motion-compensated cloud, and the LaserScan's rays mapped onto lamina's scanner model:
+the first and the last ray, as laser_geometry's transformLaserScanToPointCloud does, and
+projected by the core's one path (``scan::transform_rays``) — for a motion-compensated cloud, and the LaserScan's rays mapped onto lamina's scanner model:
 ROS measures the angle φ counter-clockwise about +z from +x, lamina's θ from +y toward +x
 in the same plane, so θ = 90° − φ and lamina's ray k is ROS's ray N−1−k.
 Must not: filter or segment (the cloud goes on to ``lamina segment``).
@@ -23,87 +23,47 @@ from pathlib import Path
 import numpy as np
 
 from ._files import staged, write_text_atomic
-from ._lamina import HandEye, Scanner
+from ._lamina import HandEye, Scanner, interpolate_pose, quaternion_to_matrix
 from .cloud import Cloud
 from .log import ScanLog
 
 __all__ = ["TfBuffer", "BagScans", "read_bag", "bag_log", "import_bag", "write_scanner", "read_scanner"]
 
 
-# ---------------------------------------------------------------- quaternions (x, y, z, w)
-def _qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
-def _qconj(q):
-    return np.array([-q[0], -q[1], -q[2], q[3]])
-
-
-def _qrot(q, v):
-    p = _qmul(_qmul(q, np.array([v[0], v[1], v[2], 0.0])), _qconj(q))
-    return p[:3]
-
-
-def _slerp(a, b, t):
-    d = float(np.dot(a, b))
-    if d < 0:
-        b, d = -b, -d
-    if d > 0.9995:
-        q = a + t * (b - a)
-        return q / np.linalg.norm(q)
-    th = math.acos(min(1.0, d))
-    return (math.sin((1 - t) * th) * a + math.sin(t * th) * b) / math.sin(th)
-
-
-def _slerp_many(a, b, t):
-    """``_slerp(a, b, t_i)`` for every t_i (m × 4)."""
-    d = float(np.dot(a, b))
-    if d < 0:
-        b, d = -b, -d
-    t = np.asarray(t, dtype=np.float64)[:, None]
-    if d > 0.9995:
-        q = a + t * (b - a)
-        return q / np.linalg.norm(q, axis=1, keepdims=True)
-    th = math.acos(min(1.0, d))
-    return (np.sin((1 - t) * th) * a + np.sin(t * th) * b) / math.sin(th)
-
-
-def _qrot_many(q, v):
-    """Each v_i (m × 3) rotated by q_i (m × 4, x y z w): v + 2w (u × v) + 2 u × (u × v)."""
-    u, w = q[:, :3], q[:, 3:]
-    c = np.cross(u, v)
-    return v + 2 * w * c + 2 * np.cross(u, c)
-
-
-@dataclass(frozen=True)
 class Tf:
-    """A rigid transform: p_parent = R(q) · p_child + t."""
+    """A rigid transform: p_parent = R(q) · p_child + t, with q = (x, y, z, w) as ROS
+    writes it. Held as a 4×4 matrix built by the core (``quaternion_to_matrix``);
+    interpolated by the core too (``interpolate_pose``: lerp and shortest-arc slerp)."""
 
-    t: np.ndarray
-    q: np.ndarray
+    __slots__ = ("_m",)
+
+    def __init__(self, t, q):
+        m = np.eye(4)
+        m[:3, :3] = quaternion_to_matrix(tuple(float(v) for v in q))
+        m[:3, 3] = np.asarray(t, dtype=np.float64)
+        self._m = m
+
+    @classmethod
+    def _of(cls, m: np.ndarray) -> "Tf":
+        tf = cls.__new__(cls)
+        tf._m = m
+        return tf
 
     def __mul__(self, o: "Tf") -> "Tf":
-        return Tf(self.t + _qrot(self.q, o.t), _qmul(self.q, o.q))
+        return Tf._of(self._m @ o._m)
 
     def inverse(self) -> "Tf":
-        qi = _qconj(self.q)
-        return Tf(-_qrot(qi, self.t), qi)
+        r, t = self._m[:3, :3], self._m[:3, 3]
+        m = np.eye(4)
+        m[:3, :3], m[:3, 3] = r.T, -r.T @ t
+        return Tf._of(m)
 
     def matrix(self) -> np.ndarray:
-        x, y, z, w = self.q
-        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-        m = np.eye(4)
-        m[:3, :3], m[:3, 3] = r, self.t
-        return m
+        return self._m.copy()
 
     @staticmethod
     def lerp(a: "Tf", b: "Tf", s: float) -> "Tf":
-        return Tf(a.t + s * (b.t - a.t), _slerp(a.q, b.q, s))
+        return Tf._of(interpolate_pose(a._m, b._m, s))
 
 
 class TfBuffer:
@@ -175,7 +135,7 @@ class TfBuffer:
         common = next((f for f in up_s if f in set(up_t)), None)
         if common is None:
             raise ValueError(f"frames '{target}' and '{source}' are not connected in the bag's tf")
-        ident = Tf(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+        ident = Tf._of(np.eye(4))
 
         def down(chain):  # common ancestor ← the chain's first frame
 
@@ -293,7 +253,8 @@ def read_scanner(path) -> Scanner:
 def _pose_zyz(tf: Tf) -> list[float]:
     from ._lamina import matrix_to_zyz
 
-    return [*tf.t.tolist(), *matrix_to_zyz(np.ascontiguousarray(tf.matrix()[:3, :3]))]
+    m = tf.matrix()
+    return [*m[:3, 3].tolist(), *matrix_to_zyz(np.ascontiguousarray(m[:3, :3]))]
 
 
 def _poses(b: BagScans, path, scan_topic, base_frame, laser_frame, flange_frame):
@@ -330,26 +291,18 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
     b = read_bag(path, scan_topic)
     laser, flange, poses, flange_laser = _poses(b, path, scan_topic, base_frame, laser_frame, flange_frame)
     s, n = b.ranges.shape
-    # the motion-compensated cloud: ROS ray j at stamp + j·dt; lamina's ray k = ROS ray N−1−k
-    ang = np.radians(b.scanner.start_deg + b.scanner.step_deg * np.arange(n))
-    pts, vps, scan_i, ray_i = [], [], [], []
-    lo, hi = b.scanner.range_min, b.scanner.range_max
-    for i in range(s):
-        t0, t1 = float(b.stamps[i]), float(b.stamps[i] + b.time_increment[i] * (n - 1))
-        a, c = b.tf.lookup(base_frame, laser, t0), b.tf.lookup(base_frame, laser, t1)
-        r = b.ranges[i]
-        k = np.flatnonzero(np.isfinite(r) & (r >= lo) & (r <= hi))
-        frac = (n - 1 - k) / (n - 1)  # ROS index over the sweep: when the ray was taken
-        t = a.t + frac[:, None] * (c.t - a.t)
-        q = _slerp_many(a.q, c.q, frac)
-        p = np.stack([r[k] * np.sin(ang[k]), r[k] * np.cos(ang[k]), np.zeros(len(k))], axis=1)
-        pts.append(t + _qrot_many(q, p))
-        vps.append(t)
-        scan_i.append(np.full(len(k), i))
-        ray_i.append(k)
-    cat = lambda parts, shape: np.concatenate(parts) if parts else np.zeros(shape)  # noqa: E731
-    pts, vps = cat(pts, (0, 3)), cat(vps, (0, 3))
-    scan_i, ray_i = cat(scan_i, 0), cat(ray_i, 0)
+    # the motion-compensated cloud by the core's per-ray path (scan::transform_rays): the
+    # laser pose in the base frame at lamina's ray 0 (ROS's last ray, stamp + (N−1)·dt)
+    # and at lamina's ray N−1 (ROS's first, the stamp), interpolated between them
+    at_first_ray = [b.tf.lookup(base_frame, laser, float(b.stamps[i] + b.time_increment[i] * (n - 1)))
+                    for i in range(s)]
+    at_last_ray = [b.tf.lookup(base_frame, laser, float(b.stamps[i])) for i in range(s)]
+    first = np.array([_pose_zyz(t) for t in at_first_ray], dtype=np.float64).reshape(s, 6)
+    last = np.array([_pose_zyz(t) for t in at_last_ray], dtype=np.float64).reshape(s, 6)
+    from . import _lamina
+
+    cloud = Cloud._from_dict(_lamina.transform_rays(np.ascontiguousarray(b.ranges), first, last,
+                                                    scanner=b.scanner, hand_eye=HandEye(np.eye(4))))
     out = Path(out)
     stem = out.with_suffix("")
     files = {"log": out, "hand_eye": Path(f"{stem}.hand_eye.toml"), "scanner": Path(f"{stem}.scanner.toml"),
@@ -360,7 +313,6 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
         ScanLog(b.ranges, poses, b.stamps).write(stage / "log.carmen")
         HandEye(flange_laser.matrix()).save(stage / "he.toml")
         write_scanner(stage / "sc.toml", b.scanner)
-        cloud = Cloud(points=pts, viewpoints=vps, scan=scan_i.astype(np.uint32), ray=ray_i.astype(np.uint32))
         cloud.write(stage / "cloud.ply")
-    return {"files": files, "scans": s, "rays": n, "points": len(pts), "bag_version": b.bag_version,
+    return {"files": files, "scans": s, "rays": n, "points": len(cloud), "bag_version": b.bag_version,
             "laser_frame": laser, "flange_frame": flange, "base_frame": base_frame, "scanner": b.scanner}

@@ -50,6 +50,25 @@ fn matrix_to_quaternion(r: PyReadonlyArray2<'_, f64>) -> PyResult<(f64, f64, f64
     Ok((q[0], q[1], q[2], q[3]))
 }
 
+/// The rigid transform a fraction `f` of the way from `a` to `b` (4×4 each): position
+/// linearly, orientation by shortest-arc slerp (`geom::pose_lerp`).
+#[pyfunction]
+fn interpolate_pose<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    f: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    use lamina::geom::{pose_from_matrix4, pose_lerp, pose_to_matrix4};
+    if !f.is_finite() {
+        return Err(invalid("the fraction must be finite"));
+    }
+    let pa = pose_from_matrix4(&mat4_from(&a, "a")?, 1e-6).map_err(to_py)?;
+    let pb = pose_from_matrix4(&mat4_from(&b, "b")?, 1e-6).map_err(to_py)?;
+    let m = pose_to_matrix4(&pose_lerp(&pa, &pb, f));
+    matrix_to_py(py, m.transpose().as_slice().to_vec(), 4, 4)
+}
+
 /// The fixed laser → tool transform. `HandEye()` is the thesis calibration.
 #[pyclass(module = "lamina._lamina", name = "HandEye")]
 #[derive(Clone)]
@@ -119,6 +138,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(matrix_to_rpy, m)?)?;
     m.add_function(wrap_pyfunction!(quaternion_to_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(matrix_to_quaternion, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolate_pose, m)?)?;
     m.add_class::<PyHandEye>()?;
     Ok(())
 }

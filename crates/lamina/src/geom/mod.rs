@@ -22,7 +22,7 @@ mod union_find;
 pub mod vec3;
 
 pub use cloud::{scan_runs, Cloud};
-pub use pose::{pose_from_matrix4, pose_from_zyz, pose_to_matrix4, pose_to_zyz, Pose};
+pub use pose::{pose_from_matrix4, pose_from_zyz, pose_lerp, pose_to_matrix4, pose_to_zyz, Pose};
 pub use rotation::{
     matrix_to_quaternion, matrix_to_rpy, matrix_to_zyz, perpendicular_pair, quaternion_to_matrix, rot_x, rot_y, rot_z,
     rpy_to_matrix, zyz_to_matrix,

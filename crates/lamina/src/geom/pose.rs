@@ -62,3 +62,13 @@ pub fn pose_from_matrix4(m: &Matrix4<f64>, tol: f64) -> Result<Pose> {
     let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
     Ok(pose_from_parts(&r, [t.x, t.y, t.z]))
 }
+
+/// The pose a fraction `f` of the way from `a` to `b`: the position linearly, the
+/// orientation along the shortest arc at constant rate (slerp; `a`'s orientation when the
+/// two are opposite, where the arc is not unique). `f` outside 0..=1 extrapolates the
+/// position and clamps nothing.
+pub fn pose_lerp(a: &Pose, b: &Pose, f: f64) -> Pose {
+    let p = a.translation.vector.lerp(&b.translation.vector, f);
+    let q = a.rotation.try_slerp(&b.rotation, f, 1e-12).unwrap_or(a.rotation);
+    Isometry3::from_parts(Translation3::from(p), q)
+}

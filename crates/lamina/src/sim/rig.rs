@@ -9,10 +9,9 @@
 //! simulated tool is exact (the real arm's ±0.05 mm repeatability is below the laser's noise).
 
 use crate::error::{Error, Result};
-use crate::frames::{matrix_to_zyz, pose_from_zyz};
+use crate::frames::pose_from_zyz;
 use crate::geom::Trajectory;
 use crate::scan::Scanner;
-use nalgebra::UnitQuaternion;
 
 /// Linear speed at s = 100 (m/s).
 pub const MAX_LINEAR_SPEED: f64 = 2.0;
@@ -97,13 +96,9 @@ pub fn follow(traj: &Trajectory, scanner: &Scanner) -> Result<Acquisitions> {
     Ok(out)
 }
 
-/// The pose a fraction `f` of the way from `pa` to `pb`: lerp and shortest-arc slerp.
+/// The pose a fraction `f` of the way from `pa` to `pb` (`geom::pose_lerp`), as ZYZ.
 fn between(pa: &crate::frames::Pose, pb: &crate::frames::Pose, f: f64) -> [f64; 6] {
-    let (qa, qb): (UnitQuaternion<f64>, UnitQuaternion<f64>) = (pa.rotation, pb.rotation);
-    let p = pa.translation.vector.lerp(&pb.translation.vector, f);
-    let q = qa.try_slerp(&qb, f, 1e-12).unwrap_or(qa);
-    let zyz = matrix_to_zyz(q.to_rotation_matrix().matrix());
-    [p.x, p.y, p.z, zyz[0], zyz[1], zyz[2]]
+    crate::geom::pose_to_zyz(&crate::geom::pose_lerp(pa, pb, f))
 }
 
 /// The arm's motion along a trajectory as a function of time, by the same rule as

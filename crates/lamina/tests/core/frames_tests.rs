@@ -179,3 +179,21 @@ fn hand_eye_toml_round_trips_and_rejects_bad_matrices() {
         assert!(e.to_string().starts_with("bad.toml: "), "{e}");
     }
 }
+
+#[test]
+fn pose_lerp_moves_linearly_and_turns_at_constant_rate() {
+    use lamina::geom::{pose_from_zyz, pose_lerp, pose_to_zyz};
+    use std::f64::consts::FRAC_PI_2;
+    // 90° about z and 2 m along y, a quarter of the way: 22.5° and 0.5 m (by hand)
+    let a = pose_from_zyz([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]);
+    let b = pose_from_zyz([0.0, 2.0, 0.0], [FRAC_PI_2, 0.0, 0.0]);
+    let q = pose_lerp(&a, &b, 0.25);
+    assert!((q.translation.vector.y - 0.5).abs() < 1e-15);
+    assert!((q.rotation.angle() - FRAC_PI_2 / 4.0).abs() < 1e-12);
+    // the ends are the poses; the shortest arc: 350° → 10° passes through 0°, not 180°
+    let z = pose_to_zyz(&pose_lerp(&a, &b, 1.0));
+    assert!((z[1] - 2.0).abs() < 1e-15 && (z[3] - FRAC_PI_2).abs() < 1e-12);
+    let c = pose_from_zyz([0.0; 3], [(-10f64).to_radians(), 0.0, 0.0]);
+    let d = pose_from_zyz([0.0; 3], [10f64.to_radians(), 0.0, 0.0]);
+    assert!(pose_lerp(&c, &d, 0.5).rotation.angle() < 1e-12);
+}
