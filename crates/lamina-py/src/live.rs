@@ -103,7 +103,7 @@ impl PyLiveSession {
 
     #[getter]
     fn points(&self) -> usize {
-        self.s.points.len()
+        self.s.cloud().len()
     }
 
     /// The objects so far: a list of point-index arrays.
@@ -123,18 +123,13 @@ impl PyLiveSession {
 
     /// The points from index `start` on (n × 3): what the last scans added.
     fn points_since<'py>(&self, py: Python<'py>, start: usize) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let a = start.min(self.s.points.len());
-        rows_to_py(py, self.s.points[a..].to_vec())
+        let a = start.min(self.s.cloud().len());
+        rows_to_py(py, self.s.cloud().points[a..].to_vec())
     }
 
     /// The cloud so far → dict(points, viewpoints, scan, ray).
     fn cloud<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        d.set_item("points", rows_to_py(py, self.s.points.clone())?)?;
-        d.set_item("viewpoints", rows_to_py(py, self.s.viewpoints.clone())?)?;
-        d.set_item("scan", vec_to_py(py, self.s.scan.clone()))?;
-        d.set_item("ray", vec_to_py(py, self.s.ray.clone()))?;
-        Ok(d)
+        crate::scan::cloud_to_dict(py, self.s.cloud().clone())
     }
 
     /// Ends the session → dict(vertices, faces, source, max_edge, plane, objects): the

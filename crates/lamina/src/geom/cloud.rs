@@ -89,4 +89,74 @@ impl Cloud {
             intensity: pick(&self.intensity, idx),
         }
     }
+
+    /// An empty cloud with the scan-grid attributes (viewpoints, scan and ray indices)
+    /// present: what a projected log or a live session fills.
+    pub fn scan_grid() -> Cloud {
+        Cloud {
+            viewpoints: Some(vec![]),
+            scan: Some(vec![]),
+            ray: Some(vec![]),
+            ..Default::default()
+        }
+    }
+
+    /// Every present attribute resized with the points to `n` (new entries zero).
+    pub fn resize(&mut self, n: usize) {
+        self.points.resize(n, [0.0; 3]);
+        for v in [&mut self.normals, &mut self.viewpoints].into_iter().flatten() {
+            v.resize(n, [0.0; 3]);
+        }
+        for v in [&mut self.scan, &mut self.ray].into_iter().flatten() {
+            v.resize(n, 0);
+        }
+        if let Some(v) = &mut self.intensity {
+            v.resize(n, 0.0);
+        }
+    }
+
+    /// Keeps the first `n` points (and their attributes).
+    pub fn truncate(&mut self, n: usize) {
+        if n < self.points.len() {
+            self.resize(n);
+        }
+    }
+
+    /// Point `from` and its attributes copied over point `to`.
+    pub fn copy_point(&mut self, from: usize, to: usize) {
+        fn cp<T: Copy>(v: &mut Option<Vec<T>>, a: usize, b: usize) {
+            if let Some(v) = v {
+                v[b] = v[a];
+            }
+        }
+        self.points[to] = self.points[from];
+        cp(&mut self.normals, from, to);
+        cp(&mut self.viewpoints, from, to);
+        cp(&mut self.scan, from, to);
+        cp(&mut self.ray, from, to);
+        cp(&mut self.intensity, from, to);
+    }
+
+    /// The points, viewpoints, scan and ray indices from index `from` on, as slices to
+    /// fill (the grid attributes created, zero, when absent).
+    pub(crate) fn grid_from(&mut self, from: usize) -> GridSlices<'_> {
+        let n = self.points.len();
+        let vp = self.viewpoints.get_or_insert_with(|| vec![[0.0; 3]; n]);
+        let sc = self.scan.get_or_insert_with(|| vec![0; n]);
+        let ry = self.ray.get_or_insert_with(|| vec![0; n]);
+        (
+            &mut self.points[from..],
+            &mut vp[from..],
+            &mut sc[from..],
+            &mut ry[from..],
+        )
+    }
+
+    /// The viewpoints (empty when the cloud has none).
+    pub fn viewpoints_or_empty(&self) -> &[[f64; 3]] {
+        self.viewpoints.as_deref().unwrap_or(&[])
+    }
 }
+
+/// Points, viewpoints, scan and ray indices of a stretch of a cloud.
+pub(crate) type GridSlices<'a> = (&'a mut [[f64; 3]], &'a mut [[f64; 3]], &'a mut [u32], &'a mut [u32]);

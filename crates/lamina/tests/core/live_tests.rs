@@ -28,10 +28,10 @@ fn live_equals_offline_on_the_tabletop() {
     let mesh = live.finish().expect("finish");
     // the cloud
     let cloud = transform_log(&log.ranges, rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf");
-    assert_eq!(live.points, cloud.points);
-    assert_eq!(Some(&live.viewpoints), cloud.viewpoints.as_ref());
-    assert_eq!(Some(&live.scan), cloud.scan.as_ref());
-    assert_eq!(Some(&live.ray), cloud.ray.as_ref());
+    assert_eq!(live.cloud().points, cloud.points);
+    assert_eq!(live.cloud().viewpoints, cloud.viewpoints);
+    assert_eq!(live.cloud().scan, cloud.scan);
+    assert_eq!(live.cloud().ray, cloud.ray);
     // the mesh, with the max_edge live mode chose from its first scans
     let offline = scan_grid_mesh(
         &cloud,
@@ -133,7 +133,7 @@ fn a_pose_jump_breaks_the_grid() {
     assert_eq!(jumps, 1);
     let m = live.finish().expect("finish");
     // no triangle joins a reading before the jump to one after it
-    let scan_of = |v: u32| live.scan[m.source[v as usize] as usize] as usize;
+    let scan_of = |v: u32| live.cloud().scan.as_ref().expect("scan ids")[m.source[v as usize] as usize] as usize;
     let mut across = 0;
     for t in &m.mesh.triangles {
         let before = t.iter().filter(|&&v| scan_of(v) < half).count();
@@ -169,7 +169,7 @@ fn duplicate_suppression_bounds_a_long_run() {
                 .expect("scan");
             scans += 1;
         }
-        after.push(live.points.len());
+        after.push(live.cloud().len());
     }
     let one_sweep = after[0];
     let last = *after.last().expect("sweeps");
@@ -189,7 +189,7 @@ fn duplicate_suppression_bounds_a_long_run() {
     );
     // the bound's premise, checked by brute force on a sample: points of different
     // sweeps (so of different passes) are more than r apart
-    let pts = &live.points;
+    let pts = &live.cloud().points;
     let sweep_of = |i: usize| after.iter().position(|&n| i < n).expect("a sweep");
     for i in (0..pts.len()).step_by(53) {
         for j in 0..pts.len() {

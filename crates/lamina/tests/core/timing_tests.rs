@@ -165,8 +165,8 @@ fn live_sessions_project_moving_scans_as_the_offline_path_does() {
         live.push_moving(&ranges[s * n..(s + 1) * n], &first[s], Some(&last[s]))
             .expect("push");
     }
-    assert_eq!(live.points.len(), offline.points.len());
-    for (a, b) in live.points.iter().zip(&offline.points) {
+    assert_eq!(live.cloud().len(), offline.points.len());
+    for (a, b) in live.cloud().points.iter().zip(&offline.points) {
         assert_eq!(a, b);
     }
 }
