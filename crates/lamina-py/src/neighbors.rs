@@ -4,7 +4,9 @@
 use crate::convert::{flat1, matrix_to_py, opt_rows3, rows, vec_to_py};
 use crate::errors::{invalid, run, to_py, with_threads};
 use lamina::geom::Cloud;
-use lamina::neighbors::{GraphParams, Neighbor, ProximityGraph as Graph, ThesisGraph as Thesis, ThesisParams};
+use lamina::neighbors::{
+    GraphParams, IncrementalNeighbors, Neighbor, ProximityGraph as Graph, ThesisGraph as Thesis, ThesisParams,
+};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -35,6 +37,40 @@ fn mat(py: Python<'_>, (i, d): (Vec<u32>, Vec<f64>), n: usize, k: usize) -> PyRe
 
 fn point3(xyz: &[f64]) -> PyResult<[f64; 3]> {
     <[f64; 3]>::try_from(xyz).map_err(|_| invalid(format!("a point has 3 coordinates, not {}", xyz.len())))
+}
+
+// What both graphs answer alike, through `IncrementalNeighbors`.
+
+fn insert_into<G: IncrementalNeighbors + Send>(
+    py: Python<'_>,
+    g: &mut G,
+    points: &PyReadonlyArray2<'_, f64>,
+    viewpoint: Option<[f64; 3]>,
+) -> PyResult<i64> {
+    let p = rows::<3>(points, "points")?.into_owned();
+    Ok(run(py, || g.insert_scan(&p, viewpoint))? as i64)
+}
+
+fn knn_of<'py, G: IncrementalNeighbors>(py: Python<'py>, g: &G, node: i64, k: usize) -> PyResult<Pair<'py>> {
+    let n = node_id(node, g.nodes())?;
+    let mut out = vec![];
+    g.knn_node(n, k, &mut out).map_err(to_py)?;
+    Ok(pair(py, out))
+}
+
+fn knn_every<'py, G: IncrementalNeighbors + Sync>(
+    py: Python<'py>,
+    g: &G,
+    k: usize,
+    threads: usize,
+) -> PyResult<Mat<'py>> {
+    let r = run(py, || with_threads(threads, || Ok(g.knn_every(k))))?;
+    mat(py, r, g.nodes(), k)
+}
+
+fn remove_from<G: IncrementalNeighbors>(g: &mut G, node: i64) -> PyResult<bool> {
+    let n = node_id(node, g.nodes())?;
+    g.remove_node(n).map_err(to_py)
 }
 
 /// lamina's proximity graph: every node keeps its v nearest neighbours, exact, while
@@ -100,10 +136,8 @@ impl ProximityGraph {
         points: PyReadonlyArray2<'_, f64>,
         viewpoint: Option<Vec<f64>>,
     ) -> PyResult<i64> {
-        let p = rows::<3>(&points, "points")?.into_owned();
         let vp = viewpoint.map(|v| point3(&v)).transpose()?;
-        let g = &mut self.g;
-        Ok(run(py, || g.insert_scan(&p, vp))? as i64)
+        insert_into(py, &mut self.g, &points, vp)
     }
 
     /// Chooses the cell (if still open) and links every pending point.
@@ -117,10 +151,7 @@ impl ProximityGraph {
 
     /// The k nearest other nodes of `node` → (ids, distances), nearest first.
     fn knn<'py>(&self, py: Python<'py>, node: i64, k: usize) -> PyResult<Pair<'py>> {
-        let n = node_id(node, self.g.len())?;
-        let mut out = vec![];
-        self.g.knn(n, k, &mut out).map_err(to_py)?;
-        Ok(pair(py, out))
+        knn_of(py, &self.g, node, k)
     }
 
     /// The k nearest nodes to any point (a node there included).
@@ -142,9 +173,7 @@ impl ProximityGraph {
     /// k nearest other nodes of every node → (n × k ids, n × k distances).
     #[pyo3(signature = (k, threads=0))]
     fn knn_all<'py>(&self, py: Python<'py>, k: usize, threads: usize) -> PyResult<Mat<'py>> {
-        let g = &self.g;
-        let r = run(py, || with_threads(threads, || Ok(g.knn_all(k))))?;
-        mat(py, r, self.g.len(), k)
+        knn_every(py, &self.g, k, threads)
     }
 
     /// The node's out-edges (its v nearest within the ball radius), nearest first.
@@ -155,8 +184,7 @@ impl ProximityGraph {
 
     /// Removes a node (Alg. 4.11); False if it was already gone.
     fn remove(&mut self, node: i64) -> PyResult<bool> {
-        let n = node_id(node, self.g.len())?;
-        self.g.remove(n).map_err(to_py)
+        remove_from(&mut self.g, node)
     }
 
     /// Removes many nodes; returns how many were live.
@@ -218,30 +246,22 @@ impl ThesisGraph {
 
     /// Appends one scan (Alg. 4.8); returns its first node id.
     fn insert_scan(&mut self, py: Python<'_>, points: PyReadonlyArray2<'_, f64>) -> PyResult<i64> {
-        let p = rows::<3>(&points, "points")?.into_owned();
-        let g = &mut self.g;
-        Ok(run(py, || g.insert_scan(&p))? as i64)
+        insert_into(py, &mut self.g, &points, None)
     }
 
     /// Alg. 4.10 → (ids, distances).
     fn knn<'py>(&self, py: Python<'py>, node: i64, k: usize) -> PyResult<Pair<'py>> {
-        let n = node_id(node, self.g.len())?;
-        let mut out = vec![];
-        self.g.knn(n, k, &mut out);
-        Ok(pair(py, out))
+        knn_of(py, &self.g, node, k)
     }
 
     #[pyo3(signature = (k, threads=0))]
     fn knn_all<'py>(&self, py: Python<'py>, k: usize, threads: usize) -> PyResult<Mat<'py>> {
-        let g = &self.g;
-        let r = run(py, || with_threads(threads, || Ok(g.knn_all(k))))?;
-        mat(py, r, self.g.len(), k)
+        knn_every(py, &self.g, k, threads)
     }
 
     /// Alg. 4.11; False if already gone.
     fn remove(&mut self, node: i64) -> PyResult<bool> {
-        let n = node_id(node, self.g.len())?;
-        Ok(self.g.remove(n))
+        remove_from(&mut self.g, node)
     }
 
     fn __len__(&self) -> usize {

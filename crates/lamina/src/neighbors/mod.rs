@@ -14,6 +14,7 @@ pub use graph::{GraphParams, ProximityGraph, MAX_V};
 pub use kdtree::KdTree;
 pub use thesis_graph::{ThesisGraph, ThesisParams};
 
+use crate::error::Result;
 use rayon::prelude::*;
 
 /// One neighbour: its index in the cloud and its squared distance to the query.
@@ -68,6 +69,75 @@ pub trait NeighborSearch: Sync {
         } else {
             self.knn_bounded_unsorted(query, k, bound_sq, out)
         }
+    }
+}
+
+/// A neighbour structure grown scan by scan and edited in place, whose nodes are the
+/// points in insertion order: the thesis's graph (`ThesisGraph`, approximate, Alg.
+/// 4.8–4.11) and lamina's (`ProximityGraph`, exact) both implement it, so a caller — a
+/// benchmark, the binding, a live loop — drives either through one interface.
+pub trait IncrementalNeighbors {
+    /// Appends one scan (its points in ray order; `viewpoint` the sensor centre when
+    /// known, which structures may ignore); returns the scan's first node id.
+    fn insert_scan(&mut self, points: &[[f64; 3]], viewpoint: Option<[f64; 3]>) -> Result<u32>;
+
+    /// Removes a node and repairs the structure around it; `false` if it was gone already.
+    fn remove_node(&mut self, node: u32) -> Result<bool>;
+
+    /// The k nearest other live nodes of `node`, nearest first.
+    fn knn_node(&self, node: u32, k: usize, out: &mut Vec<Neighbor>) -> Result<()>;
+
+    /// [`knn_node`](Self::knn_node) for every node, in parallel: n × k ids and distances
+    /// (metres), rows ascending, padded with `u32::MAX` / infinity.
+    fn knn_every(&self, k: usize) -> (Vec<u32>, Vec<f64>);
+
+    /// Nodes ever inserted (removed ones included: ids are not reused).
+    fn nodes(&self) -> usize;
+
+    /// Bytes the structure holds.
+    fn memory_bytes(&self) -> usize;
+}
+
+impl IncrementalNeighbors for ProximityGraph {
+    fn insert_scan(&mut self, points: &[[f64; 3]], viewpoint: Option<[f64; 3]>) -> Result<u32> {
+        ProximityGraph::insert_scan(self, points, viewpoint)
+    }
+    fn remove_node(&mut self, node: u32) -> Result<bool> {
+        self.remove(node)
+    }
+    fn knn_node(&self, node: u32, k: usize, out: &mut Vec<Neighbor>) -> Result<()> {
+        ProximityGraph::knn(self, node, k, out)
+    }
+    fn knn_every(&self, k: usize) -> (Vec<u32>, Vec<f64>) {
+        self.knn_all(k)
+    }
+    fn nodes(&self) -> usize {
+        self.len()
+    }
+    fn memory_bytes(&self) -> usize {
+        ProximityGraph::memory_bytes(self)
+    }
+}
+
+impl IncrementalNeighbors for ThesisGraph {
+    fn insert_scan(&mut self, points: &[[f64; 3]], _viewpoint: Option<[f64; 3]>) -> Result<u32> {
+        ThesisGraph::insert_scan(self, points)
+    }
+    fn remove_node(&mut self, node: u32) -> Result<bool> {
+        Ok(self.remove(node))
+    }
+    fn knn_node(&self, node: u32, k: usize, out: &mut Vec<Neighbor>) -> Result<()> {
+        self.knn(node, k, out);
+        Ok(())
+    }
+    fn knn_every(&self, k: usize) -> (Vec<u32>, Vec<f64>) {
+        self.knn_all(k)
+    }
+    fn nodes(&self) -> usize {
+        self.len()
+    }
+    fn memory_bytes(&self) -> usize {
+        ThesisGraph::memory_bytes(self)
     }
 }
 

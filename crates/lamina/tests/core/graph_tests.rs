@@ -364,3 +364,59 @@ fn the_pipeline_gives_the_same_answers_on_the_graph_as_on_the_kd_tree() {
     );
     assert!(gr.set("neighbors.method", "octree").is_err());
 }
+
+/// Grows any incremental structure from the cloud's scans, removes every 7th node and
+/// returns each remaining node's 8 nearest (through the trait only).
+fn grow_remove_query<G: lamina::neighbors::IncrementalNeighbors>(g: &mut G, c: &Cloud) -> Vec<(usize, Vec<Neighbor>)> {
+    for (a, b) in scan_runs(c) {
+        let first = g.insert_scan(&c.points[a..b], None).expect("insert");
+        assert_eq!(first as usize, a, "node ids are insertion order");
+    }
+    assert_eq!(g.nodes(), c.len());
+    for i in (0..c.len()).step_by(7) {
+        assert!(g.remove_node(i as u32).expect("remove"), "node {i} was live");
+        assert!(!g.remove_node(i as u32).expect("again"), "node {i} is gone");
+    }
+    let mut out = vec![];
+    for i in sample(c.len(), 300, 5) {
+        if i % 7 == 0 {
+            continue;
+        }
+        let mut buf = vec![];
+        g.knn_node(i as u32, 8, &mut buf).expect("knn");
+        out.push((i, buf));
+    }
+    out
+}
+
+#[test]
+fn both_graphs_drive_through_one_incremental_interface() {
+    let c = scanned("jug", 1, 0.002);
+    // the survivors, for brute force: removed points made non-finite
+    let mut alive = c.points.clone();
+    for i in (0..c.len()).step_by(7) {
+        alive[i] = [f64::NAN; 3];
+    }
+    let mut exact = ProximityGraph::new(GraphParams::default()).expect("graph");
+    for (i, got) in grow_remove_query(&mut exact, &c) {
+        assert_eq!(recall(&alive, &c.points[i], Some(i), &got, 8), 1.0, "node {i}");
+    }
+    let mut thesis = ThesisGraph::new(ThesisParams::default()).expect("graph");
+    let mut total = 0.0;
+    let answers = grow_remove_query(&mut thesis, &c);
+    for (i, got) in &answers {
+        // approximate, but never a removed node, itself, or a wrong distance
+        for nb in got {
+            let j = nb.index as usize;
+            assert!(j % 7 != 0 && j != *i);
+            assert_eq!(nb.dist_squared, dist_squared(&c.points[j], &c.points[*i]));
+        }
+        total += recall(&alive, &c.points[*i], Some(*i), got, 8);
+    }
+    let r = total / answers.len() as f64;
+    assert!(r > 0.5 && r < 1.0, "thesis recall after removals {r}");
+    use lamina::neighbors::IncrementalNeighbors;
+    assert!(exact.memory_bytes() > 0 && IncrementalNeighbors::memory_bytes(&thesis) > 0);
+    let (ids, _) = exact.knn_every(3);
+    assert_eq!(ids.len(), 3 * c.len());
+}
