@@ -92,6 +92,28 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
     if points.is_empty() {
         return Err(Error::invalid("watertight: no finite reading"));
     }
+    // the grid first, from the readings: interpolated rays lie between two of them, so
+    // they add nothing to the bounds, and their count is bounded by the grid's size
+    // (each adds fewer than its edge's length in voxels, ≤ the grid's diagonal)
+    let h = p.voxel;
+    let tau = p.truncation;
+    let pad = tau + 2.0 * h;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for q in &points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k] - pad);
+            hi[k] = hi[k].max(q[k] + pad);
+        }
+    }
+    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / h).ceil() as usize + 1);
+    let nv = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
+    if nv > p.max_vertices {
+        return Err(Error::invalid(format!(
+            "watertight: a {}×{}×{} grid exceeds {} vertices (use a larger voxel)",
+            dims[0], dims[1], dims[2], p.max_vertices
+        )));
+    }
     // interpolated rays only fill in the surface and the shadow: they are marched from
     // τ + a voxel in front of their point (the readings' own rays do the carving)
     let real = points.len();
@@ -100,7 +122,12 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
         let (rs, ss) = (grid.ray_step, grid.scan_step);
         for &(i, j, len, along) in &grid.edges {
             let limit = 3.0 * if along { rs } else { ss };
-            if !(len > p.voxel && len <= limit) {
+            let finite = |q: u32| {
+                let q = q as usize;
+                cloud.points[q].iter().chain(&vp[q]).all(|c| c.is_finite())
+            };
+            // both ends among the readings the grid was sized for (what bounds k below)
+            if !(len > p.voxel && len <= limit && finite(i) && finite(j)) {
                 continue;
             }
             let (a, b) = (
@@ -117,25 +144,6 @@ pub fn watertight_mesh(cloud: &Cloud, p: &WatertightParams) -> Result<TriMesh> {
         }
     }
     let pts: Vec<usize> = (0..points.len()).collect();
-    let h = p.voxel;
-    let tau = p.truncation;
-    let pad = tau + 2.0 * h;
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for &i in &pts {
-        for k in 0..3 {
-            lo[k] = lo[k].min(points[i][k] - pad);
-            hi[k] = hi[k].max(points[i][k] + pad);
-        }
-    }
-    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / h).ceil() as usize + 1);
-    let nv = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
-    if nv > p.max_vertices {
-        return Err(Error::invalid(format!(
-            "watertight: a {}×{}×{} grid exceeds {} vertices (use a larger voxel)",
-            dims[0], dims[1], dims[2], p.max_vertices
-        )));
-    }
     let idx = |x: usize, y: usize, z: usize| (z * dims[1] + y) * dims[0] + x;
     let pos =
         |x: usize, y: usize, z: usize| Vector3::new(lo[0] + x as f64 * h, lo[1] + y as f64 * h, lo[2] + z as f64 * h);

@@ -220,6 +220,26 @@ fn watertight_closing_is_closed_outward_and_through_the_readings() {
         .is_err(),
         "grid too large"
     );
+    // a scan grid spanning 10⁹ m (the property tests' "huge" cloud): refused by the grid
+    // bound before any ray is interpolated between its readings (it once tried to make
+    // 10¹⁰ of them and ran out of memory)
+    let n = 40;
+    let huge = Cloud {
+        points: (0..n)
+            .map(|i| [1e9 * (i % 7) as f64, -1e9 * (i % 5) as f64, 1e9 * (i % 3) as f64])
+            .collect(),
+        viewpoints: Some((0..n).map(|i| [0.0, 0.0, 5.0 + 0.001 * i as f64]).collect()),
+        scan: Some((0..n as u32).map(|i| i % 3).collect()),
+        ray: Some((0..n as u32).map(|i| i / 3).collect()),
+        ..Default::default()
+    };
+    let p = WatertightParams {
+        voxel: 0.05,
+        max_vertices: 2_000_000,
+        ..Default::default()
+    };
+    let e = watertight_mesh(&huge, &p).expect_err("10⁹ m at 5 cm voxels");
+    assert!(e.to_string().contains("exceeds 2000000 vertices"), "{e}");
 }
 
 #[test]
