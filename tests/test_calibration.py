@@ -78,14 +78,14 @@ def test_calibration_from_python_reports_honest_uncertainty(rig):
     c = calibrate(res.log, "sphere", 0.075)
     dt, dr = _errors(c.hand_eye, truth)
     r = c.report
-    assert r["scans"] > 500 and r["points"] > 5000 and r["converged"]
-    s_t = math.sqrt(sum(s * s for s in r["std_translation"]))
-    s_r = math.degrees(math.sqrt(sum(s * s for s in r["std_rotation"])))
+    assert r.scans > 500 and r.points > 5000 and r.converged
+    s_t = math.sqrt(sum(s * s for s in r.std_translation))
+    s_r = math.degrees(math.sqrt(sum(s * s for s in r.std_rotation)))
     # 600 noisy scans: about a millimetre; the error is within 4 σ of what it reports
     assert dt < 4 * s_t and dr < 4 * s_r, (dt, s_t, dr, s_r)
     assert dt < 3e-3 and dr < 0.3
-    assert r["rms"] < 0.5 * r["initial_rms"]
-    assert {d["kind"] for d in r["directions"]} <= {"observable", "weak", "unobservable"}
+    assert r.rms < 0.5 * r.initial_rms
+    assert {d.kind for d in r.directions} <= {"observable", "weak", "unobservable"}
     # the thesis values are 5 mm and 2° off; the estimate is much closer
     dt0, dr0 = _errors(lamina.HandEye(), truth)
     assert dt < 0.5 * dt0 and dr < 0.2 * dr0

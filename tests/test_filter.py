@@ -60,14 +60,14 @@ def test_voxel_grid_centroids_and_counts(blob):
     out = F.voxel_grid(blob, [leaf])
     cells = np.floor(blob.astype(np.float32) * np.float32(1 / np.float32(leaf))).astype(np.int64)
     uniq, inv = np.unique(cells, axis=0, return_inverse=True)
-    assert len(out["points"]) == len(uniq)
+    assert len(out.points) == len(uniq)
     cent = np.zeros((len(uniq), 3))
     np.add.at(cent, inv.ravel(), blob)
     cent /= np.bincount(inv.ravel())[:, None]
     key = lambda a: np.lexsort((a[:, 0], a[:, 1], a[:, 2]))  # noqa: E731  (z-major, x fastest, as the voxel index)
-    np.testing.assert_allclose(out["points"], cent[key(uniq)], atol=1e-12)
+    np.testing.assert_allclose(out.points, cent[key(uniq)], atol=1e-12)
     dense = F.voxel_grid(blob, [leaf], min_points_per_voxel=5)
-    assert len(dense["points"]) == (np.bincount(inv.ravel()) >= 5).sum()
+    assert len(dense.points) == (np.bincount(inv.ravel()) >= 5).sum()
     for bad in ([0.0], [-0.01], [0.01, 0.0, 0.01]):
         with pytest.raises(lamina.InvalidInputError, match="leaf"):
             F.voxel_grid(blob, bad)
@@ -101,8 +101,8 @@ def test_mls_flattens_noise_on_a_plane_and_upsamples():
 def test_pcl_numbers_through_the_python_api(shared):
     bun = lamina.Cloud.read(shared("pcl/bun0.pcd")).points
     assert len(F.pass_through(bun, "z", 0.05, 0.1)) == 42
-    assert len(F.voxel_grid(bun, [0.02])["points"]) == 103
-    assert len(F.voxel_grid(bun, [0.02], filter_axis="z", filter_limits=(0.05, 0.1))["points"]) == 14
+    assert len(F.voxel_grid(bun, [0.02]).points) == 103
+    assert len(F.voxel_grid(bun, [0.02], filter_axis="z", filter_limits=(0.05, 0.1)).points) == 14
     assert len(F.statistical_outlier(bun, 50, 1.0)[0]) == 352
     _, n, c, _ = F.moving_least_squares(bun, 0.03)
     np.testing.assert_allclose(np.abs(n[0]), [0.111894, 0.594906, 0.795969], atol=1e-3)
@@ -121,10 +121,10 @@ def test_bad_inputs_are_errors_or_documented_empty_results():
         F.pass_through(np.zeros((5, 2)))
     nan = np.full((10, 3), np.nan)
     assert len(F.pass_through(nan)) == 0
-    assert len(F.voxel_grid(nan, [0.01])["points"]) == 0
+    assert len(F.voxel_grid(nan, [0.01]).points) == 0
     with pytest.raises(lamina.InvalidInputError, match="limits"):
         F.pass_through(np.zeros((3, 3)), "z", 1.0, 0.0)
     with pytest.raises(lamina.InvalidInputError, match="axis"):
         F.pass_through(np.zeros((3, 3)), "w")
     empty = np.zeros((0, 3))
-    assert len(F.pass_through(empty)) == 0 and len(F.voxel_grid(empty, [0.01])["points"]) == 0
+    assert len(F.pass_through(empty)) == 0 and len(F.voxel_grid(empty, [0.01]).points) == 0

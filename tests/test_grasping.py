@@ -28,7 +28,7 @@ def test_box_grasps_checked_independently():
     hx, hy, h = 0.02, 0.03, 0.1
     v, f = _box_mesh((-hx, -hy, 0), (hx, hy, h))
     r = plan_grasps((v, f), table_z=0.0, samples=1500)
-    assert r["grasps"] and r["gripper"] == "Schunk PG 70"
+    assert r.grasps and r.gripper == "Schunk PG 70"
     # dense samples of the box surface, 2.5 mm apart
     g = np.linspace
     xs, ys, zs = g(-hx, hx, 17), g(-hy, hy, 25), g(0, h, 41)
@@ -37,8 +37,8 @@ def test_box_grasps_checked_independently():
     pts += [np.array([[a, b, c] for b in ys for c in zs]) for a in (-hx, hx)]
     surf = np.vstack(pts)
     cone = math.atan(0.4)
-    for gr in r["grasps"]:
-        p1, p2 = np.array(gr["contacts"])
+    for gr in r.grasps:
+        p1, p2 = np.array(gr.contacts)
         for p in (p1, p2):  # on the surface
             d = min(abs(abs(p[0]) - hx), abs(abs(p[1]) - hy), abs(p[2]), abs(p[2] - h))
             assert d < 1e-9
@@ -49,10 +49,10 @@ def test_box_grasps_checked_independently():
             n = [np.array([np.sign(p[0]), 0, 0]), np.array([0, np.sign(p[1]), 0]), np.array([0, 0, -1.0]),
                  np.array([0, 0, 1.0])][k]
             assert math.acos(np.clip(np.dot(s * a, -n), -1, 1)) <= cone + 1e-9
-        m = np.array(gr["matrix"])
+        m = np.array(gr.matrix)
         local = (surf - m[:3, 3]) @ m[:3, :3]
         corners = []
-        for c, e in _gripper_boxes(gr["opening"]):
+        for c, e in _gripper_boxes(gr.opening):
             inside = np.all(np.abs(local - np.array(c)) < np.array(e) - 1e-9, axis=1)
             assert not inside.any(), "the gripper overlaps the box"
             for sx in (-1, 1):
@@ -60,9 +60,9 @@ def test_box_grasps_checked_independently():
                     for sz in (-1, 1):
                         corners.append(m[:3, :3] @ (np.array(c) + np.array(e) * [sx, sy, sz]) + m[:3, 3])
         assert min(c[2] for c in corners) >= 0.0
-        assert abs(gr["quaternion_xyzw"][3]) <= 1.0 and len(gr["zyz_deg"]) == 3
-    best = r["grasps"][0]
-    assert abs(best["closing_axis"][0]) > 0.98 and abs(best["width"] - 0.04) < 0.002
+        assert abs(gr.quaternion_xyzw[3]) <= 1.0 and len(gr.zyz_deg) == 3
+    best = r.grasps[0]
+    assert abs(best.closing_axis[0]) > 0.98 and abs(best.width - 0.04) < 0.002
 
 
 def test_grasps_cli_on_a_reconstructed_tabletop(cli, tmp_path):

@@ -49,7 +49,7 @@ def test_obj_cloud_and_carmen_round_trip(tmp_path):
 
 def test_pcl_samples(shared):
     c, h = lamina.read_pcd(shared("pcl/table_scene_mug_stereo_textured.pcd"))
-    assert (h["width"], h["height"], h["encoding"]) == (640, 480, "binarycompressed")
+    assert (h.width, h.height, h.encoding) == (640, 480, "binarycompressed")
     assert np.isfinite(c.points).all(axis=1).sum() == 209280  # SOURCE.md
     b = lamina.Cloud.read(shared("pcl/bun0.pcd"))
     assert len(b) == 397 and b.normals.shape == (397, 3)

@@ -19,10 +19,10 @@ def test_live_equals_offline_on_a_simulated_object(tmp_path):
     src = open_source(str(tmp_path / "jug.carmen"))
     r = run_live(src, paced=False)
     assert r.scans == len(res.log) and r.points == len(res.cloud)
-    m = scan_grid(res.cloud, max_edge=r.final["max_edge"])
-    assert np.array_equal(m.vertices, r.final["vertices"]) and np.array_equal(m.faces, r.final["faces"])
+    m = scan_grid(res.cloud, max_edge=r.final.max_edge)
+    assert np.array_equal(m.vertices, r.final.vertices) and np.array_equal(m.faces, r.final.faces)
     # one object above the table: the jug's readings between 1 cm and 0.5 m above z = 0
-    a, b, c, d = r.final["plane"]
+    a, b, c, d = r.final.plane
     assert abs(c) > 0.999 and abs(d / c) < 0.005
     h = (res.cloud.points @ np.array([a, b, c]) + d)
     band = np.flatnonzero((h > 0.01) & (h <= 0.5))
@@ -42,7 +42,7 @@ def test_live_equals_offline_on_a_simulated_object(tmp_path):
                 comp[j] = s0
                 stack.append(j)
     want = sorted((band[comp == c] for c in np.unique(comp) if (comp == c).sum() >= 100), key=lambda x: x[0])
-    got = r.final["objects"]
+    got = r.final.objects
     assert len(got) == len(want) == 1  # the jug
     assert all(np.array_equal(np.sort(a), b) for a, b in zip(got, want))
 

@@ -115,7 +115,7 @@ def test_from_log_numbers_nodes_as_transform_does(tmp_path):
 
 def test_nan_and_duplicates():
     pts = np.array([[0.0, 0, 0], [0, 0, 0], [np.nan, 0, 0], [0.001, 0, 0], [0.003, 0, 0]])
-    g = ProximityGraph.from_cloud(pts)
+    g = ProximityGraph.from_cloud(Cloud(pts)._core())
     i, d = g.knn(0, 3)
     assert list(i) == [1, 3, 4] and d[0] == 0.0
     i, d = g.knn(2, 3)

@@ -60,7 +60,7 @@ def test_mjcf_arm_matches_the_core_kinematics():
     depth = _lamina.tcp_depth()
     jq = [model.jnt_qposadr[model.joint(f"j{i + 1}").id] for i in range(6)]
     for _ in range(20):
-        q = np.array([rng.uniform(lo, hi) for lo, hi in ARM["limits"]])
+        q = np.array([rng.uniform(lo, hi) for lo, hi in ARM.limits])
         data.qpos[jq] = q
         mujoco.mj_kinematics(model, data)
         F = np.array(_lamina.arm_frames(q.tolist())[6])
@@ -110,10 +110,10 @@ def test_pick_a_box_and_replay_its_trajectory(tmp_path, cli):
     assert (tmp_path / "out" / "trajectory.csv").read_text().splitlines()[0] == TRAJECTORY_HEADER
     # the format: time rising by one period, joints within the limits, phases 1…5 in order
     assert np.all(np.diff(rows[:, 0]) > 0) and np.all(np.diff(rows[:, 0]) <= 0.01 + 1e-4)
-    for j, (lo, hi) in enumerate(ARM["limits"]):
+    for j, (lo, hi) in enumerate(ARM.limits):
         assert np.all(rows[:, 1 + j] >= lo - 1e-6) and np.all(rows[:, 1 + j] <= hi + 1e-6)
     assert list(np.unique(rows[:, 8])) == [1, 2, 3, 4, 5] and np.all(np.diff(rows[:, 8]) >= 0)
-    assert rows[0, 1:7] == pytest.approx(ARM["home"], abs=1e-6)
+    assert rows[0, 1:7] == pytest.approx(ARM.home, abs=1e-6)
     # the jaws close in phase 2 and are open again at the end
     assert rows[rows[:, 8] == 2, 7].min() == 0.0 and rows[-1, 7] > 0.04
     # where the TCP lets go (first open row of phase 5), by the core's FK: the box's centre

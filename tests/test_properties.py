@@ -71,9 +71,9 @@ def test_filters(p):
             idx = np.asarray(idx)
             assert idx.size == 0 or (idx.min() >= 0 and idx.max() < n)
             assert np.all(np.isfinite(p[idx]))
-    v = _ok_or_invalid(_lamina.voxel_grid, p, [0.5, 0.5, 0.5])
+    v = _ok_or_invalid(_lamina.voxel_grid, _lamina.Cloud(p), [0.5, 0.5, 0.5])
     if v is not None:
-        assert np.all(np.isfinite(np.asarray(v["points"])))
+        assert np.all(np.isfinite(np.asarray(v.points)))
     _ok_or_invalid(_lamina.estimate_normals, p, k=5)
     _ok_or_invalid(_lamina.moving_least_squares, p, 0.5)
 
@@ -124,17 +124,18 @@ def test_meshers(p, rows):
     scan = (np.arange(n) % rows).astype(np.uint32)
     ray = (np.arange(n) // rows).astype(np.uint32)
     vp = np.ascontiguousarray(np.tile([0.0, 0.0, 5.0], (n, 1)) + 0.001 * np.arange(n)[:, None])
+    c = _lamina.Cloud(p, viewpoints=vp, scan=scan, ray=ray)
     for f in (_lamina.scan_grid_mesh, _lamina.viewpoint_mesh):
-        m = _ok_or_invalid(f, p, scan, ray, vp)
+        m = _ok_or_invalid(f, c)
         if m is not None:
-            faces = np.asarray(m["faces"])
-            assert faces.size == 0 or faces.max() < len(m["vertices"])
-            assert np.all(np.isfinite(m["vertices"]))
-    m = _ok_or_invalid(_lamina.proximity_mesh, p, scan, ray, vp)
+            faces = np.asarray(m.faces)
+            assert faces.size == 0 or faces.max() < len(m.vertices)
+            assert np.all(np.isfinite(m.vertices))
+    m = _ok_or_invalid(_lamina.proximity_mesh, c)
     if m is not None:
-        assert np.all(np.isfinite(np.asarray(m["vertices"])))
+        assert np.all(np.isfinite(np.asarray(m.vertices)))
     # the closing on a bounded, coarse grid (degenerate clouds must not blow up its memory)
-    m = _ok_or_invalid(_lamina.watertight_mesh, p, vp, voxel=0.05, max_vertices=2_000_000)
+    m = _ok_or_invalid(_lamina.watertight_mesh, c, voxel=0.05, max_vertices=2_000_000)
     if m is not None:
         v, f = m
         assert np.all(np.isfinite(v)) and (f.size == 0 or f.max() < len(v))

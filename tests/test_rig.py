@@ -72,7 +72,7 @@ def expected(sc, traj, kind, noise=False):
     the readings as the device's telegram carries them."""
     e = simulate(sc, traj, noise=noise, scanner=scanner_model(kind), moving_scans=True)
     q = np.ascontiguousarray(quantized(e.log.ranges, kind))
-    e.cloud = lamina.Cloud._from_dict(_lamina.transform_rays(q, np.ascontiguousarray(e.log.poses), e.last_poses,
+    e.cloud = lamina.Cloud._from_core(_lamina.transform_rays(q, np.ascontiguousarray(e.log.poses), e.last_poses,
                                                              scanner=scanner_model(kind)))
     return e
 
@@ -210,7 +210,7 @@ def test_lms4000_output_range_is_set_and_restored(tmp_path):
     assert same_nan(a.log.ranges, quantized(e.log.ranges, "lms4000")[:, k0:k1 + 1])
     assert abs(a.scanner.start_deg - (55 + k0 * 0.0833)) < 1e-9
     # the points are those rays' points (ray index shifted by k0)
-    sub = lamina.Cloud._from_dict({"points": e.cloud.points, "scan": e.cloud.scan, "ray": e.cloud.ray.astype(np.int64) - k0})
+    sub = lamina.Cloud(points=e.cloud.points, scan=e.cloud.scan, ray=e.cloud.ray.astype(np.int64) - k0)
     d, ok = pointwise(a.cloud, sub)
     assert ok.all() and np.median(d) < 1e-4, np.median(d)
     assert rig._range == (0, 840), rig._range          # restored on the way out
@@ -486,6 +486,6 @@ def test_live_mode_from_the_emulated_rig():
     assert r.scans >= 0.97 * rig.n_scans
     c = r.session.cloud()
     v, t = sc.ground_truth()
-    d = _lamina.point_mesh_distance(np.ascontiguousarray(c["points"]), v, t)
+    d = _lamina.point_mesh_distance(np.ascontiguousarray(c.points), v, t)
     assert (d < 1e-3).mean() >= 0.99
-    assert len(r.final["faces"]) > 1000   # the live mesh of the moving scans
+    assert len(r.final.faces) > 1000   # the live mesh of the moving scans

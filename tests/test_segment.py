@@ -118,12 +118,12 @@ def test_tabletop_one_cluster_per_object_within_the_noise(tabletop):
 
 def test_tabletop_table_plane_within_1mm_and_0_1_degree(tabletop):
     _, _, seg = tabletop
-    a, b, c, d = seg.planes[0]["coefficients"]
+    a, b, c, d = seg.planes[0].coefficients
     tilt = np.degrees(np.arccos(abs(c) / np.linalg.norm([a, b, c])))
     assert tilt < 0.1, tilt
     assert abs(d / c) < 0.001, d  # the true table top is z = 0
     assert c > 0, "normal turned toward the sensor"
-    assert seg.planes[0]["rms"] < 0.006
+    assert seg.planes[0].rms < 0.006
 
 
 def test_segment_cli_writes_objects_and_summary(cli, tmp_path):

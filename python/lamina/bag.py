@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._errors import InvalidInputError
 from ._files import staged, write_text_atomic
 from ._lamina import HandEye, Scanner, interpolate_pose, quaternion_to_matrix
 from .cloud import Cloud
@@ -83,7 +84,7 @@ class TfBuffer:
     def add(self, parent: str, child: str, stamp: float, tf: Tf, static: bool) -> None:
         parent, child = parent.lstrip("/"), child.lstrip("/")
         if self.parent.setdefault(child, parent) != parent:
-            raise ValueError(f"frame '{child}' has two parents ('{self.parent[child]}' and '{parent}')")
+            raise InvalidInputError(f"frame '{child}' has two parents ('{self.parent[child]}' and '{parent}')")
         if static:
             self.static[(parent, child)] = tf
         else:
@@ -101,7 +102,7 @@ class TfBuffer:
             self._sorted = True
         times = self._times[(parent, child)]
         if t < times[0] - self.tolerance or t > times[-1] + self.tolerance:
-            raise ValueError(f"no transform {parent} → {child} at t = {t:.6f} s (known from {times[0]:.6f} to "
+            raise InvalidInputError(f"no transform {parent} → {child} at t = {t:.6f} s (known from {times[0]:.6f} to "
                              f"{times[-1]:.6f} s): the bag's tf does not cover this scan")
         i = int(np.searchsorted(times, t))
         if i <= 0:
@@ -117,7 +118,7 @@ class TfBuffer:
         while out[-1] in self.parent:
             p = self.parent[out[-1]]
             if p in seen:
-                raise ValueError(f"the tf tree has a cycle through '{p}'")
+                raise InvalidInputError(f"the tf tree has a cycle through '{p}'")
             seen.add(p)
             out.append(p)
         return out
@@ -130,11 +131,11 @@ class TfBuffer:
         target, source = target.lstrip("/"), source.lstrip("/")
         for f in (target, source):
             if f not in self.frames():
-                raise ValueError(f"frame '{f}' is not in the bag's tf (frames: {', '.join(sorted(self.frames()))})")
+                raise InvalidInputError(f"frame '{f}' is not in the bag's tf (frames: {', '.join(sorted(self.frames()))})")
         up_s, up_t = self._chain(source), self._chain(target)
         common = next((f for f in up_s if f in set(up_t)), None)
         if common is None:
-            raise ValueError(f"frames '{target}' and '{source}' are not connected in the bag's tf")
+            raise InvalidInputError(f"frames '{target}' and '{source}' are not connected in the bag's tf")
         ident = Tf._of(np.eye(4))
 
         def down(chain):  # common ancestor ← the chain's first frame
@@ -183,15 +184,15 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
         reader = AnyReader([path], default_typestore=store)
         reader.open()
     except (AnyReaderError, Exception) as e:  # rosbags raises several kinds for damaged bags
-        raise ValueError(f"{path}: not a readable ROS 1 or ROS 2 bag ({e})") from None
+        raise InvalidInputError(f"{path}: not a readable ROS 1 or ROS 2 bag ({e})") from None
     tf = TfBuffer()
     scans = []
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
         if scan_topic not in topics:
-            raise ValueError(f"{path}: no topic '{scan_topic}' (topics: {', '.join(sorted(topics))})")
+            raise InvalidInputError(f"{path}: no topic '{scan_topic}' (topics: {', '.join(sorted(topics))})")
         if topics[scan_topic] != "sensor_msgs/msg/LaserScan":
-            raise ValueError(f"{path}: '{scan_topic}' carries {topics[scan_topic]}, not sensor_msgs/LaserScan")
+            raise InvalidInputError(f"{path}: '{scan_topic}' carries {topics[scan_topic]}, not sensor_msgs/LaserScan")
         conns = [c for c in reader.connections if c.topic in (scan_topic, "/tf", "/tf_static", "tf", "tf_static")]
         for conn, _, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
@@ -204,22 +205,22 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
                     q = np.array([ro.x, ro.y, ro.z, ro.w], dtype=float)
                     n = np.linalg.norm(q)
                     if not n > 0:
-                        raise ValueError(f"{path}: a zero quaternion in {conn.topic} ({ts.header.frame_id} → {ts.child_frame_id})")
+                        raise InvalidInputError(f"{path}: a zero quaternion in {conn.topic} ({ts.header.frame_id} → {ts.child_frame_id})")
                     tf.add(ts.header.frame_id, ts.child_frame_id, _stamp(ts.header),
                            Tf(np.array([tr.x, tr.y, tr.z], dtype=float), q / n), static)
         version = 2 if reader.is2 else 1
     finally:
         reader.close()
     if not scans:
-        raise ValueError(f"{path}: no messages on '{scan_topic}'")
+        raise InvalidInputError(f"{path}: no messages on '{scan_topic}'")
     first = scans[0]
     n = len(first.ranges)
     for k, s in enumerate(scans):
         if len(s.ranges) != n or not math.isclose(s.angle_min, first.angle_min, abs_tol=1e-9) \
                 or not math.isclose(s.angle_increment, first.angle_increment, abs_tol=1e-12):
-            raise ValueError(f"{path}: scan {k} on '{scan_topic}' has another geometry (rays or angles) than scan 0")
+            raise InvalidInputError(f"{path}: scan {k} on '{scan_topic}' has another geometry (rays or angles) than scan 0")
     if not first.angle_increment > 0 or n < 2:
-        raise ValueError(f"{path}: LaserScan angle_increment must be > 0 with ≥ 2 rays")
+        raise InvalidInputError(f"{path}: LaserScan angle_increment must be > 0 with ≥ 2 rays")
     inc = math.degrees(first.angle_increment)
     amax = math.degrees(first.angle_min) + (n - 1) * inc
     rate = 1.0 / first.scan_time if first.scan_time > 0 else 190.0
@@ -243,10 +244,10 @@ def read_scanner(path) -> Scanner:
     try:
         d = tomllib.loads(Path(path).read_text())
     except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{path}: {e}") from None
+        raise InvalidInputError(f"{path}: {e}") from None
     keys = {"start_deg", "end_deg", "step_deg", "range_min", "range_max", "rate_hz"}
     if bad := set(d) - keys:
-        raise ValueError(f"{path}: unknown key(s) {', '.join(sorted(bad))}")
+        raise InvalidInputError(f"{path}: unknown key(s) {', '.join(sorted(bad))}")
     return Scanner(**{k: float(v) for k, v in d.items()})
 
 
@@ -261,10 +262,10 @@ def _poses(b: BagScans, path, scan_topic, base_frame, laser_frame, flange_frame)
     """(laser frame, flange frame, S × 6 flange poses at each scan's middle ray, flange ← laser)."""
     laser = (laser_frame or b.frame).lstrip("/")
     if laser_frame and laser != b.frame:
-        raise ValueError(f"{path}: the scans on '{scan_topic}' are in frame '{b.frame}', not '{laser}'")
+        raise InvalidInputError(f"{path}: the scans on '{scan_topic}' are in frame '{b.frame}', not '{laser}'")
     flange = (flange_frame or b.tf.parent_of(laser) or "").lstrip("/")
     if not flange:
-        raise ValueError(f"{path}: frame '{laser}' has no parent in the bag's tf; name the flange with --flange-frame")
+        raise InvalidInputError(f"{path}: frame '{laser}' has no parent in the bag's tf; name the flange with --flange-frame")
     n = b.ranges.shape[1]
     t_mid = b.stamps + b.time_increment * (n - 1) / 2
     flange_laser = b.tf.lookup(flange, laser, float(t_mid[0]))
@@ -301,7 +302,7 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
     last = np.array([_pose_zyz(t) for t in at_last_ray], dtype=np.float64).reshape(s, 6)
     from . import _lamina
 
-    cloud = Cloud._from_dict(_lamina.transform_rays(np.ascontiguousarray(b.ranges), first, last,
+    cloud = Cloud._from_core(_lamina.transform_rays(np.ascontiguousarray(b.ranges), first, last,
                                                     scanner=b.scanner, hand_eye=HandEye(np.eye(4))))
     out = Path(out)
     stem = out.with_suffix("")

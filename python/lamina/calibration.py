@@ -8,9 +8,10 @@ and writes the hand-eye TOML every command reads with ``--hand-eye``: the transf
 
 from __future__ import annotations
 
+import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -67,9 +68,9 @@ def absolute_orientation(src, dst, weights=None, scale: bool = False, method: st
     or ``"umeyama"`` (SVD with the reflection guard). Raises ``InvalidInputError`` for fewer
     than 3 pairs, collinear sources, mismatched sizes or bad weights."""
     w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)
-    d = _lamina.absolute_orientation(np.ascontiguousarray(src, dtype=np.float64),
+    r = _lamina.absolute_orientation(np.ascontiguousarray(src, dtype=np.float64),
                                      np.ascontiguousarray(dst, dtype=np.float64), w, scale, method)
-    return Similarity(np.asarray(d["rotation"]), np.asarray(d["translation"]), d["scale"], d["rms"])
+    return Similarity(np.asarray(r.rotation), np.asarray(r.translation), r.scale, r.rms)
 
 
 def _toml_float(x) -> str:
@@ -78,11 +79,16 @@ def _toml_float(x) -> str:
     return repr(float(x))
 
 
+def _toml_str(s: str) -> str:
+    """A TOML basic string (JSON's escapes are TOML's)."""
+    return json.dumps(s, ensure_ascii=False)
+
+
 @dataclass
 class Calibration:
     """The calibrated hand-eye transform and what backs it (see docs/calibration.md).
 
-    ``report`` holds: target and its estimate (``centre``/``radius`` or ``normal``/``d``),
+    ``report`` (a ``CalibrationReport``) holds: target and its estimate (``centre``/``radius`` or ``normal``/``d``),
     ``std_translation`` (m, along the tool axes) and ``std_rotation`` (rad, about them;
     ``None`` where unobservable), ``std_range_offset``, ``rms`` and ``initial_rms`` (m),
     ``scans``, ``points``, ``condition``, ``lever`` (m) and ``directions`` (each with
@@ -90,39 +96,36 @@ class Calibration:
     """
 
     hand_eye: HandEye
-    report: dict = field(default_factory=dict)
+    report: _lamina.CalibrationReport
 
     def to_toml(self) -> str:
         r = self.report
-        mm = [None if s is None else 1e3 * s for s in r["std_translation"]]
-        deg = [None if s is None else math.degrees(s) for s in r["std_rotation"]]
-        lines = [self.hand_eye.to_toml().rstrip("\n"), "", "[calibration]",
-                 f'target = "{r["target"]}"']
-        if r["target"] == "sphere":
-            lines += [f"radius_mm = {_toml_float(1e3 * r['radius'])}",
-                      "centre_mm = [" + ", ".join(_toml_float(1e3 * c) for c in r["centre"]) + "]"]
+        mm = [None if s is None else 1e3 * s for s in r.std_translation]
+        deg = [None if s is None else math.degrees(s) for s in r.std_rotation]
+        lines = [self.hand_eye.to_toml().rstrip("\n"), "", "[calibration]", f"target = {_toml_str(r.target)}"]
+        if r.target == "sphere":
+            lines += [f"radius_mm = {_toml_float(1e3 * r.radius)}",
+                      "centre_mm = [" + ", ".join(_toml_float(1e3 * c) for c in r.centre) + "]"]
         else:
-            lines += ["plane_normal = [" + ", ".join(_toml_float(c) for c in r["normal"]) + "]",
-                      f"plane_d_mm = {_toml_float(1e3 * r['d'])}"]
+            lines += ["plane_normal = [" + ", ".join(_toml_float(c) for c in r.normal) + "]",
+                      f"plane_d_mm = {_toml_float(1e3 * r.d)}"]
         lines += [
-            f"scans = {r['scans']}",
-            f"points = {r['points']}",
-            f"rms_mm = {_toml_float(1e3 * r['rms'])}",
-            f"initial_rms_mm = {_toml_float(1e3 * r['initial_rms'])}",
+            f"scans = {r.scans}",
+            f"points = {r.points}",
+            f"rms_mm = {_toml_float(1e3 * r.rms)}",
+            f"initial_rms_mm = {_toml_float(1e3 * r.initial_rms)}",
             "std_translation_mm = [" + ", ".join(_toml_float(x) for x in mm) + "]",
             "std_rotation_deg = [" + ", ".join(_toml_float(x) for x in deg) + "]",
         ]
-        if r.get("std_range_offset") is not None:
-            lines.append(f"std_range_offset_mm = {_toml_float(1e3 * r['std_range_offset'])}")
-        lines += [f"condition = {_toml_float(r['condition'])}", f"converged = {str(r['converged']).lower()}",
+        if r.std_range_offset is not None:
+            lines.append(f"std_range_offset_mm = {_toml_float(1e3 * r.std_range_offset)}")
+        lines += [f"condition = {_toml_float(r.condition)}", f"converged = {str(r.converged).lower()}",
                   "# nan: not observable with these poses (see the directions below)"]
-        for d in r["directions"]:
-            lines += ["", "[[calibration.direction]]", f'kind = "{d["kind"]}"',
-                      f'along = "{d["description"]}"',
-                      f"std_mm = {_toml_float(None if d['std'] is None else 1e3 * d['std'])}",
-                      f"ratio = {_toml_float(d['ratio'])}"]
-            if d["advice"]:
-                lines.append(f'advice = "{d["advice"]}"')
+        for d in r.directions:
+            lines += ["", "[[calibration.direction]]", f"kind = {_toml_str(d.kind)}", f"along = {_toml_str(d.description)}",
+                      f"std_mm = {_toml_float(None if d.std is None else 1e3 * d.std)}", f"ratio = {_toml_float(d.ratio)}"]
+            if d.advice:
+                lines.append(f"advice = {_toml_str(d.advice)}")
         return "\n".join(lines) + "\n"
 
     def write(self, path: str | os.PathLike) -> None:

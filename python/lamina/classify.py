@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import write_text_atomic
 
 __all__ = ["descriptor", "distance", "Database", "classify"]
@@ -46,9 +47,9 @@ def descriptor(vertices, faces, seed: int = 0) -> dict:
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.uint32)
     if len(f) == 0:
-        raise ValueError("descriptor: the mesh has no faces")
+        raise InvalidInputError("descriptor: the mesh has no faces")
     r = _lamina.segment_parts(v, f, bases=48, levels=8, min_area=0.0)
-    mu = np.asarray(r["mu"])
+    mu = np.asarray(r.mu)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     fmu = mu[f].mean(axis=1)
@@ -100,14 +101,14 @@ class Database:
                 if not {"label", "descriptor"} <= set(e) or not {"mu", "d2", "size"} <= set(e["descriptor"]):
                     raise KeyError("label/descriptor")
         except (json.JSONDecodeError, KeyError, TypeError) as e:
-            raise ValueError(f"{path}: not a lamina class database ({e})") from None
+            raise InvalidInputError(f"{path}: not a lamina class database ({e})") from None
         return cls(ex)
 
 
 def classify(vertices, faces, db: Database, seed: int = 0) -> dict:
     """``{"label", "score", "distance", "nearest": [(label, distance), ...]}`` for a mesh."""
     if len(db.labels()) < 1:
-        raise ValueError("the class database is empty")
+        raise InvalidInputError("the class database is empty")
     q = descriptor(vertices, faces, seed)
     ds = sorted(((distance(q, e["descriptor"]), e["label"]) for e in db.examples))
     best_d, best = ds[0]

@@ -196,11 +196,11 @@ def _print_segmentation(seg) -> None:
     for c in ("stage", "points in", "points out", "seconds"):
         t.add_column(c, justify="right" if c != "stage" else "left")
     for s in seg.stages:
-        t.add_row(s["name"], str(s["points_in"]), str(s["points_out"]), f"{s['seconds']:.3f}")
+        t.add_row(s.name, str(s.points_in), str(s.points_out), f"{s.seconds:.3f}")
     out.print(t)
     for i, p in enumerate(seg.planes):
-        a, b, c, d = p["coefficients"]
-        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p['inliers']} inliers, rms {p['rms'] * 1000:.2f} mm", soft_wrap=True)
+        a, b, c, d = p.coefficients
+        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p.inliers} inliers, rms {p.rms * 1000:.2f} mm", soft_wrap=True)
     summ = seg.summary()
     t = Table(title=f"{len(seg.clusters)} objects", title_justify="left")
     for c in ("file", "points", "centroid (m)", "size (m)"):
@@ -242,7 +242,7 @@ def segment(
     if v is not None:
         v.cloud(seg.filtered.points, "world/filtered")
         if seg.planes:
-            v.plane(seg.planes[0]["coefficients"], seg.filtered.points.mean(axis=0))
+            v.plane(seg.planes[0].coefficients, seg.filtered.points.mean(axis=0))
         v.objects([c.points for c in seg.clusters])
         _done(v)
     _print_segmentation(seg)
@@ -359,13 +359,13 @@ def calibrate(
     res.write(out_file)
     r = res.report
     if json_out:
-        print(json.dumps(r, indent=1, default=str))
+        print(json.dumps(r.to_dict(), indent=1))
         return
     m = res.hand_eye.matrix
     from ._lamina import matrix_to_zyz
 
     zyz = [math.degrees(a) for a in matrix_to_zyz(m[:3, :3])]
-    t = Table(title=f"hand-eye: {kind}, {r['scans']} scans, {r['points']} points", title_justify="left")
+    t = Table(title=f"hand-eye: {kind}, {r.scans} scans, {r.points} points", title_justify="left")
     t.add_column("parameter")
     t.add_column("estimate", justify="right")
     t.add_column("σ", justify="right")
@@ -374,21 +374,21 @@ def calibrate(
         return "unobservable" if x is None else f(x)
 
     for k, ax in enumerate("xyz"):
-        t.add_row(f"t{ax} (mm)", f"{1e3 * m[k, 3]:.3f}", sd(r["std_translation"][k], lambda v: f"{1e3 * v:.3f}"))
+        t.add_row(f"t{ax} (mm)", f"{1e3 * m[k, 3]:.3f}", sd(r.std_translation[k], lambda v: f"{1e3 * v:.3f}"))
     for k, name in enumerate(("α", "β", "γ")):
         t.add_row(f"{name} ZYZ (°)", f"{zyz[k]:.4f}", "")
     for k, ax in enumerate("xyz"):
-        t.add_row(f"rotation about tool {ax} (°)", "", sd(r["std_rotation"][k], lambda v: f"{math.degrees(v):.4f}"))
+        t.add_row(f"rotation about tool {ax} (°)", "", sd(r.std_rotation[k], lambda v: f"{math.degrees(v):.4f}"))
     if range_offset:
         t.add_row("range offset (mm)", f"{1e3 * res.hand_eye.range_offset:.3f}",
-                  sd(r["std_range_offset"], lambda v: f"{1e3 * v:.3f}"))
-    t.add_row("residual RMS (mm)", f"{1e3 * r['rms']:.3f}", f"was {1e3 * r['initial_rms']:.2f}")
-    t.add_row("condition number", f"{r['condition']:.1f}", "")
+                  sd(r.std_range_offset, lambda v: f"{1e3 * v:.3f}"))
+    t.add_row("residual RMS (mm)", f"{1e3 * r.rms:.3f}", f"was {1e3 * r.initial_rms:.2f}")
+    t.add_row("condition number", f"{r.condition:.1f}", "")
     out.print(t)
-    for d in r["directions"]:
-        if d["kind"] != "observable":
-            s = "" if d["std"] is None else f" (σ {1e3 * d['std']:.2f} mm)"
-            out.print(f"[yellow]{d['kind']}:[/] {d['description']}{s} — {d['advice']}", highlight=False, soft_wrap=True)
+    for d in r.directions:
+        if d.kind != "observable":
+            s = "" if d.std is None else f" (σ {1e3 * d.std:.2f} mm)"
+            out.print(f"[yellow]{d.kind}:[/] {d.description}{s} — {d.advice}", highlight=False, soft_wrap=True)
     out.print(f"wrote {out_file}", highlight=False)
 
 
@@ -460,10 +460,10 @@ def live(
         c = r.session.cloud()
         v.time(max(r.scans - 1, 0))
         v.cloud(r.session.points_since(state["logged"]), f"world/cloud/{state['chunk']:04d}")
-        v.meshes([(r.final["vertices"], r.final["faces"])], root="world/mesh")
-        v.objects([c["points"][o] for o in r.final["objects"]])
-        if r.final["plane"] is not None:
-            v.plane(r.final["plane"], c["points"].mean(axis=0))
+        v.meshes([(r.final.vertices, r.final.faces)], root="world/mesh")
+        v.objects([c.points[o] for o in r.final.objects])
+        if r.final.plane is not None:
+            v.plane(r.final.plane, c.points.mean(axis=0))
         _done(v)
 
 
@@ -587,7 +587,7 @@ def grasps(
 
             v, f, labels = read_labelled_ply(input)
             mesh = (v, f)
-        r = plan_grasps(mesh, labels, (), gripper, table_z, **kw)
+        r = plan_grasps(mesh, labels, (), gripper, table_z, **kw).to_dict()
         res = {"table_z": table_z, "gripper": r.pop("gripper"), "objects": [{"file": input.name, **r}]}
     write_json(res, out_file)
     vw = _viewer(rerun, rerun_file, "grasps", out_file.with_suffix(".rrd"))
@@ -667,9 +667,9 @@ def parts(
     files = write_parts(v, f, r, out_dir)
     vw = _viewer(rerun, rerun_file, "parts", out_dir / "lamina.rrd")
     if vw is not None:
-        vw.parts(v, f, r["face_part"])
+        vw.parts(v, f, r.face_part)
         _done(vw)
-    out.print(f"{mesh}: {r['parts']} parts, Reeb graph of {len(r['nodes'])} nodes and {len(r['arcs'])} arcs; "
+    out.print(f"{mesh}: {r.parts} parts, Reeb graph of {len(r.nodes)} nodes and {len(r.arcs)} arcs; "
               f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)
 
 
@@ -764,7 +764,7 @@ def _demo_grasps(res, out_dir: Path) -> None:
     for k, (o, (name, m)) in enumerate(zip(r["objects"], closed.items())):
         g = o["grasps"]
         c = classify(m.vertices, m.faces, db)
-        n_parts = segment_parts(m.vertices, m.faces)["parts"]
+        n_parts = segment_parts(m.vertices, m.faces).parts
         best = f"best grasp {g[0]['score']:.3f}" if g else "no grasp"
         nn = int(name[7:9])
         goal = DEMO_GOALS[k % len(DEMO_GOALS)]

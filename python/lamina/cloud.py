@@ -44,20 +44,36 @@ class Cloud:
         return int(self.points.shape[0])
 
     @classmethod
-    def _from_dict(cls, d: dict) -> "Cloud":
-        return cls(
-            points=d["points"],
-            normals=d.get("normals"),
-            viewpoints=d.get("viewpoints"),
-            scan=d.get("scan"),
-            ray=d.get("ray"),
-            intensity=d.get("intensity"),
-        )
+    def _from_core(cls, c: _lamina.Cloud) -> "Cloud":
+        """The core's cloud as this class (the arrays are shared, not copied)."""
+        return cls(points=c.points, normals=c.normals, viewpoints=c.viewpoints, scan=c.scan, ray=c.ray,
+                   intensity=c.intensity)
+
+    def _core(self) -> _lamina.Cloud:
+        """The cloud as the core takes it: float64 / uint32 arrays, each checked there, once,
+        for one entry per point."""
+
+        def rows(a: np.ndarray | None, what: str) -> np.ndarray | None:
+            if a is None:
+                return None
+            a = np.ascontiguousarray(a, dtype=np.float64)
+            if a.size == 0:
+                a = a.reshape(0, 3)
+            if a.ndim != 2:
+                raise _lamina.InvalidInputError(f"{what} must be n × 3, got an array of shape {a.shape}")
+            return a
+
+        def flat(a: np.ndarray | None, dtype: type) -> np.ndarray | None:
+            return None if a is None else np.ascontiguousarray(a, dtype=dtype).reshape(-1)
+
+        return _lamina.Cloud(rows(self.points, "points"), rows(self.normals, "normals"),
+                             rows(self.viewpoints, "viewpoints"), flat(self.scan, np.uint32), flat(self.ray, np.uint32),
+                             flat(self.intensity, np.float64))
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> "Cloud":
         """Reads ``.ply``, ``.pcd`` or ``.obj`` (``v`` lines)."""
-        return cls._from_dict(_lamina.read_cloud(os.fspath(path)))
+        return cls._from_core(_lamina.read_cloud(os.fspath(path)))
 
     def write(self, path: str | os.PathLike, encoding: str = "binary") -> None:
         """Writes by extension (``.ply``, ``.pcd``, ``.obj``), atomically.
@@ -65,33 +81,7 @@ class Cloud:
         ``encoding``: PLY ``ascii`` | ``binary`` | ``binary_big_endian``; PCD ``ascii`` |
         ``binary`` | ``binary_compressed``; ignored for OBJ.
         """
-
-        d = self._arrays()
-        _lamina.write_cloud(
-            os.fspath(path),
-            d["points"],
-            normals=d["normals"],
-            viewpoints=d["viewpoints"],
-            scan=d["scan"],
-            ray=d["ray"],
-            encoding=encoding,
-            intensity=d["intensity"],
-        )
-
-    def _arrays(self) -> dict:
-        """The attributes as C-contiguous float64 / uint32 arrays (None where absent)."""
-
-        def cast(a, dtype):
-            return None if a is None else np.ascontiguousarray(a, dtype=dtype)
-
-        return {
-            "points": cast(self.points, np.float64),
-            "normals": cast(self.normals, np.float64),
-            "viewpoints": cast(self.viewpoints, np.float64),
-            "scan": cast(self.scan, np.uint32),
-            "ray": cast(self.ray, np.uint32),
-            "intensity": cast(self.intensity, np.float64),
-        }
+        _lamina.write_cloud(os.fspath(path), self._core(), encoding)
 
     def select(self, mask_or_index) -> "Cloud":
         """The sub-cloud of a boolean mask or an index array (attributes follow)."""
@@ -103,8 +93,8 @@ class Cloud:
                      pick(self.intensity))
 
 
-def read_pcd(path: str | os.PathLike) -> tuple[Cloud, dict]:
-    """Reads a PCD file → (cloud, header) with header keys width, height, viewpoint,
-    fields and encoding. Non-finite points (holes of organized clouds) are kept."""
-    d, h = _lamina.read_pcd(os.fspath(path))
-    return Cloud._from_dict(d), h
+def read_pcd(path: str | os.PathLike) -> tuple[Cloud, _lamina.PcdHeader]:
+    """Reads a PCD file → (cloud, header: width, height, viewpoint, fields, encoding).
+    Non-finite points (holes of organized clouds) are kept."""
+    c, h = _lamina.read_pcd(os.fspath(path))
+    return Cloud._from_core(c), h

@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from . import _lamina
-from ._errors import ParseError
+from ._errors import InvalidInputError, ParseError
 from .cloud import Cloud
 
 __all__ = ["evaluate", "topology", "read_truth", "sample_surface", "DISTANCES"]
@@ -56,15 +56,16 @@ def evaluate(mesh, truth, samples: int = 100_000, seed: int = 0, taus=(0.001, 0.
     tv = np.ascontiguousarray(tv, dtype=np.float64)
     tf = None if tf is None else np.ascontiguousarray(tf, dtype=np.uint32)
     tn = None if tn is None else np.ascontiguousarray(tn, dtype=np.float64)
-    d = _lamina.evaluate_mesh(v, f, tv, tf, tn, samples, seed, list(taus), threads)
+    d = _lamina.evaluate_mesh(v, f, tv, tf, tn, samples, seed, list(taus), threads).to_dict()
     d["truth"] = "mesh" if tf is not None and len(tf) else "points"
     d["relative"] = {k: d[k] / d["diagonal"] if d["diagonal"] > 0 else float("nan") for k in DISTANCES}
     return d
 
 
 def topology(vertices, faces) -> dict:
-    """The mesh's topology as a dict (see :func:`evaluate`)."""
-    return _lamina.mesh_topology(np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.uint32))
+    """The mesh's topology as a dict, JSON-ready (see :func:`evaluate`)."""
+    return _lamina.mesh_topology(np.ascontiguousarray(vertices, dtype=np.float64),
+                                 np.ascontiguousarray(faces, dtype=np.uint32)).to_dict()
 
 
 def sample_surface(vertices, faces, n: int, rng: np.random.Generator):
@@ -76,7 +77,7 @@ def sample_surface(vertices, faces, n: int, rng: np.random.Generator):
     area = np.linalg.norm(fn, axis=1)
     keep = area > 0
     if not keep.any():
-        raise ValueError("the mesh has no area")
+        raise InvalidInputError("the mesh has no area")
     fi = rng.choice(np.flatnonzero(keep), size=n, p=area[keep] / area[keep].sum())
     r1, r2 = rng.random(n), rng.random(n)
     flip = r1 + r2 > 1

@@ -7,7 +7,7 @@ pass_through(points, axis="z", min, max, negative=False) -> kept indices
 crop_box(points, min, max, negative=False) -> kept indices
 statistical_outlier(points, mean_k=50, stddev_mul=1.0, negative=False) -> (kept, mean distances, threshold)
 radius_outlier(points, radius, min_neighbors, negative=False) -> kept indices
-voxel_grid(points, leaf, mode="centroid", min_points_per_voxel=0, ...) -> dict cloud
+voxel_grid(points or cloud, leaf, mode="centroid", min_points_per_voxel=0, ...) -> Cloud
 estimate_normals(points, k=None | radius=None, viewpoints=None, viewpoint=(0,0,0)) -> (normals, curvature)
 moving_least_squares(points, search_radius, polynomial_order=2, upsampling="none", ...) -> (points, normals, curvature, source)
 knn(points, k, queries=None) -> (indices n × k, distances n × k)
@@ -21,6 +21,11 @@ Examples
 [1]
 """
 
+from __future__ import annotations
+
+import numpy as np
+
+from . import _lamina
 from ._lamina import (
     crop_box,
     estimate_normals,
@@ -29,8 +34,8 @@ from ._lamina import (
     pass_through,
     radius_outlier,
     statistical_outlier,
-    voxel_grid,
 )
+from .cloud import Cloud
 
 __all__ = [
     "pass_through",
@@ -42,3 +47,14 @@ __all__ = [
     "moving_least_squares",
     "knn",
 ]
+
+
+def voxel_grid(cloud: Cloud | np.ndarray, leaf: list[float], mode: str = "centroid", min_points_per_voxel: int = 0,
+               filter_axis: str | None = None, filter_limits: tuple[float, float] | None = None,
+               filter_negative: bool = False) -> Cloud:
+    """PCL's VoxelGrid on a cloud (or an n × 3 array of points): one point per occupied
+    voxel of size ``leaf`` (one number or three), the centroid or the voxel centre
+    (``mode``); normals and viewpoints averaged when the cloud has them."""
+    c = cloud if isinstance(cloud, Cloud) else Cloud(np.asarray(cloud))
+    return Cloud._from_core(_lamina.voxel_grid(c._core(), leaf, mode, min_points_per_voxel, filter_axis, filter_limits,
+                                               filter_negative))

@@ -33,7 +33,7 @@ def _mesh(m):
 
 
 def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | None = None,
-                table_z: float | None = None, friction: float = 0.4, **kw) -> dict:
+                table_z: float | None = None, friction: float = 0.4, **kw) -> _lamina.GraspPlan:
     """Ranked grasps on ``mesh`` (a path or ``(V, F)``), per part (``parts``: one label per
     face), avoiding ``obstacles`` (paths or ``(V, F)``) and the table plane ``z = table_z``.
     ``gripper``: a gripper TOML file (default: the PG 70). Options: ``samples``,
@@ -65,7 +65,7 @@ def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, 
     items = list(meshes.items())
     for i, (name, m) in enumerate(items):
         others = [o for j, (_, o) in enumerate(items) if j != i]
-        r = plan_grasps(m, None, others, gripper, table_z, **kw)
+        r = plan_grasps(m, None, others, gripper, table_z, **kw).to_dict()
         out["gripper"] = r.pop("gripper")
         out["objects"].append({"file": name, **r})
     return out

@@ -10,13 +10,14 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import staged, write_text_atomic
 from ._lamina import HandEye, LiveSession, Scanner
 
@@ -127,7 +128,7 @@ def open_source(spec: str, hand_eye: HandEye | None = None, scanner: Scanner | N
     ``lms400://…``) with ``arm`` the arm's URL (``rtde://…``, ``rsi://…``, ``poses://…``)."""
     if spec.startswith(("lms4000://", "lms400://")):
         if not arm:
-            raise ValueError(f"{spec}: a scanner URL needs the arm's URL too (--arm rtde://HOST | rsi://:PORT | poses://HOST:PORT)")
+            raise InvalidInputError(f"{spec}: a scanner URL needs the arm's URL too (--arm rtde://HOST | rsi://:PORT | poses://HOST:PORT)")
         return _device_source(spec, arm, hand_eye, duration)
     if spec.startswith("sim:"):
         from .sim import load_scene, sweep
@@ -154,16 +155,16 @@ def open_source(spec: str, hand_eye: HandEye | None = None, scanner: Scanner | N
         lg = ScanLog.read(p)
         sc = scanner or Scanner()
         if lg.ranges.shape[1] != sc.rays:
-            raise ValueError(f"{p}: {lg.ranges.shape[1]} readings per scan, the scanner has {sc.rays} rays (--scanner)")
+            raise InvalidInputError(f"{p}: {lg.ranges.shape[1]} readings per scan, the scanner has {sc.rays} rays (--scanner)")
         return _log_source(spec, lg.ranges, lg.poses, lg.stamps, sc, hand_eye or HandEye())
     if p.suffix == ".bag" or (p.is_dir() and (p / "metadata.yaml").exists()):
         if not scan_topic or not base_frame:
-            raise ValueError("a ROS bag needs --scan-topic and --base-frame")
+            raise InvalidInputError("a ROS bag needs --scan-topic and --base-frame")
         from .bag import bag_log
 
         ranges, poses, stamps, sc, he = bag_log(p, scan_topic, base_frame)
         return _log_source(spec, ranges, poses, stamps, sc, hand_eye or he)
-    raise ValueError(f"{spec}: a source is sim:builtin:NAME, sim:SCENE.toml, a .carmen log or a ROS bag")
+    raise InvalidInputError(f"{spec}: a source is sim:builtin:NAME, sim:SCENE.toml, a .carmen log or a ROS bag")
 
 
 @dataclass
@@ -175,12 +176,12 @@ class LiveResult:
     wall: float
     paced: bool
     behind: int                   # scans done after the next one arrived
-    final: dict = field(default_factory=dict)
+    final: _lamina.LiveResult | None = None   # what the session ended with
     session: LiveSession | None = None
 
     def summary(self) -> dict:
         ms = lambda a, q: float(np.percentile(a, q) * 1e3) if len(a) else None  # noqa: E731
-        core = self.seconds_core
+        core, f = self.seconds_core, self.final
         return {
             "scans": self.scans, "points": self.points, "wall_s": self.wall, "paced": self.paced,
             "core_ms_median": ms(core, 50), "core_ms_p99": ms(core, 99), "core_ms_max": ms(core, 100),
@@ -188,9 +189,9 @@ class LiveResult:
             "latency_ms_p99": ms(self.latency, 99) if self.paced else None,
             "fell_behind_scans": self.behind if self.paced else None,
             "points_per_core_second": self.points / core.sum() if core.sum() > 0 else None,
-            "plane": self.final.get("plane"), "objects": [len(o) for o in self.final.get("objects", [])],
-            "triangles": int(len(self.final["faces"])) if "faces" in self.final else None,
-            "max_edge_m": self.final.get("max_edge"),
+            "plane": None if f is None else f.plane, "objects": [] if f is None else [len(o) for o in f.objects],
+            "triangles": None if f is None else int(len(f.faces)),
+            "max_edge_m": None if f is None else f.max_edge,
         }
 
 
@@ -253,16 +254,18 @@ def write_live(r: LiveResult, out_dir: str | os.PathLike) -> dict[str, Path]:
     out = Path(out_dir)
     names = []
     with staged(out) as stage:
-        c = r.session.cloud()
-        Cloud(points=c["points"], viewpoints=c["viewpoints"], scan=c["scan"], ray=c["ray"]).write(stage / "cloud.ply")
-        v, f, src = r.final["vertices"], r.final["faces"], r.final["source"]
+        if r.session is None or r.final is None:
+            raise InvalidInputError("write_live needs a finished session")
+        c = Cloud._from_core(r.session.cloud())
+        c.write(stage / "cloud.ply")
+        v, f, src = r.final.vertices, r.final.faces, r.final.source
         _lamina.write_mesh(os.fspath(stage / "mesh.ply"), v, f)
         names += ["cloud.ply", "mesh.ply"]
-        owner = np.full(len(c["points"]), -1, dtype=np.int64)
-        for k, o in enumerate(r.final["objects"]):
+        owner = np.full(len(c), -1, dtype=np.int64)
+        for k, o in enumerate(r.final.objects):
             owner[o] = k
         vo = owner[src]  # each mesh vertex's object
-        for k in range(len(r.final["objects"])):
+        for k in range(len(r.final.objects)):
             keep = np.all(vo[f] == k, axis=1)
             if not keep.any():
                 continue

@@ -66,7 +66,7 @@ def transform(ranges, poses, scanner=None, hand_eye=None, threads: int = 0) -> C
         hand_eye,
         threads,
     )
-    return Cloud._from_dict(d)
+    return Cloud._from_core(d)
 
 
 @dataclass

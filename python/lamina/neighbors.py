@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import FILE_MODE
 from ._lamina import KdTree, ProximityGraph, ThesisGraph
 from .cloud import Cloud
@@ -30,8 +31,7 @@ METHODS = ("graph", "kdtree", "thesis")
 def graph_from_cloud(cloud: Cloud, v: int = 10, **kw) -> ProximityGraph:
     """lamina's proximity graph over ``cloud``, scan by scan when the cloud knows its
     scans (any cloud works; scan order only makes it faster). Node i is point i."""
-    scan = None if cloud.scan is None else np.ascontiguousarray(cloud.scan, dtype=np.uint32)
-    return ProximityGraph.from_cloud(np.ascontiguousarray(cloud.points, dtype=np.float64), scan, cloud.viewpoints, v=v, **kw)
+    return ProximityGraph.from_cloud(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan)._core(), v=v, **kw)
 
 
 def graph_from_log(log, scanner=None, hand_eye=None, v: int = 10, **kw) -> ProximityGraph:
@@ -50,7 +50,7 @@ def thesis_graph_from_cloud(cloud: Cloud, **kw) -> ThesisGraph:
     Raises ValueError for a cloud without scan ids: the thesis's seeds come from the
     scan structure (use :func:`graph_from_cloud`, which works on any cloud)."""
     if cloud.scan is None:
-        raise ValueError("the thesis's graph needs the scan order (a .carmen log or a cloud with scan ids); "
+        raise InvalidInputError("the thesis's graph needs the scan order (a .carmen log or a cloud with scan ids); "
                          "lamina's graph works on any cloud")
     g = ThesisGraph(**kw)
     pts = np.ascontiguousarray(cloud.points, dtype=np.float64)
@@ -102,9 +102,9 @@ def knn(cloud: Cloud, k: int, method: str = "graph", threads: int = 0, v: int | 
     graph, v = max(k, 10) unless given), ``kdtree`` (exact) or ``thesis`` (Alg. 4.10 on
     the thesis's graph, approximate)."""
     if k < 1:
-        raise ValueError(f"k = {k} must be ≥ 1")
+        raise InvalidInputError(f"k = {k} must be ≥ 1")
     if method not in METHODS:
-        raise ValueError(f"method '{method}' is not one of {', '.join(METHODS)}")
+        raise InvalidInputError(f"method '{method}' is not one of {', '.join(METHODS)}")
     pts = np.ascontiguousarray(cloud.points, dtype=np.float64)
     t0 = time.perf_counter()
     if method == "graph":
@@ -117,7 +117,7 @@ def knn(cloud: Cloud, k: int, method: str = "graph", threads: int = 0, v: int | 
         idx, dist = g.knn_all(k, threads)
     else:
         if k + 1 > len(pts):
-            raise ValueError(f"k = {k} needs more than {len(pts)} points")
+            raise InvalidInputError(f"k = {k} needs more than {len(pts)} points")
         t = KdTree(pts)
         t1 = time.perf_counter()
         idx, dist = _drop_self(*t.knn(pts, k + 1, threads), k)

@@ -13,13 +13,14 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import staged
 
 __all__ = ["segment_parts", "write_labelled_ply", "read_labelled_ply", "write_parts"]
 
 
-def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> dict:
-    """``{"mu", "face_part", "parts", "nodes", "arcs"}`` for a mesh (see docs/parts.md)."""
+def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> _lamina.Parts:
+    """A mesh's parts: μ per vertex, the part of each face, the Reeb graph (docs/parts.md)."""
     return _lamina.segment_parts(np.ascontiguousarray(vertices, dtype=np.float64),
                                  np.ascontiguousarray(faces, dtype=np.uint32), bases, levels, min_area)
 
@@ -45,46 +46,46 @@ def read_labelled_ply(path: str | os.PathLike):
     → ``(V, F, part)``; a clear error for any other file."""
     data = Path(path).read_bytes()
     if b"end_header\n" not in data[:4096]:
-        raise ValueError(f"{path}: not a PLY file")
+        raise InvalidInputError(f"{path}: not a PLY file")
     head, body = data.split(b"end_header\n", 1)
     if b"comment lamina parts" not in head or b"property uint part" not in head:
-        raise ValueError(f"{path}: not a labelled mesh of `lamina parts` (no per-face part property)")
+        raise InvalidInputError(f"{path}: not a labelled mesh of `lamina parts` (no per-face part property)")
     try:
         nv = int(head.split(b"element vertex ")[1].split()[0])
         nf = int(head.split(b"element face ")[1].split()[0])
     except (IndexError, ValueError):
-        raise ValueError(f"{path}: a malformed PLY header") from None
+        raise InvalidInputError(f"{path}: a malformed PLY header") from None
     rec_t = np.dtype([("n", "u1"), ("i", "<u4", (3,)), ("part", "<u4")])
     if len(body) != 24 * nv + rec_t.itemsize * nf:
-        raise ValueError(f"{path}: the file is truncated or has extra bytes")
+        raise InvalidInputError(f"{path}: the file is truncated or has extra bytes")
     v = np.frombuffer(body[: 24 * nv], dtype="<f8").reshape(nv, 3).copy()
     rec = np.frombuffer(body[24 * nv:], dtype=rec_t, count=nf)
     if (rec["n"] != 3).any() or (rec["i"] >= nv).any():
-        raise ValueError(f"{path}: faces must be triangles over the file's vertices")
+        raise InvalidInputError(f"{path}: faces must be triangles over the file's vertices")
     return v, rec["i"].astype(np.uint32), rec["part"].astype(np.uint32)
 
 
-def write_parts(vertices, faces, result: dict, out_dir: str | os.PathLike) -> dict:
+def write_parts(vertices, faces, result: _lamina.Parts, out_dir: str | os.PathLike) -> dict:
     """Writes ``labelled.ply``, ``part_NN.ply`` and ``reeb.json`` into ``out_dir`` (all or
     nothing: staged beside it, then moved in)."""
     out_dir = Path(out_dir)
     v, f = np.asarray(vertices), np.asarray(faces)
-    fp = np.asarray(result["face_part"])
+    fp = np.asarray(result.face_part)
     with staged(out_dir, beside=True) as stage:
         write_labelled_ply(stage / "labelled.ply", v, f, fp)
         names = []
-        for k in range(result["parts"]):
+        for k in range(result.parts):
             sub = f[fp == k]
             used, inv = np.unique(sub, return_inverse=True)
             name = f"part_{k:02d}.ply"
             _lamina.write_mesh(os.fspath(stage / name), np.ascontiguousarray(v[used]),
                                np.ascontiguousarray(inv.reshape(-1, 3).astype(np.uint32)))
             names.append(name)
-        graph = {"nodes": [{"id": i, "mu": list(n["mu"]), "band": n["band"], "area": n["area"],
-                            "position": list(n["centroid"]), "part": n["part"]} for i, n in enumerate(result["nodes"])],
-                 "arcs": [{"from": int(a), "to": int(b), "part": int(result["nodes"][a]["part"])
-                           if result["nodes"][a]["part"] == result["nodes"][b]["part"] else None}
-                          for a, b in result["arcs"]],
-                 "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum())} for k in range(result["parts"])]}
+        nodes = result.nodes
+        graph = {"nodes": [{"id": i, "mu": list(n.mu), "band": n.band, "area": n.area,
+                            "position": list(n.centroid), "part": n.part} for i, n in enumerate(nodes)],
+                 "arcs": [{"from": int(a), "to": int(b), "part": int(nodes[a].part) if nodes[a].part == nodes[b].part else None}
+                          for a, b in result.arcs],
+                 "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum())} for k in range(result.parts)]}
         (stage / "reeb.json").write_text(json.dumps(graph, indent=1))
     return {"labelled": out_dir / "labelled.ply", "parts": [out_dir / n for n in names], "graph": out_dir / "reeb.json"}

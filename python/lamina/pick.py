@@ -20,6 +20,7 @@ import numpy as np
 import tomllib
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import staged, write_text_atomic
 from .evaluation import sample_surface
 from .grasping import DEFAULT_GRIPPER, plan_grasps
@@ -39,7 +40,7 @@ def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
     vol, com, inertia = _lamina.mesh_mass_properties(np.ascontiguousarray(v, dtype=np.float64),
                                                      np.ascontiguousarray(f, dtype=np.uint32))
     if not vol > 1e-9:
-        raise ValueError("the mesh encloses no volume (is it closed and outward-oriented?)")
+        raise InvalidInputError("the mesh encloses no volume (is it closed and outward-oriented?)")
     return density * vol, com, density * inertia
 
 
@@ -114,7 +115,7 @@ def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
     the parallel gripper on its flange (two slide jaws), as MJCF bodies; its actuators
     follow in ``_actuators``."""
     g = _gripper_dims(gripper_text)
-    dh, lim, radii = ARM["dh"], ARM["limits"], ARM["radii"]
+    dh, lim, radii = ARM.dh, ARM.limits, ARM.radii
     masses = [20.0, 12.0, 6.0, 5.0, 2.5, 1.0]
     xml, close = [], []
     # body i carries joint i; its frame is frame i−1 turned by the DH offset
@@ -164,7 +165,7 @@ def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
 def _actuators(force: float) -> str:
     kp = [30000, 30000, 20000, 5000, 5000, 2000]
     a = "".join(f'<position name="a{i + 1}" joint="j{i + 1}" kp="{kp[i]}" kv="{kp[i] / 20:.6g}" '
-                f'ctrlrange="{ARM["limits"][i][0]:.9g} {ARM["limits"][i][1]:.9g}"/>' for i in range(6))
+                f'ctrlrange="{ARM.limits[i][0]:.9g} {ARM.limits[i][1]:.9g}"/>' for i in range(6))
     # the PG 70's jaws are coupled (one drive, both jaws symmetric): f2 = f1, one actuator
     # whose force is shared by the two jaws (each pushes with `force`)
     a += f'<position name="grip" joint="f1" kp="40000" forcerange="{-2 * force:.6g} {2 * force:.6g}" ctrlrange="0 0.1"/>'
@@ -213,16 +214,16 @@ def read_trajectory_csv(path) -> np.ndarray:
     """The rows of a trajectory CSV (n × 9); a wrong header or row is a ValueError naming the line."""
     lines = Path(path).read_text().splitlines()
     if not lines or lines[0].strip() != TRAJECTORY_HEADER:
-        raise ValueError(f"{path}:1: expected the header '{TRAJECTORY_HEADER}'")
+        raise InvalidInputError(f"{path}:1: expected the header '{TRAJECTORY_HEADER}'")
     out = []
     for k, line in enumerate(lines[1:], start=2):
         parts = line.split(",")
         if len(parts) != 9:
-            raise ValueError(f"{path}:{k}: expected 9 values, got {len(parts)}")
+            raise InvalidInputError(f"{path}:{k}: expected 9 values, got {len(parts)}")
         try:
             out.append([float(p) for p in parts])
         except ValueError as e:
-            raise ValueError(f"{path}:{k}: {e}") from None
+            raise InvalidInputError(f"{path}:{k}: {e}") from None
     return np.array(out).reshape(-1, 9)
 
 
@@ -274,17 +275,17 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     gtext = Path(gripper).read_text() if gripper else None
     meshes = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in meshes]
     if not 0 <= target < len(meshes):
-        raise ValueError(f"object {target} does not exist ({len(meshes)} objects)")
+        raise InvalidInputError(f"object {target} does not exist ({len(meshes)} objects)")
     goal = np.asarray(goal, dtype=np.float64)
     if goal.shape != (3,) or not np.all(np.isfinite(goal)):
-        raise ValueError("the goal must be three finite numbers x, y, z (m)")
+        raise InvalidInputError("the goal must be three finite numbers x, y, z (m)")
     gdims = _gripper_dims(gtext)
     truth = physics is not None
     if truth:
         phys = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in physics]
         pt = physics_target
         if pt is None or not 0 <= pt < len(phys):
-            raise ValueError("physics_target must name one of the physics meshes")
+            raise InvalidInputError("physics_target must name one of the physics meshes")
     else:
         phys = [(_on_table(v, table_z), f) for v, f in meshes]
         pt = target
@@ -295,14 +296,14 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     props = [mass_properties(v, f, density) for v, f in phys]
     mass = props[pt][0]
     if mass > gdims["payload"]:
-        raise ValueError(f"object {target} weighs {mass:.2f} kg, above the gripper's payload {gdims['payload']} kg")
+        raise InvalidInputError(f"object {target} weighs {mass:.2f} kg, above the gripper's payload {gdims['payload']} kg")
     if force is None:  # holds it three times over by friction, within the PG 70's range
         need = 3.0 * mass * 9.81 / (2 * friction)
         force = float(np.clip(max(need, 0.5 * gdims["force"][1]), gdims["force"][0], gdims["force"][1]))
     xml = world_mjcf(phys, table_z, table_box, gtext, force, density, friction, props=props)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
-    home = np.array(ARM["home"])
+    home = np.array(ARM.home)
     data.qpos[[model.jnt_qposadr[model.joint(f"j{i + 1}").id] for i in range(6)]] = home
     data.qpos[[model.jnt_qposadr[model.joint(f"f{k}").id] for k in (1, 2)]] = gdims["max_opening"] / 2
     data.ctrl[:6] = home
@@ -323,17 +324,17 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     v, f = seen[target]
     others = [m for i, m in enumerate(seen) if i != target]
     gp = plan_grasps((v, f), None, others, gripper, table_z, friction=friction, density=density, per_part=20, seed=seed)
-    grasps = sorted(gp["grasps"], key=lambda g: -g["score"])
+    grasps = sorted(gp.grasps, key=lambda g: -g.score)
     if not grasps:
-        raise ValueError(f"object {target}: no collision-free antipodal grasp for the gripper")
-    com_seen = np.asarray(gp["centre_of_mass"])
+        raise InvalidInputError(f"object {target}: no collision-free antipodal grasp for the gripper")
+    com_seen = np.asarray(gp.centre_of_mass)
     reference = np.array([com_seen[0], com_seen[1], table_z])
     plan = _lamina.plan_pick([(np.ascontiguousarray(a), np.ascontiguousarray(b)) for a, b in seen], target,
-                             [(np.array(g["matrix"]).tolist(), g["opening"]) for g in grasps],
+                             [(g.matrix, g.opening) for g in grasps],
                              reference.tolist(), goal.tolist(), table_z=table_z, start=home.tolist(),
                              gripper_toml=gtext, rate=rate, seed=seed, speeds=tuple(speeds),
                              release_gap=release_gap)
-    samples = plan["samples"]
+    samples = plan.samples
     # execute: the controller interpolates the trajectory's rows at the physics rate
     bt = bodies[pt]
     tcp = model.site("tcp").id
@@ -342,7 +343,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     fingers = {model.geom("finger1").id, model.geom("finger2").id}
     hit = set()
     lost = longest_lost = 0  # steps in a row without both jaws on the object
-    t_end, ph_end = samples[-1, 0], plan["phase_end"]
+    t_end, ph_end = samples[-1, 0], plan.phase_end
     open_t = samples[(samples[:, 8] == 5) & (samples[:, 7] > 0)][0, 0]
     r_start = data.xmat[bt].reshape(3, 3).copy()
     rel0 = z0 = z_lift = at_release = tilt = None
@@ -386,7 +387,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     placed = release_err <= tolerance
     stays = err <= tolerance
     success = bool(lifted and held and placed)
-    g = grasps[plan["grasp"]]
+    g = grasps[plan.grasp]
     report = {
         "success": success, "lifted": bool(lifted), "held": bool(held), "placed": bool(placed),
         "stays_put": bool(stays), "goal": goal.tolist(),
@@ -397,14 +398,14 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
         "arm_contacts_with_other_things": sorted(hit),
         "physics_objects": "given meshes (truth)" if truth else "the reconstructions, settled",
         "object": target, "mass_kg": mass, "grip_force_n": force, "settling_displacement_m": moved,
-        "grasp": {"index": plan["grasp"], "turned_180": plan["flipped"], "score": g["score"], "part": g["part"],
-                  "opening_m": g["opening"], "tcp_matrix": plan["grasp_tcp"]},
-        "grasps_passed_over": plan["rejected"], "place_tcp_matrix": plan["place_tcp"],
+        "grasp": {"index": plan.grasp, "turned_180": plan.flipped, "score": g.score, "part": g.part,
+                  "opening_m": g.opening, "tcp_matrix": plan.grasp_tcp},
+        "grasps_passed_over": plan.rejected, "place_tcp_matrix": plan.place_tcp,
         "phases": [{"phase": i + 1, "name": PHASES[i + 1], "ends_s": ph_end[i]} for i in range(5)],
         "duration_s": float(t_end), "samples": int(len(samples)), "rate_hz": rate,
-        "arm": ARM["name"], "gripper": gdims["name"], "physics": f"MuJoCo {mujoco.__version__}",
+        "arm": ARM.name, "gripper": gdims["name"], "physics": f"MuJoCo {mujoco.__version__}",
     }
-    return PickResult(success, report, samples, xml, {k: plan[k] for k in ("grasp", "flipped", "phase_end")})
+    return PickResult(success, report, samples, xml, {"grasp": plan.grasp, "flipped": plan.flipped, "phase_end": plan.phase_end})
 
 
 def scene_meshes(d: str | os.PathLike) -> tuple[list[Path], float | None]:
@@ -441,7 +442,7 @@ def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, phy
     names = [p.stem for p in files]
     key = f"object_{obj:02d}"
     if key not in names:
-        raise ValueError(f"{d}: no {key}.ply (objects: {', '.join(names)})")
+        raise InvalidInputError(f"{d}: no {key}.ply (objects: {', '.join(names)})")
     meshes = [_lamina.read_mesh(os.fspath(p)) for p in files]
     tz = table_z if table_z is not None else (tz if tz is not None else 0.0)
     target = names.index(key)
@@ -457,7 +458,7 @@ def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, phy
     elif physics == "reconstructed":
         r = pick(meshes, target, goal, tz, **kw)
     else:
-        raise ValueError(f"physics must be 'reconstructed' or 'truth', not {physics!r}")
+        raise InvalidInputError(f"physics must be 'reconstructed' or 'truth', not {physics!r}")
     r.report["scene"] = os.fspath(d)
     r.report["object_file"] = os.fspath(files[target])
     with staged(out_dir) as stage:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import staged
 from .cloud import Cloud
 
@@ -45,18 +46,18 @@ def _has_grid(c: Cloud) -> bool:
     return c.scan is not None and c.ray is not None and c.viewpoints is not None
 
 
-def _grid_arrays(cloud: Cloud, who: str) -> tuple:
-    """points, scan, ray, viewpoints as the core wants them; a clear error without them."""
+def _grid_cloud(cloud: Cloud, who: str) -> _lamina.Cloud:
+    """The cloud as the grid meshers take it; a clear error without its scan grid."""
     if not _has_grid(cloud):
-        raise ValueError(f"{who} needs each point's scan, ray and viewpoint: give a .carmen log or a cloud from "
+        raise InvalidInputError(f"{who} needs each point's scan, ray and viewpoint: give a .carmen log or a cloud from "
                          "`lamina transform`/`simulate` (the voxel grid of `lamina segment` drops them; use --from LOG)")
-    return (np.ascontiguousarray(cloud.points, dtype=np.float64), np.ascontiguousarray(cloud.scan, dtype=np.uint32),
-            np.ascontiguousarray(cloud.ray, dtype=np.uint32), np.ascontiguousarray(cloud.viewpoints, dtype=np.float64))
+    return Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core()
 
 
-def _result(d: dict, method: str) -> Mesh:
-    v, f = d.pop("vertices"), d.pop("faces")
-    return Mesh(v, f, {"method": method, **d})
+def _result(r: _lamina.GridMesh | _lamina.ProximityMesh, method: str) -> Mesh:
+    """A mesher's record as a Mesh; its other fields (``pass_`` as ``pass``) go to ``info``."""
+    info = {k.rstrip("_"): getattr(r, k) for k in type(r).__match_args__ if k not in ("vertices", "faces")}
+    return Mesh(r.vertices, r.faces, {"method": method, **info})
 
 
 def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float = 0.1, overlap: float | None = None,
@@ -64,9 +65,8 @@ def scan_grid(cloud: Cloud, max_edge: float | None = None, min_view_cos: float =
     """The scan-grid mesher on a cloud that knows its scans, rays and viewpoints; the
     passes of a multi-pass sweep are merged (overlaps removed, seams zippered unless
     ``zip=False``)."""
-    d = _lamina.scan_grid_mesh(*_grid_arrays(cloud, "the scan-grid mesher"), max_edge, min_view_cos, overlap, pass_jump,
-                               zip)
-    return _result(d, "scangrid")
+    r = _lamina.scan_grid_mesh(_grid_cloud(cloud, "the scan-grid mesher"), max_edge, min_view_cos, overlap, pass_jump, zip)
+    return _result(r, "scangrid")
 
 
 def smooth(cloud: Cloud, radius: float) -> Cloud:
@@ -83,20 +83,18 @@ def quad_edge(cloud: Cloud, max_edge: float | None = None, min_view_cos: float =
               pass_jump: float = 20.0, zip: bool = True) -> Mesh:
     """The robust incremental viewpoint triangulation (docs/meshing.md); passes merged as
     :func:`scan_grid` merges them."""
-    d = _lamina.viewpoint_mesh(*_grid_arrays(cloud, "the viewpoint triangulation"), max_edge, min_view_cos, overlap,
+    r = _lamina.viewpoint_mesh(_grid_cloud(cloud, "the viewpoint triangulation"), max_edge, min_view_cos, overlap,
                                pass_jump, zip)
-    return _result(d, "quadedge")
+    return _result(r, "quadedge")
 
 
 def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
     """The mesh from proximity alone (Dumitriu et al.): sites of an h-hop independent set
     of the neighbour graph, joined where their graph-Voronoi cells touch, faces from a
     planar embedding (docs/meshing.md). Works on any cloud; uses the scan grid if known."""
-    u32 = lambda a: None if a is None else np.ascontiguousarray(a, dtype=np.uint32)  # noqa: E731
-    d = _lamina.proximity_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64), u32(cloud.scan), u32(cloud.ray),
-                               None if cloud.viewpoints is None else np.ascontiguousarray(cloud.viewpoints, dtype=np.float64),
+    r = _lamina.proximity_mesh(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core(),
                                k, h, max_face)
-    return _result(d, "proximity")
+    return _result(r, "proximity")
 
 
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,
@@ -106,12 +104,9 @@ def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, fl
     closed components, together under ``min_component`` of the total volume (bubbles from
     stray readings), are dropped."""
     if cloud.viewpoints is None:
-        raise ValueError("watertight closing needs each point's viewpoint")
-    v, f = _lamina.watertight_mesh(np.ascontiguousarray(cloud.points, dtype=np.float64),
-                                   np.ascontiguousarray(cloud.viewpoints, dtype=np.float64), voxel, truncation, floor,
-                                   64_000_000, shadow_depth, min_component,
-                                   None if cloud.scan is None else np.ascontiguousarray(cloud.scan, dtype=np.uint32),
-                                   None if cloud.ray is None else np.ascontiguousarray(cloud.ray, dtype=np.uint32))
+        raise InvalidInputError("watertight closing needs each point's viewpoint")
+    v, f = _lamina.watertight_mesh(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core(),
+                                   voxel, truncation, floor, 64_000_000, shadow_depth, min_component)
     return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor,
                        "shadow_depth": shadow_depth, "min_component": min_component})
 
@@ -122,7 +117,7 @@ def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.01
     ``None`` or 0 meshes the readings as they are) — it halves the mesh's distance to the
     surface on LMS400 data (docs/meshing.md)."""
     if method not in METHODS:
-        raise ValueError(f"method '{method}' is not one of {', '.join(METHODS)}")
+        raise InvalidInputError(f"method '{method}' is not one of {', '.join(METHODS)}")
     if method == "watertight":  # the signed distance averages the noise itself
         return watertight(cloud, **kw)
     if mls:
@@ -176,7 +171,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
         c = Cloud.read(f)
         if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
             if raw is None:
-                raise ValueError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
+                raise InvalidInputError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)
         meshes[f.name] = reconstruct(c, method, mls, **kw)
     with staged(out_dir) as stage:

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import write_text_atomic
 
 __all__ = ["png_bytes", "render", "write_report"]
@@ -271,7 +272,7 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
                                [r["kiddo"]["query_us"] for r in kiddo], "µs"))
         found += 1
     if not found:
-        raise ValueError(f"{d}: nothing to report (no cloud.ply, segment/, meshes/, closed/, pick/ or summary.json)")
+        raise InvalidInputError(f"{d}: nothing to report (no cloud.ply, segment/, meshes/, closed/, pick/ or summary.json)")
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>lamina report</title><style>"
             "body{font-family:sans-serif;margin:2em;max-width:1200px}img{margin:4px;border:1px solid #ccc}"
             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px 6px;font-size:13px}"

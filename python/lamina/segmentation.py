@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from ._errors import InvalidInputError
 from ._files import staged
 from ._lamina import (
     convex_hull_2d,
@@ -55,11 +56,11 @@ class Segmentation:
     per-stage counts and timings."""
 
     filtered: Cloud
-    planes: list[dict]
+    planes: list[_lamina.PlaneFit]
     table: Cloud | None
     table_hull: np.ndarray
     clusters: list[Cloud]
-    stages: list[dict]
+    stages: list[_lamina.StageTime]
     config: str
     input: str = ""
     points_in: int = 0
@@ -82,8 +83,8 @@ class Segmentation:
         return {
             "input": self.input,
             "points": self.points_in,
-            "stages": self.stages,
-            "planes": self.planes,
+            "stages": [s.to_dict() for s in self.stages],
+            "planes": [p.to_dict() for p in self.planes],
             "clusters": clusters,
         }
 
@@ -138,18 +139,18 @@ def segment(
     pairs = []
     for s in set:
         if "=" not in s:
-            raise ValueError(f"--set {s!r}: expected STAGE.PARAM=VALUE")
+            raise InvalidInputError(f"--set {s!r}: expected STAGE.PARAM=VALUE")
         k, v = s.split("=", 1)
         pairs.append((k.strip(), v.strip()))
-    d = _lamina.run_pipeline(cloud._arrays(), text, name, pairs, threads)
+    r = _lamina.run_pipeline(cloud._core(), text, name, pairs, threads)
     return Segmentation(
-        filtered=Cloud._from_dict(d["filtered"]),
-        planes=d["planes"],
-        table=None if d["table"] is None else Cloud._from_dict(d["table"]),
-        table_hull=d["table_hull"],
-        clusters=[Cloud._from_dict(c) for c in d["clusters"]],
-        stages=d["stages"],
-        config=d["config"],
+        filtered=Cloud._from_core(r.filtered),
+        planes=r.planes,
+        table=None if r.table is None else Cloud._from_core(r.table),
+        table_hull=r.table_hull,
+        clusters=[Cloud._from_core(c) for c in r.clusters],
+        stages=r.stages,
+        config=r.config,
         input=input_name,
         points_in=len(cloud),
     )

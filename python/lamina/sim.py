@@ -156,7 +156,7 @@ def simulate(
     if last is None:
         cloud = log.to_cloud(scanner, measured_hand_eye or hand_eye, threads)
     else:
-        cloud = Cloud._from_dict(_lamina.transform_rays(np.ascontiguousarray(ranges), np.ascontiguousarray(sim.poses),
+        cloud = Cloud._from_core(_lamina.transform_rays(np.ascontiguousarray(ranges), np.ascontiguousarray(sim.poses),
                                                         last, scanner=scanner, hand_eye=measured_hand_eye or hand_eye))
     return SimResult(scene, trajectory, log, cloud, hand_eye, list(sim.warnings), last)
 

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._errors import InvalidInputError
+
 __all__ = ["Viewer", "has_display"]
 
 COLORS = np.array([[230, 90, 50], [50, 140, 215], [75, 180, 90], [215, 165, 40], [155, 90, 190], [40, 180, 180],
@@ -36,7 +38,7 @@ class Viewer:
         try:
             import rerun as rr
         except ImportError:
-            raise ValueError("--rerun needs rerun-sdk: pip install 'rerun-sdk==0.22.1' (make venv installs it)") from None
+            raise InvalidInputError("--rerun needs rerun-sdk: pip install 'rerun-sdk==0.22.1' (make venv installs it)") from None
         self.rr = rr
         spawn = has_display() if spawn is None else spawn
         rr.init(f"lamina {name}", spawn=False)
@@ -45,7 +47,7 @@ class Viewer:
             rr.spawn()
         else:
             if save is None:
-                raise ValueError("no display: give a file for the recording (--rerun-file)")
+                raise InvalidInputError("no display: give a file for the recording (--rerun-file)")
             self.path = Path(save)
             self.path.parent.mkdir(parents=True, exist_ok=True)
             rr.save(os.fspath(self.path))

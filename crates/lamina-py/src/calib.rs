@@ -4,13 +4,65 @@ use crate::convert::{flat, mat3, rows};
 use crate::errors::{invalid, run};
 use crate::frames::PyHandEye;
 use crate::scan::PyScanner;
+use crate::types::{list, record};
 use lamina::calib as c;
 use lamina::scan::{ScanLog, Scanner};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
 
-/// The similarity mapping src onto dst → dict(rotation 3×3, translation, scale, rms).
+record! {
+    /// The similarity dst ≈ scale · rotation · src + translation, and its RMS residual (m).
+    Similarity as "Similarity" {
+        rotation: [[f64; 3]; 3],
+        translation: [f64; 3],
+        scale: f64,
+        rms: f64,
+    }
+}
+
+record! {
+    /// A direction of the hand-eye's parameter space: its unit vector, its information
+    /// ratio to the best direction, its standard deviation (None when unobservable),
+    /// kind (observable | weak | unobservable), what it moves, and advice.
+    Direction as "Direction" {
+        vector: Vec<f64>,
+        ratio: f64,
+        std: Option<f64>,
+        kind: &'static str,
+        description: String,
+        advice: String,
+    }
+}
+
+record! {
+    /// A hand-eye calibration's report (docs/calibration.md): the target found (a sphere's
+    /// centre and radius, or a plane's unit normal and offset d; the other pair None), the
+    /// standard deviations of the translation (m) and the rotation (rad) about the tool
+    /// axes (None when unobservable) and of the range offset, residuals before and after
+    /// (m), counts, convergence, the condition number and lever, and the directions.
+    CalibrationReport as "CalibrationReport" {
+        target: &'static str,
+        centre: Option<[f64; 3]>,
+        radius: Option<f64>,
+        normal: Option<[f64; 3]>,
+        d: Option<f64>,
+        std_translation: [Option<f64>; 3],
+        std_rotation: [Option<f64>; 3],
+        std_range_offset: Option<f64>,
+        rms: f64,
+        initial_rms: f64,
+        scans: usize,
+        points: usize,
+        rounds: usize,
+        iterations: usize,
+        converged: bool,
+        condition: f64,
+        lever: f64,
+        directions: Vec<Py<Direction>>,
+    }
+}
+
+/// The similarity mapping src onto dst (Horn's or Umeyama's closed form).
 #[pyfunction]
 #[pyo3(signature = (src, dst, weights=None, scale=false, method="horn"))]
 fn absolute_orientation<'py>(
@@ -20,7 +72,7 @@ fn absolute_orientation<'py>(
     weights: Option<PyReadonlyArray1<'py, f64>>,
     scale: bool,
     method: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Similarity> {
     let m = match method {
         "horn" => c::Method::Horn,
         "umeyama" => c::Method::Umeyama,
@@ -32,15 +84,15 @@ fn absolute_orientation<'py>(
     );
     let w: Option<Vec<f64>> = weights.map(|w| w.as_array().iter().copied().collect());
     let r = run(py, || c::absolute_orientation(&s, &d, w.as_deref(), scale, m))?;
-    let out = PyDict::new(py);
-    out.set_item("rotation", mat3(&r.rotation))?;
-    out.set_item("translation", [r.translation.x, r.translation.y, r.translation.z])?;
-    out.set_item("scale", r.scale)?;
-    out.set_item("rms", r.rms)?;
-    Ok(out)
+    Ok(Similarity {
+        rotation: mat3(&r.rotation),
+        translation: [r.translation.x, r.translation.y, r.translation.z],
+        scale: r.scale,
+        rms: r.rms,
+    })
 }
 
-/// Hand-eye calibration from a log (ranges S × N, poses S × 6) → (HandEye, report dict).
+/// Hand-eye calibration from a log (ranges S × N, poses S × 6) → (HandEye, CalibrationReport).
 #[pyfunction]
 #[pyo3(signature = (ranges, poses, target="plane", radius=None, initial=None, scanner=None, range_offset=false,
                     huber=0.01, initial_band=0.05, weak_std=2.5e-4, seed=0))]
@@ -58,7 +110,7 @@ fn calibrate<'py>(
     initial_band: f64,
     weak_std: f64,
     seed: u64,
-) -> PyResult<(PyHandEye, Bound<'py, PyDict>)> {
+) -> PyResult<(PyHandEye, CalibrationReport)> {
     let target = match (target, radius) {
         ("plane", None) => c::Target::Plane,
         ("sphere", Some(r)) => c::Target::Sphere { radius: r },
@@ -84,55 +136,50 @@ fn calibrate<'py>(
         ..Default::default()
     };
     let r = run(py, || c::calibrate(&log, &sc, &init, &opts))?;
-    let d = PyDict::new(py);
-    match r.target {
-        c::TargetEstimate::Sphere { centre, radius } => {
-            d.set_item("target", "sphere")?;
-            d.set_item("centre", centre)?;
-            d.set_item("radius", radius)?;
-        }
-        c::TargetEstimate::Plane { normal, d: off } => {
-            d.set_item("target", "plane")?;
-            d.set_item("normal", normal)?;
-            d.set_item("d", off)?;
-        }
-    }
-    d.set_item("std_translation", r.std_translation)?;
-    d.set_item("std_rotation", r.std_rotation)?;
-    d.set_item("std_range_offset", r.std_range_offset)?;
-    d.set_item("rms", r.rms)?;
-    d.set_item("initial_rms", r.initial_rms)?;
-    d.set_item("scans", r.scans)?;
-    d.set_item("points", r.points)?;
-    d.set_item("rounds", r.rounds)?;
-    d.set_item("iterations", r.iterations)?;
-    d.set_item("converged", r.converged)?;
-    d.set_item("condition", r.condition)?;
-    d.set_item("lever", r.lever)?;
-    let dirs = PyList::empty(py);
-    for x in &r.directions {
-        let e = PyDict::new(py);
-        e.set_item("vector", x.vector.clone())?;
-        e.set_item("ratio", x.ratio)?;
-        e.set_item("std", x.std)?;
-        e.set_item(
-            "kind",
-            match x.kind {
-                c::Observability::Observable => "observable",
-                c::Observability::Weak => "weak",
-                c::Observability::Unobservable => "unobservable",
-            },
-        )?;
-        e.set_item("description", &x.description)?;
-        e.set_item("advice", &x.advice)?;
-        dirs.append(e)?;
-    }
-    d.set_item("directions", dirs)?;
-    Ok((PyHandEye { inner: r.hand_eye }, d))
+    let (target, centre, radius, normal, d) = match r.target {
+        c::TargetEstimate::Sphere { centre, radius } => ("sphere", Some(centre), Some(radius), None, None),
+        c::TargetEstimate::Plane { normal, d } => ("plane", None, None, Some(normal), Some(d)),
+    };
+    let directions = r.directions.into_iter().map(|x| Direction {
+        vector: x.vector,
+        ratio: x.ratio,
+        std: x.std,
+        kind: match x.kind {
+            c::Observability::Observable => "observable",
+            c::Observability::Weak => "weak",
+            c::Observability::Unobservable => "unobservable",
+        },
+        description: x.description,
+        advice: x.advice,
+    });
+    let report = CalibrationReport {
+        target,
+        centre,
+        radius,
+        normal,
+        d,
+        std_translation: r.std_translation,
+        std_rotation: r.std_rotation,
+        std_range_offset: r.std_range_offset,
+        rms: r.rms,
+        initial_rms: r.initial_rms,
+        scans: r.scans,
+        points: r.points,
+        rounds: r.rounds,
+        iterations: r.iterations,
+        converged: r.converged,
+        condition: r.condition,
+        lever: r.lever,
+        directions: list(py, directions.collect())?,
+    };
+    Ok((PyHandEye { inner: r.hand_eye }, report))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(absolute_orientation, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_class::<Similarity>()?;
+    m.add_class::<Direction>()?;
+    m.add_class::<CalibrationReport>()?;
     Ok(())
 }

@@ -108,3 +108,20 @@ pub fn mat3_from(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<nalgebra
 pub fn opt_rows3(a: Option<PyReadonlyArray2<'_, f64>>, what: &str) -> PyResult<Option<Vec<[f64; 3]>>> {
     a.map(|a| rows::<3>(&a, what).map(|r| r.into_owned())).transpose()
 }
+
+/// A mesh → (vertices V × 3, triangles F × 3).
+pub fn mesh_to_py(
+    py: Python<'_>,
+    m: lamina::geom::TriMesh,
+) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
+    Ok((rows_to_py(py, m.vertices)?, rows_to_py(py, m.triangles)?))
+}
+
+pub fn mesh_from_py(v: &PyReadonlyArray2<'_, f64>, f: &PyReadonlyArray2<'_, u32>) -> PyResult<lamina::geom::TriMesh> {
+    let fv = f.as_array();
+    if fv.shape()[1] != 3 {
+        return Err(crate::errors::invalid("triangles must be F × 3"));
+    }
+    let tris = fv.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    lamina::geom::TriMesh::new(rows::<3>(v, "vertices")?.into_owned(), tris).map_err(crate::errors::to_py)
+}

@@ -1,13 +1,49 @@
 //! Bindings of `lamina::grasp`: antipodal grasps for a parallel-jaw gripper.
 
-use crate::convert::pose_rows;
+use crate::convert::{mesh_from_py, pose_rows};
 use crate::errors::{invalid, run};
-use crate::io::mesh_from_py;
+use crate::types::{list, record};
 use lamina::frames::matrix_to_zyz;
 use lamina::grasp as g;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+
+record! {
+    /// One grasp: its part and score, the gripper pose (position, quaternion x y z w,
+    /// ZYZ degrees, 4 × 4 rows), closing axis and approach in the base frame, opening and
+    /// object width (m), the two contacts and their normals, the friction angle used
+    /// (degrees) and the squeeze force (N).
+    Grasp as "Grasp" {
+        part: u32,
+        score: f64,
+        position: [f64; 3],
+        quaternion_xyzw: [f64; 4],
+        zyz_deg: [f64; 3],
+        matrix: Vec<[f64; 4]>,
+        closing_axis: [f64; 3],
+        approach: [f64; 3],
+        opening: f64,
+        width: f64,
+        contacts: [[f64; 3]; 2],
+        normals: [[f64; 3]; 2],
+        friction_angle_deg: f64,
+        force: f64,
+    }
+}
+
+record! {
+    /// Grasps on one mesh, best first per part, with the mass (kg) and centre of mass they
+    /// assume, how many antipodal pairs were found and how many were collision-free, and
+    /// the gripper's name.
+    GraspPlan as "GraspPlan" {
+        grasps: Vec<Py<Grasp>>,
+        mass: f64,
+        centre_of_mass: [f64; 3],
+        antipodal: usize,
+        collision_free: usize,
+        gripper: String,
+    }
+}
 
 /// The default gripper (Schunk PG 70) as TOML text.
 #[pyfunction]
@@ -16,7 +52,7 @@ fn default_gripper_toml() -> String {
 }
 
 /// Grasps on one mesh (faces labelled by `parts`), avoiding `obstacles` ([(V, F), …]) and
-/// the table → dict(grasps: [dict], mass, centre_of_mass, antipodal, collision_free).
+/// the table → GraspPlan.
 #[pyfunction]
 #[pyo3(signature = (vertices, faces, parts=None, obstacles=vec![], gripper_toml=None, gripper_file="gripper",
                     friction=0.4, table_z=None, samples=2000, approaches=12, clearance=0.005, density=500.0,
@@ -39,7 +75,7 @@ fn plan_grasps<'py>(
     mass: Option<f64>,
     per_part: usize,
     seed: u64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<GraspPlan> {
     let m = mesh_from_py(&vertices, &faces)?;
     let obs = obstacles
         .iter()
@@ -66,38 +102,36 @@ fn plan_grasps<'py>(
         ..Default::default()
     };
     let plan = run(py, || g::plan_grasps(&m, labels.as_deref(), &obs, &gripper, &opts))?;
-    let out = PyDict::new(py);
-    let list = PyList::empty(py);
-    for x in &plan.grasps {
-        let d = PyDict::new(py);
+    let grasps = plan.grasps.iter().map(|x| {
         let t = x.pose.translation.vector;
         let q = x.pose.rotation;
         let r = q.to_rotation_matrix();
-        let zyz = matrix_to_zyz(r.matrix());
-        d.set_item("part", x.part)?;
-        d.set_item("score", x.score)?;
-        d.set_item("position", [t.x, t.y, t.z])?;
-        d.set_item("quaternion_xyzw", [q.i, q.j, q.k, q.w])?;
-        d.set_item("zyz_deg", zyz.map(f64::to_degrees))?;
-        d.set_item("matrix", pose_rows(&x.pose))?;
         let (ax, ap) = (r * nalgebra::Vector3::x(), r * nalgebra::Vector3::z());
-        d.set_item("closing_axis", [ax.x, ax.y, ax.z])?;
-        d.set_item("approach", [ap.x, ap.y, ap.z])?;
-        d.set_item("opening", x.opening)?;
-        d.set_item("width", x.width)?;
-        d.set_item("contacts", x.contacts)?;
-        d.set_item("normals", x.normals)?;
-        d.set_item("friction_angle_deg", x.friction_angle.to_degrees())?;
-        d.set_item("force", x.force)?;
-        list.append(d)?;
-    }
-    out.set_item("grasps", list)?;
-    out.set_item("mass", plan.mass)?;
-    out.set_item("centre_of_mass", plan.centre_of_mass)?;
-    out.set_item("antipodal", plan.antipodal)?;
-    out.set_item("collision_free", plan.collision_free)?;
-    out.set_item("gripper", gripper.name)?;
-    Ok(out)
+        Grasp {
+            part: x.part,
+            score: x.score,
+            position: [t.x, t.y, t.z],
+            quaternion_xyzw: [q.i, q.j, q.k, q.w],
+            zyz_deg: matrix_to_zyz(r.matrix()).map(f64::to_degrees),
+            matrix: pose_rows(&x.pose),
+            closing_axis: [ax.x, ax.y, ax.z],
+            approach: [ap.x, ap.y, ap.z],
+            opening: x.opening,
+            width: x.width,
+            contacts: x.contacts,
+            normals: x.normals,
+            friction_angle_deg: x.friction_angle.to_degrees(),
+            force: x.force,
+        }
+    });
+    Ok(GraspPlan {
+        grasps: list(py, grasps.collect())?,
+        mass: plan.mass,
+        centre_of_mass: plan.centre_of_mass,
+        antipodal: plan.antipodal,
+        collision_free: plan.collision_free,
+        gripper: gripper.name,
+    })
 }
 
 /// The gripper's fingers and palm at `opening` as (centre, half extents) boxes in the
@@ -116,5 +150,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gripper_boxes, m)?)?;
     m.add_function(wrap_pyfunction!(default_gripper_toml, m)?)?;
     m.add_function(wrap_pyfunction!(plan_grasps, m)?)?;
+    m.add_class::<Grasp>()?;
+    m.add_class::<GraspPlan>()?;
     Ok(())
 }

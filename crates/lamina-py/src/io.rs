@@ -1,15 +1,12 @@
 //! Bindings of `lamina::io`.
 
-use crate::convert::{flat, flat1, matrix_to_py, opt_rows3, rows, rows_to_py, vec_to_py};
+use crate::convert::{flat, flat1, matrix_to_py, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run};
-use crate::scan::cloud_to_dict;
-use lamina::geom::Cloud;
-use lamina::geom::TriMesh;
+use crate::types::{record, PyCloud};
 use lamina::io as lio;
 use lamina::scan::ScanLog;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 type LogArrays<'py> = (
@@ -110,50 +107,45 @@ fn write_path(
     run(py, || lio::write_path(&path, &t))
 }
 
-/// Reads a point cloud (.ply, .pcd, .obj) → dict of arrays.
+/// Reads a point cloud (.ply, .pcd, .obj).
 #[pyfunction]
-fn read_cloud(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> {
+fn read_cloud(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyCloud>> {
     let c = run(py, || lio::read_cloud(&path))?;
-    cloud_to_dict(py, c)
+    PyCloud::from_core(py, c)
 }
 
-/// Reads a PCD → (dict of arrays, header dict with width, height, viewpoint, encoding, fields).
+record! {
+    /// A PCD file's header: organisation (width × height), the VIEWPOINT line
+    /// (tx ty tz qw qx qy qz), the FIELDS and the DATA encoding.
+    PcdHeader as "PcdHeader" {
+        width: usize,
+        height: usize,
+        viewpoint: [f64; 7],
+        fields: Vec<String>,
+        encoding: String,
+    }
+}
+
+/// Reads a PCD → (cloud, header).
 #[pyfunction]
-fn read_pcd(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyDict>, Bound<'_, PyDict>)> {
+fn read_pcd(py: Python<'_>, path: PathBuf) -> PyResult<(Py<PyCloud>, PcdHeader)> {
     let (c, h) = run(py, || lio::read_pcd(&path))?;
-    let d = PyDict::new(py);
-    d.set_item("width", h.width)?;
-    d.set_item("height", h.height)?;
-    d.set_item("viewpoint", h.viewpoint.to_vec())?;
-    d.set_item("fields", h.fields)?;
-    d.set_item("encoding", format!("{:?}", h.encoding).to_lowercase())?;
-    Ok((cloud_to_dict(py, c)?, d))
+    let header = PcdHeader {
+        width: h.width,
+        height: h.height,
+        viewpoint: h.viewpoint,
+        fields: h.fields,
+        encoding: format!("{:?}", h.encoding).to_lowercase(),
+    };
+    Ok((PyCloud::from_core(py, c)?, header))
 }
 
 /// Writes a point cloud by extension; `encoding`: for PLY ascii | binary (little-endian)
 /// | binary_big_endian, for PCD ascii | binary | binary_compressed.
 #[pyfunction]
-#[pyo3(signature = (path, points, normals=None, viewpoints=None, scan=None, ray=None, encoding="binary", intensity=None))]
-#[allow(clippy::too_many_arguments)]
-fn write_cloud(
-    py: Python<'_>,
-    path: PathBuf,
-    points: PyReadonlyArray2<'_, f64>,
-    normals: Option<PyReadonlyArray2<'_, f64>>,
-    viewpoints: Option<PyReadonlyArray2<'_, f64>>,
-    scan: Option<PyReadonlyArray1<'_, u32>>,
-    ray: Option<PyReadonlyArray1<'_, u32>>,
-    encoding: &str,
-    intensity: Option<PyReadonlyArray1<'_, f64>>,
-) -> PyResult<()> {
-    let cloud = Cloud {
-        points: rows::<3>(&points, "points")?.into_owned(),
-        normals: opt_rows3(normals, "normals")?,
-        viewpoints: opt_rows3(viewpoints, "viewpoints")?,
-        scan: scan.map(|s| flat1(&s).into_owned()),
-        ray: ray.map(|s| flat1(&s).into_owned()),
-        intensity: intensity.map(|s| flat1(&s).into_owned()),
-    };
+#[pyo3(signature = (path, cloud, encoding="binary"))]
+fn write_cloud(py: Python<'_>, path: PathBuf, cloud: &Bound<'_, PyCloud>, encoding: &str) -> PyResult<()> {
+    let cloud = cloud.get().to_core(py)?;
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
@@ -193,20 +185,7 @@ fn write_cloud(
 #[pyfunction]
 fn read_mesh(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
     let m = run(py, || lio::read_mesh(&path))?;
-    mesh_to_py(py, m)
-}
-
-pub fn mesh_to_py(py: Python<'_>, m: TriMesh) -> PyResult<(Bound<'_, PyArray2<f64>>, Bound<'_, PyArray2<u32>>)> {
-    Ok((rows_to_py(py, m.vertices)?, rows_to_py(py, m.triangles)?))
-}
-
-pub fn mesh_from_py(v: &PyReadonlyArray2<'_, f64>, f: &PyReadonlyArray2<'_, u32>) -> PyResult<TriMesh> {
-    let fv = f.as_array();
-    if fv.shape()[1] != 3 {
-        return Err(invalid("triangles must be F × 3"));
-    }
-    let tris = fv.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
-    TriMesh::new(rows::<3>(v, "vertices")?.into_owned(), tris).map_err(crate::errors::to_py)
+    crate::convert::mesh_to_py(py, m)
 }
 
 /// Writes a triangle mesh (.ply or .obj).
@@ -217,7 +196,7 @@ fn write_mesh(
     vertices: PyReadonlyArray2<'_, f64>,
     triangles: PyReadonlyArray2<'_, u32>,
 ) -> PyResult<()> {
-    let m = mesh_from_py(&vertices, &triangles)?;
+    let m = crate::convert::mesh_from_py(&vertices, &triangles)?;
     run(py, || lio::write_mesh(&path, &m))
 }
 
@@ -229,6 +208,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_cloud, m)?)?;
     m.add_function(wrap_pyfunction!(read_pcd, m)?)?;
     m.add_function(wrap_pyfunction!(write_cloud, m)?)?;
+    m.add_class::<PcdHeader>()?;
     m.add_function(wrap_pyfunction!(read_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(write_mesh, m)?)?;
     Ok(())

@@ -20,12 +20,14 @@ mod rig;
 mod scan;
 mod segment;
 mod sim;
+mod types;
 
 use pyo3::prelude::*;
 
 #[pymodule]
 fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    types::register(m)?;
     calib::register(m)?;
     eval::register(m)?;
     frames::register(m)?;

@@ -5,12 +5,26 @@ use crate::convert::{flat, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run, to_py};
 use crate::frames::PyHandEye;
 use crate::scan::PyScanner;
+use crate::types::{record, PyCloud};
 use lamina::live::{LiveParams, LiveSession as Session};
 use lamina::neighbors::GraphParams;
-use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use std::time::Instant;
+
+record! {
+    /// What a live session ends with: the scan-grid mesh of the whole cloud (vertices,
+    /// faces, the cloud index of each vertex) and its edge bound (m), the table plane
+    /// (a, b, c, d) and the objects (point-index arrays).
+    LiveResult as "LiveResult" {
+        vertices: Py<PyArray2<f64>>,
+        faces: Py<PyArray2<u32>>,
+        source: Py<PyArray1<u32>>,
+        max_edge: f64,
+        plane: Option<[f64; 4]>,
+        objects: Vec<Py<PyArray1<u32>>>,
+    }
+}
 
 #[pyclass(module = "lamina._lamina", name = "LiveSession", unsendable)]
 pub struct PyLiveSession {
@@ -127,28 +141,28 @@ impl PyLiveSession {
         rows_to_py(py, self.s.cloud().points[a..].to_vec())
     }
 
-    /// The cloud so far → dict(points, viewpoints, scan, ray).
-    fn cloud<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        crate::scan::cloud_to_dict(py, self.s.cloud().clone())
+    /// The cloud so far (points, viewpoints, scan, ray).
+    fn cloud(&self, py: Python<'_>) -> PyResult<Py<PyCloud>> {
+        PyCloud::from_core(py, self.s.cloud().clone())
     }
 
-    /// Ends the session → dict(vertices, faces, source, max_edge, plane, objects): the
-    /// offline results (docs/live.md).
-    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Ends the session → the offline results (docs/live.md).
+    fn finish(&mut self, py: Python<'_>) -> PyResult<LiveResult> {
         let s = &mut self.s;
         let m = run(py, || s.finish())?;
-        let d = PyDict::new(py);
-        d.set_item("vertices", rows_to_py(py, m.mesh.vertices)?)?;
-        d.set_item("faces", rows_to_py(py, m.mesh.triangles)?)?;
-        d.set_item("source", vec_to_py(py, m.source))?;
-        d.set_item("max_edge", m.max_edge)?;
-        d.set_item("plane", self.s.plane().map(|p| p.coefficients()))?;
-        d.set_item("objects", self.objects(py))?;
-        Ok(d)
+        Ok(LiveResult {
+            vertices: rows_to_py(py, m.mesh.vertices)?.unbind(),
+            faces: rows_to_py(py, m.mesh.triangles)?.unbind(),
+            source: vec_to_py(py, m.source).unbind(),
+            max_edge: m.max_edge,
+            plane: self.s.plane().map(|p| p.coefficients()),
+            objects: self.objects(py).into_iter().map(Bound::unbind).collect(),
+        })
     }
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyLiveSession>()?;
+    m.add_class::<LiveResult>()?;
     Ok(())
 }

@@ -1,86 +1,96 @@
-//! Bindings of the meshers (`lamina::mesh`): numpy in, a dict with the mesh out.
+//! Bindings of the meshers (`lamina::mesh`): a Cloud in, a mesh record out.
 
-use crate::convert::{flat1, rows, rows_to_py, vec_to_py};
+use crate::convert::{rows_to_py, vec_to_py};
 use crate::errors::{invalid, run};
+use crate::types::{record, PyCloud};
 use lamina::geom::Cloud;
 use lamina::mesh as m;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
-/// A mesher's output as a dict: vertices, faces and the cloud index of each vertex.
-fn mesh_dict(py: Python<'_>, mesh: lamina::geom::TriMesh, source: Vec<u32>) -> PyResult<Bound<'_, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("vertices", rows_to_py(py, mesh.vertices)?)?;
-    d.set_item("faces", rows_to_py(py, mesh.triangles)?)?;
-    d.set_item("source", vec_to_py(py, source.into_iter().map(i64::from).collect()))?;
-    Ok(d)
-}
-
-/// A cloud with its scan grid and viewpoints, checked for one entry per point.
-fn grid_cloud(
-    points: &PyReadonlyArray2<'_, f64>,
-    scan: &PyReadonlyArray1<'_, u32>,
-    ray: &PyReadonlyArray1<'_, u32>,
-    viewpoints: &PyReadonlyArray2<'_, f64>,
-) -> PyResult<Cloud> {
-    let cloud = Cloud {
-        points: rows::<3>(points, "points")?.into_owned(),
-        viewpoints: Some(rows::<3>(viewpoints, "viewpoints")?.into_owned()),
-        scan: Some(flat1(scan).into_owned()),
-        ray: Some(flat1(ray).into_owned()),
-        ..Default::default()
-    };
-    if cloud.scan.as_ref().map(Vec::len) != Some(cloud.len()) || cloud.ray.as_ref().map(Vec::len) != Some(cloud.len()) {
-        return Err(invalid("scan and ray need one entry per point"));
+record! {
+    /// A grid mesher's result (scan grid or viewpoint triangulation): the mesh, the cloud
+    /// index of each vertex, the pass of each triangle, and what the tests and the pass
+    /// merging did.
+    GridMesh as "GridMesh" {
+        vertices: Py<PyArray2<f64>>,
+        faces: Py<PyArray2<u32>>,
+        source: Py<PyArray1<i64>>,
+        pass_: Py<PyArray1<u32>>,
+        max_edge: f64,
+        passes: usize,
+        rejected_edge: usize,
+        rejected_view: usize,
+        rejected_overlap: usize,
+        zipped_seams: usize,
+        zip_triangles: usize,
+        open_seams: usize,
     }
-    Ok(cloud)
 }
 
-/// A grid mesher's result as a dict: the mesh, the pass of each triangle and what the
-/// tests and the pass merging did.
-#[allow(clippy::too_many_arguments)]
-fn grid_mesher<'py>(
-    py: Python<'py>,
+record! {
+    /// The proximity mesher's result: the mesh, the cloud index of each vertex (a site),
+    /// the sites, the edges of L and how many the planar subgraph kept.
+    ProximityMesh as "ProximityMesh" {
+        vertices: Py<PyArray2<f64>>,
+        faces: Py<PyArray2<u32>>,
+        source: Py<PyArray1<i64>>,
+        sites: usize,
+        l_edges: usize,
+        kept_edges: usize,
+    }
+}
+
+fn source_to_py(py: Python<'_>, s: Vec<u32>) -> Py<PyArray1<i64>> {
+    vec_to_py(py, s.into_iter().map(i64::from).collect()).unbind()
+}
+
+/// The cloud of a grid mesher: it needs each point's scan, ray and viewpoint.
+fn grid_cloud(py: Python<'_>, cloud: &Bound<'_, PyCloud>) -> PyResult<Cloud> {
+    let c = cloud.get().to_core(py)?;
+    if c.scan.is_none() || c.ray.is_none() || c.viewpoints.is_none() {
+        return Err(invalid("the grid meshers need each point's scan, ray and viewpoint"));
+    }
+    Ok(c)
+}
+
+fn grid_mesher(
+    py: Python<'_>,
     mesher: fn(&Cloud, &m::GridMeshParams) -> lamina::Result<m::GridMesh>,
-    points: PyReadonlyArray2<'py, f64>,
-    scan: PyReadonlyArray1<'py, u32>,
-    ray: PyReadonlyArray1<'py, u32>,
-    viewpoints: PyReadonlyArray2<'py, f64>,
+    cloud: &Bound<'_, PyCloud>,
     p: m::GridMeshParams,
-) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = grid_cloud(&points, &scan, &ray, &viewpoints)?;
+) -> PyResult<GridMesh> {
+    let cloud = grid_cloud(py, cloud)?;
     let r = run(py, || mesher(&cloud, &p))?;
-    let d = mesh_dict(py, r.mesh, r.source)?;
-    d.set_item("pass", vec_to_py(py, r.pass))?;
-    d.set_item("max_edge", r.max_edge)?;
-    d.set_item("passes", r.passes)?;
-    d.set_item("rejected_edge", r.rejected_edge)?;
-    d.set_item("rejected_view", r.rejected_view)?;
-    d.set_item("rejected_overlap", r.merge.rejected_overlap)?;
-    d.set_item("zipped_seams", r.merge.zipped_seams)?;
-    d.set_item("zip_triangles", r.merge.zip_triangles)?;
-    d.set_item("open_seams", r.merge.open_seams)?;
-    Ok(d)
+    Ok(GridMesh {
+        vertices: rows_to_py(py, r.mesh.vertices)?.unbind(),
+        faces: rows_to_py(py, r.mesh.triangles)?.unbind(),
+        source: source_to_py(py, r.source),
+        pass_: vec_to_py(py, r.pass).unbind(),
+        max_edge: r.max_edge,
+        passes: r.passes,
+        rejected_edge: r.rejected_edge,
+        rejected_view: r.rejected_view,
+        rejected_overlap: r.merge.rejected_overlap,
+        zipped_seams: r.merge.zipped_seams,
+        zip_triangles: r.merge.zip_triangles,
+        open_seams: r.merge.open_seams,
+    })
 }
 
-/// The scan-grid mesher → dict(vertices, faces, source, pass, max_edge, passes,
-/// rejected_edge, rejected_view, rejected_overlap, zipped_seams, zip_triangles, open_seams).
+/// The scan-grid mesher → GridMesh.
 #[pyfunction]
-#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
+#[pyo3(signature = (cloud, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
 #[allow(clippy::too_many_arguments)]
-fn scan_grid_mesh<'py>(
-    py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
-    scan: PyReadonlyArray1<'py, u32>,
-    ray: PyReadonlyArray1<'py, u32>,
-    viewpoints: PyReadonlyArray2<'py, f64>,
+fn scan_grid_mesh(
+    py: Python<'_>,
+    cloud: &Bound<'_, PyCloud>,
     max_edge: Option<f64>,
     min_view_cos: f64,
     overlap: Option<f64>,
     pass_jump: f64,
     zip: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<GridMesh> {
     let p = m::GridMeshParams {
         max_edge,
         min_view_cos,
@@ -88,38 +98,27 @@ fn scan_grid_mesh<'py>(
         pass_jump,
         zip,
     };
-    grid_mesher(py, m::scan_grid_mesh, points, scan, ray, viewpoints, p)
+    grid_mesher(py, m::scan_grid_mesh, cloud, p)
 }
 
 /// Watertight closing (signed distance from the rays with free-space carving, marching
 /// tetrahedra) → (vertices, faces).
 #[pyfunction]
-#[pyo3(signature = (points, viewpoints, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03, min_component=0.0, scan=None, ray=None))]
+#[pyo3(signature = (cloud, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03, min_component=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn watertight_mesh<'py>(
     py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
-    viewpoints: PyReadonlyArray2<'py, f64>,
+    cloud: &Bound<'py, PyCloud>,
     voxel: f64,
     truncation: f64,
     floor: Option<f64>,
     max_vertices: usize,
     shadow_depth: f64,
     min_component: f64,
-    scan: Option<PyReadonlyArray1<'py, u32>>,
-    ray: Option<PyReadonlyArray1<'py, u32>>,
-) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray2<u32>>)> {
-    let cloud = Cloud {
-        points: rows::<3>(&points, "points")?.into_owned(),
-        viewpoints: Some(rows::<3>(&viewpoints, "viewpoints")?.into_owned()),
-        scan: scan.map(|s| flat1(&s).into_owned()),
-        ray: ray.map(|r| flat1(&r).into_owned()),
-        ..Default::default()
-    };
-    if cloud.scan.as_ref().is_some_and(|s| s.len() != cloud.len())
-        || cloud.ray.as_ref().is_some_and(|r| r.len() != cloud.len())
-    {
-        return Err(invalid("scan and ray need one entry per point"));
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
+    let cloud = cloud.get().to_core(py)?;
+    if cloud.viewpoints.is_none() {
+        return Err(invalid("watertight closing needs each point's viewpoint"));
     }
     let p = m::WatertightParams {
         voxel,
@@ -130,26 +129,23 @@ fn watertight_mesh<'py>(
         min_component,
     };
     let r = run(py, || m::watertight_mesh(&cloud, &p))?;
-    crate::io::mesh_to_py(py, r)
+    crate::convert::mesh_to_py(py, r)
 }
 
 /// The robust incremental viewpoint triangulation (quad-edge Delaunay in the scanner's
-/// domain) → the same dict as the scan-grid mesher's.
+/// domain) → GridMesh.
 #[pyfunction]
-#[pyo3(signature = (points, scan, ray, viewpoints, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
+#[pyo3(signature = (cloud, max_edge=None, min_view_cos=0.1, overlap=None, pass_jump=20.0, zip=true))]
 #[allow(clippy::too_many_arguments)]
-fn viewpoint_mesh<'py>(
-    py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
-    scan: PyReadonlyArray1<'py, u32>,
-    ray: PyReadonlyArray1<'py, u32>,
-    viewpoints: PyReadonlyArray2<'py, f64>,
+fn viewpoint_mesh(
+    py: Python<'_>,
+    cloud: &Bound<'_, PyCloud>,
     max_edge: Option<f64>,
     min_view_cos: f64,
     overlap: Option<f64>,
     pass_jump: f64,
     zip: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<GridMesh> {
     let p = m::GridMeshParams {
         max_edge,
         min_view_cos,
@@ -157,38 +153,31 @@ fn viewpoint_mesh<'py>(
         pass_jump,
         zip,
     };
-    grid_mesher(py, m::viewpoint_mesh, points, scan, ray, viewpoints, p)
+    grid_mesher(py, m::viewpoint_mesh, cloud, p)
 }
 
-/// The proximity mesher (MIS, graph Voronoi diagram, planar embedding) → dict(vertices,
-/// faces, source, sites, l_edges, kept_edges). `scan`/`ray` are optional.
+/// The proximity mesher (MIS, graph Voronoi diagram, planar embedding) → ProximityMesh;
+/// uses the cloud's scan grid when it has one.
 #[pyfunction]
-#[pyo3(signature = (points, scan=None, ray=None, viewpoints=None, k=8, h=3, max_face=6))]
-#[allow(clippy::too_many_arguments)]
-fn proximity_mesh<'py>(
-    py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
-    scan: Option<PyReadonlyArray1<'py, u32>>,
-    ray: Option<PyReadonlyArray1<'py, u32>>,
-    viewpoints: Option<PyReadonlyArray2<'py, f64>>,
+#[pyo3(signature = (cloud, k=8, h=3, max_face=6))]
+fn proximity_mesh(
+    py: Python<'_>,
+    cloud: &Bound<'_, PyCloud>,
     k: usize,
     h: usize,
     max_face: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let cloud = Cloud {
-        points: rows::<3>(&points, "points")?.into_owned(),
-        viewpoints: crate::convert::opt_rows3(viewpoints, "viewpoints")?,
-        scan: scan.map(|s| flat1(&s).into_owned()),
-        ray: ray.map(|r| flat1(&r).into_owned()),
-        ..Default::default()
-    };
+) -> PyResult<ProximityMesh> {
+    let cloud = cloud.get().to_core(py)?;
     let p = m::ProximityParams { k, h, max_face };
     let r = run(py, || m::proximity_mesh(&cloud, &p))?;
-    let d = mesh_dict(py, r.mesh, r.source)?;
-    d.set_item("sites", r.sites)?;
-    d.set_item("l_edges", r.l_edges)?;
-    d.set_item("kept_edges", r.kept_edges)?;
-    Ok(d)
+    Ok(ProximityMesh {
+        vertices: rows_to_py(py, r.mesh.vertices)?.unbind(),
+        faces: rows_to_py(py, r.mesh.triangles)?.unbind(),
+        source: source_to_py(py, r.source),
+        sites: r.sites,
+        l_edges: r.l_edges,
+        kept_edges: r.kept_edges,
+    })
 }
 
 /// Mass properties of the solid a closed mesh bounds, at unit density →
@@ -201,7 +190,7 @@ fn mesh_mass_properties<'py>(
     vertices: PyReadonlyArray2<'py, f64>,
     faces: PyReadonlyArray2<'py, u32>,
 ) -> PyResult<(f64, Bound<'py, numpy::PyArray1<f64>>, Bound<'py, numpy::PyArray2<f64>>)> {
-    let mesh = crate::io::mesh_from_py(&vertices, &faces)?;
+    let mesh = crate::convert::mesh_from_py(&vertices, &faces)?;
     let mp = run(py, || Ok(mesh.mass_properties()))?;
     Ok((
         mp.volume,
@@ -216,5 +205,7 @@ pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
     md.add_function(wrap_pyfunction!(viewpoint_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(watertight_mesh, md)?)?;
+    md.add_class::<GridMesh>()?;
+    md.add_class::<ProximityMesh>()?;
     Ok(())
 }

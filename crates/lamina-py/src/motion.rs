@@ -1,15 +1,43 @@
 //! Bindings of `lamina::motion`: the arm model, its kinematics, and the pick plan.
 
-use crate::convert::pose_rows;
+use crate::convert::{mesh_from_py, pose_rows};
 use crate::errors::{invalid, run};
-use crate::io::mesh_from_py;
+use crate::types::record;
 use lamina::frames::pose_from_matrix4;
 use lamina::grasp::Gripper;
 use lamina::motion as mo;
 use nalgebra::Matrix4;
 use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+
+record! {
+    /// An arm model: its name, DH rows (a, α, d, θ offset; m, rad), joint limits (rad),
+    /// top joint speeds (rad/s), link radii for collisions (m) and home configuration.
+    ArmModel as "ArmModel" {
+        name: String,
+        dh: Vec<(f64, f64, f64, f64)>,
+        limits: Vec<(f64, f64)>,
+        max_speed: [f64; 6],
+        radii: [f64; 4],
+        home: [f64; 6],
+    }
+}
+
+record! {
+    /// A pick plan: samples n × 9 (t, q1…q6, gripper opening, phase), the grasp used
+    /// (index into the grasps given) and whether it was turned by 180°, the grasp and
+    /// place TCP poses (4 × 4 rows), each phase's end time (s), and why earlier grasps
+    /// were passed over.
+    PickPlan as "PickPlan" {
+        samples: Py<PyArray2<f64>>,
+        grasp: usize,
+        flipped: bool,
+        grasp_tcp: Vec<[f64; 4]>,
+        place_tcp: Vec<[f64; 4]>,
+        phase_end: [f64; 5],
+        rejected: Vec<String>,
+    }
+}
 
 fn pose(m: [[f64; 4]; 4]) -> PyResult<nalgebra::Isometry3<f64>> {
     let mm = Matrix4::from_fn(|i, j| m[i][j]);
@@ -23,21 +51,18 @@ fn gripper(text: Option<String>) -> PyResult<Gripper> {
     }
 }
 
-/// The default arm: dict(name, dh: [(a, alpha, d, offset)], limits, max_speed, radii, home).
+/// The default arm (the thesis's Comau Smart Six).
 #[pyfunction]
-fn arm_model(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+fn arm_model() -> ArmModel {
     let a = mo::Arm::smart_six();
-    let d = PyDict::new(py);
-    d.set_item("name", &a.name)?;
-    d.set_item(
-        "dh",
-        a.dh.iter().map(|r| (r.a, r.alpha, r.d, r.offset)).collect::<Vec<_>>(),
-    )?;
-    d.set_item("limits", a.limits.to_vec())?;
-    d.set_item("max_speed", a.max_speed.to_vec())?;
-    d.set_item("radii", a.radii.to_vec())?;
-    d.set_item("home", a.home().to_vec())?;
-    Ok(d)
+    ArmModel {
+        dh: a.dh.iter().map(|r| (r.a, r.alpha, r.d, r.offset)).collect(),
+        limits: a.limits.to_vec(),
+        max_speed: a.max_speed,
+        radii: a.radii,
+        home: a.home(),
+        name: a.name,
+    }
 }
 
 /// Frames 0 (base) … 6 (flange) of the default arm at `q`, as 4 × 4 matrices.
@@ -60,9 +85,7 @@ fn tcp_depth(gripper_toml: Option<String>) -> PyResult<f64> {
 }
 
 /// Plans the pick of `objects[target]` (meshes [(V, F)]) with the first workable grasp of
-/// `grasps` ([(4 × 4 TCP pose, opening)]) so that `reference` ends at `goal` →
-/// dict(samples: n × 9 [t, q1…q6, gripper, phase], grasp, flipped, grasp_tcp, place_tcp,
-/// phase_end, rejected).
+/// `grasps` ([(4 × 4 TCP pose, opening)]) so that `reference` ends at `goal` → PickPlan.
 #[pyfunction]
 #[pyo3(signature = (objects, target, grasps, reference, goal, table_z=None, start=None, gripper_toml=None,
                     approach=0.08, lift=0.10, release_gap=0.0, rate=100.0, margin=0.01,
@@ -87,7 +110,7 @@ fn plan_pick<'py>(
     seed: u64,
     max_iterations: usize,
     max_grasps: usize,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PickPlan> {
     let meshes = objects
         .iter()
         .map(|(v, f)| mesh_from_py(v, f))
@@ -143,18 +166,17 @@ fn plan_pick<'py>(
             r
         })
         .collect();
-    let d = PyDict::new(py);
-    d.set_item(
-        "samples",
-        PyArray2::from_vec2(py, &rows).map_err(|e| invalid(e.to_string()))?,
-    )?;
-    d.set_item("grasp", plan.grasp)?;
-    d.set_item("flipped", plan.flipped)?;
-    d.set_item("grasp_tcp", pose_rows(&plan.grasp_tcp))?;
-    d.set_item("place_tcp", pose_rows(&plan.place_tcp))?;
-    d.set_item("phase_end", plan.phase_end.to_vec())?;
-    d.set_item("rejected", plan.rejected)?;
-    Ok(d)
+    Ok(PickPlan {
+        samples: PyArray2::from_vec2(py, &rows)
+            .map_err(|e| invalid(e.to_string()))?
+            .unbind(),
+        grasp: plan.grasp,
+        flipped: plan.flipped,
+        grasp_tcp: pose_rows(&plan.grasp_tcp),
+        place_tcp: pose_rows(&plan.place_tcp),
+        phase_end: plan.phase_end,
+        rejected: plan.rejected,
+    })
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -163,5 +185,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(arm_ik, m)?)?;
     m.add_function(wrap_pyfunction!(tcp_depth, m)?)?;
     m.add_function(wrap_pyfunction!(plan_pick, m)?)?;
+    m.add_class::<ArmModel>()?;
+    m.add_class::<PickPlan>()?;
     Ok(())
 }

@@ -1,8 +1,9 @@
 //! Bindings of the proximity graphs (`lamina::neighbors`): node ids are int64, missing
 //! neighbours are −1 / inf, distances are metres.
 
-use crate::convert::{flat1, matrix_to_py, opt_rows3, rows, vec_to_py};
+use crate::convert::{flat1, matrix_to_py, rows, vec_to_py};
 use crate::errors::{invalid, run, to_py, with_threads};
+use crate::types::PyCloud;
 use lamina::geom::Cloud;
 use lamina::neighbors::{
     GraphParams, IncrementalNeighbors, Neighbor, ProximityGraph as Graph, ThesisGraph as Thesis, ThesisParams,
@@ -95,24 +96,22 @@ impl ProximityGraph {
         Ok(ProximityGraph { g })
     }
 
-    /// Graph over a whole cloud, scan by scan when `scan` (per-point scan ids) is given.
+    /// Graph over a whole cloud, scan by scan when the cloud knows its scans.
     #[staticmethod]
-    #[pyo3(signature = (points, scan=None, viewpoints=None, v=10, cell=None, cell_factor=1.5, warmup_points=2048))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (cloud, v=10, cell=None, cell_factor=1.5, warmup_points=2048))]
     fn from_cloud(
         py: Python<'_>,
-        points: PyReadonlyArray2<'_, f64>,
-        scan: Option<PyReadonlyArray1<'_, u32>>,
-        viewpoints: Option<PyReadonlyArray2<'_, f64>>,
+        cloud: &Bound<'_, PyCloud>,
         v: usize,
         cell: Option<f64>,
         cell_factor: f64,
         warmup_points: usize,
     ) -> PyResult<Self> {
+        let c = cloud.get().to_core(py)?;
         let cloud = Cloud {
-            points: rows::<3>(&points, "points")?.into_owned(),
-            viewpoints: opt_rows3(viewpoints, "viewpoints")?,
-            scan: scan.map(|s| flat1(&s).into_owned()),
+            points: c.points,
+            viewpoints: c.viewpoints,
+            scan: c.scan,
             ..Default::default()
         };
         let prm = GraphParams {

@@ -1,24 +1,47 @@
 //! Bindings of `lamina::parts`: Reeb-graph parts of a mesh.
 
-use crate::convert::vec_to_py;
+use crate::convert::{mesh_from_py, vec_to_py};
 use crate::errors::run;
-use crate::io::mesh_from_py;
+use crate::types::{list, record};
 use lamina::parts as p;
-use numpy::PyReadonlyArray2;
+use numpy::{PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
 
-/// Parts of a mesh → dict(mu per vertex, face_part, parts, nodes [dict], arcs [(a, b)]).
+record! {
+    /// A node of the Reeb graph: its μ band and the interval (lo, hi) it covers, its area
+    /// (m²), centroid and part.
+    ReebNode as "ReebNode" {
+        band: usize,
+        mu: (f64, f64),
+        area: f64,
+        centroid: [f64; 3],
+        part: u32,
+    }
+}
+
+record! {
+    /// A mesh's parts: μ per vertex, the part of each face, the number of parts, the
+    /// Reeb graph's nodes and arcs (node index pairs).
+    Parts as "Parts" {
+        mu: Py<PyArray1<f64>>,
+        face_part: Py<PyArray1<u32>>,
+        parts: usize,
+        nodes: Vec<Py<ReebNode>>,
+        arcs: Vec<(u32, u32)>,
+    }
+}
+
+/// Parts of a mesh (docs/parts.md).
 #[pyfunction]
 #[pyo3(signature = (vertices, faces, bases=150, levels=16, min_area=0.03))]
-fn segment_parts<'py>(
-    py: Python<'py>,
-    vertices: PyReadonlyArray2<'py, f64>,
-    faces: PyReadonlyArray2<'py, u32>,
+fn segment_parts(
+    py: Python<'_>,
+    vertices: PyReadonlyArray2<'_, f64>,
+    faces: PyReadonlyArray2<'_, u32>,
     bases: usize,
     levels: usize,
     min_area: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Parts> {
     let m = mesh_from_py(&vertices, &faces)?;
     let opts = p::PartOptions {
         bases,
@@ -26,26 +49,25 @@ fn segment_parts<'py>(
         min_area,
     };
     let r = run(py, || p::segment_parts(&m, &opts))?;
-    let d = PyDict::new(py);
-    d.set_item("mu", vec_to_py(py, r.mu))?;
-    d.set_item("face_part", vec_to_py(py, r.face_part))?;
-    d.set_item("parts", r.parts)?;
-    let nodes = PyList::empty(py);
-    for n in &r.nodes {
-        let x = PyDict::new(py);
-        x.set_item("band", n.band)?;
-        x.set_item("mu", n.mu)?;
-        x.set_item("area", n.area)?;
-        x.set_item("centroid", n.centroid)?;
-        x.set_item("part", n.part)?;
-        nodes.append(x)?;
-    }
-    d.set_item("nodes", nodes)?;
-    d.set_item("arcs", r.arcs)?;
-    Ok(d)
+    let nodes = r.nodes.iter().map(|n| ReebNode {
+        band: n.band,
+        mu: n.mu,
+        area: n.area,
+        centroid: n.centroid,
+        part: n.part,
+    });
+    Ok(Parts {
+        mu: vec_to_py(py, r.mu).unbind(),
+        face_part: vec_to_py(py, r.face_part).unbind(),
+        parts: r.parts,
+        nodes: list(py, nodes.collect())?,
+        arcs: r.arcs,
+    })
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(segment_parts, m)?)?;
+    m.add_class::<ReebNode>()?;
+    m.add_class::<Parts>()?;
     Ok(())
 }

@@ -4,7 +4,8 @@
 use crate::convert::{flat, flat1, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run, to_py};
 use crate::frames::PyHandEye;
-use crate::scan::{cloud_to_dict, PyScanner};
+use crate::scan::PyScanner;
+use crate::types::PyCloud;
 use lamina::device::cola::{self, Arg, Cola};
 use lamina::device::{lmd, lms400, pose_line, rsi, rtde, smp, DecodeError};
 use lamina::scan::Scanner;
@@ -769,7 +770,7 @@ impl PyPoseTrack {
 }
 
 /// Log → cloud with per-ray poses: ranges S × N, `first` and `last` S × 6 (tool poses
-/// at the first and the last ray of each scan). Returns the dict of `transform`.
+/// at the first and the last ray of each scan). Returns the Cloud of `transform`.
 #[pyfunction]
 #[pyo3(signature = (ranges, first, last, scanner=None, hand_eye=None))]
 fn transform_rays<'py>(
@@ -779,14 +780,14 @@ fn transform_rays<'py>(
     last: PyReadonlyArray2<'py, f64>,
     scanner: Option<PyScanner>,
     hand_eye: Option<PyHandEye>,
-) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+) -> PyResult<Py<PyCloud>> {
     let n = ranges.as_array().shape()[1];
     let r = flat(&ranges);
     let (a, b) = (rows::<6>(&first, "first")?, rows::<6>(&last, "last")?);
     let sc = scanner.map_or_else(Scanner::default, |s| s.inner);
     let he = hand_eye.map(|h| h.inner).unwrap_or_default();
     let c = run(py, || lamina::scan::transform_rays(&r, n, &a, &b, &sc, &he))?;
-    cloud_to_dict(py, c)
+    PyCloud::from_core(py, c)
 }
 
 /// Both clock fits on a sliding window, scans released with their first- and last-ray
@@ -850,7 +851,7 @@ impl PyOnlineSync {
             .map_err(to_py)
     }
     /// The scans now covered → None, or (ids, host time of the first ray, first-ray
-    /// poses n × 6, last-ray poses n × 6, the cloud dict of `transform_rays` or None);
+    /// poses n × 6, last-ray poses n × 6, the Cloud of `transform_rays` or None);
     /// with `project` and a scanner given at construction, the scans are projected
     /// (cloud `scan` = row in ids).
     #[pyo3(signature = (now, project=true))]
@@ -866,7 +867,7 @@ impl PyOnlineSync {
             Bound<'py, PyArray1<f64>>,
             Bound<'py, PyArray2<f64>>,
             Bound<'py, PyArray2<f64>>,
-            Option<Bound<'py, pyo3::types::PyDict>>,
+            Option<Py<PyCloud>>,
         )>,
     > {
         let (inner, projector) = (&mut self.inner, self.projector.as_ref().filter(|_| project));
@@ -900,7 +901,7 @@ impl PyOnlineSync {
         let t = vec_to_py(py, ready.iter().map(|s| s.t_first).collect());
         let first = rows_to_py(py, ready.iter().map(|s| s.first).collect())?;
         let last = rows_to_py(py, ready.iter().map(|s| s.last).collect())?;
-        let cloud = cloud.map(|c| cloud_to_dict(py, c)).transpose()?;
+        let cloud = cloud.map(|c| PyCloud::from_core(py, c)).transpose()?;
         Ok(Some((ids, t, first, last, cloud)))
     }
     #[getter]

@@ -1,13 +1,12 @@
 //! Bindings of `lamina::scan`: the scanner model and the log → cloud transform.
 
-use crate::convert::{flat, rows, rows_to_py, vec_to_py};
+use crate::convert::{flat, rows, vec_to_py};
 use crate::errors::{run, to_py, with_threads};
 use crate::frames::PyHandEye;
-use lamina::geom::Cloud;
+use crate::types::PyCloud;
 use lamina::scan::Scanner;
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 /// A 2D line scanner; angles in degrees at this boundary. `Scanner()` is the thesis's
 /// SICK LMS400: 55°…125° at 0.5° (141 rays), 0.7–3 m, 190 Hz.
@@ -86,31 +85,10 @@ impl PyScanner {
     }
 }
 
-pub fn cloud_to_dict<'py>(py: Python<'py>, c: Cloud) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("points", rows_to_py(py, c.points)?)?;
-    if let Some(v) = c.normals {
-        d.set_item("normals", rows_to_py(py, v)?)?;
-    }
-    if let Some(v) = c.viewpoints {
-        d.set_item("viewpoints", rows_to_py(py, v)?)?;
-    }
-    if let Some(v) = c.scan {
-        d.set_item("scan", vec_to_py(py, v))?;
-    }
-    if let Some(v) = c.ray {
-        d.set_item("ray", vec_to_py(py, v))?;
-    }
-    if let Some(v) = c.intensity {
-        d.set_item("intensity", vec_to_py(py, v))?;
-    }
-    Ok(d)
-}
-
 /// Log → cloud in the base frame: valid readings, scan by scan, ray by ray.
 ///
 /// ranges: S × N (m); poses: S × 6 tool poses x y z (m) α β γ (rad, ZYZ).
-/// Returns a dict with points, viewpoints (n × 3), scan, ray (n).
+/// Returns a Cloud with points, viewpoints (n × 3), scan, ray (n).
 #[pyfunction]
 #[pyo3(signature = (ranges, poses, scanner=None, hand_eye=None, threads=0))]
 fn transform<'py>(
@@ -120,7 +98,7 @@ fn transform<'py>(
     scanner: Option<PyScanner>,
     hand_eye: Option<PyHandEye>,
     threads: usize,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Py<PyCloud>> {
     let n = ranges.as_array().shape()[1];
     let r = flat(&ranges);
     let p = rows::<6>(&poses, "poses")?;
@@ -129,7 +107,7 @@ fn transform<'py>(
     let cloud = run(py, || {
         with_threads(threads, || lamina::scan::transform_log(&r, n, &p, &sc, &he))
     })?;
-    cloud_to_dict(py, cloud)
+    PyCloud::from_core(py, cloud)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -3,14 +3,13 @@
 
 use crate::convert::{flat1, opt_rows3, rows, rows_to_py, vec_to_py};
 use crate::errors::{invalid, run, to_py, with_threads};
-use crate::scan::cloud_to_dict;
+use crate::types::{clouds, list, record, PyCloud};
 use lamina::filter as f;
 use lamina::geom::Cloud;
 use lamina::neighbors::{knn_all, KdTree, NeighborSearch};
 use lamina::segment as s;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
 
 type Idx<'py> = Bound<'py, PyArray1<i64>>;
 
@@ -160,22 +159,21 @@ fn radius_outlier<'py>(
     ))
 }
 
-/// PCL VoxelGrid → dict cloud (points, and normals/viewpoints averaged when given).
+/// PCL VoxelGrid → the voxelised cloud (normals and viewpoints averaged when the cloud
+/// has them; scan and ray dropped).
 #[pyfunction]
-#[pyo3(signature = (points, leaf, mode="centroid", min_points_per_voxel=0, normals=None, viewpoints=None, filter_axis=None, filter_limits=None, filter_negative=false))]
+#[pyo3(signature = (cloud, leaf, mode="centroid", min_points_per_voxel=0, filter_axis=None, filter_limits=None, filter_negative=false))]
 #[allow(clippy::too_many_arguments)]
 fn voxel_grid<'py>(
     py: Python<'py>,
-    points: PyReadonlyArray2<'py, f64>,
+    cloud: &Bound<'py, PyCloud>,
     leaf: Vec<f64>,
     mode: &str,
     min_points_per_voxel: usize,
-    normals: Option<PyReadonlyArray2<'py, f64>>,
-    viewpoints: Option<PyReadonlyArray2<'py, f64>>,
     filter_axis: Option<&str>,
     filter_limits: Option<(f64, f64)>,
     filter_negative: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Py<PyCloud>> {
     let leaf = match leaf.as_slice() {
         [l] => [*l; 3],
         [a, b, c] => [*a, *b, *c],
@@ -192,10 +190,9 @@ fn voxel_grid<'py>(
         _ => return Err(invalid("give both filter_axis and filter_limits, or neither")),
     };
     let cloud = Cloud {
-        points: pts(&points)?,
-        normals: opt_rows3(normals, "normals")?,
-        viewpoints: opt_rows3(viewpoints, "viewpoints")?,
-        ..Default::default()
+        scan: None,
+        ray: None,
+        ..cloud.get().to_core(py)?
     };
     let prm = f::VoxelGridParams {
         leaf,
@@ -207,7 +204,7 @@ fn voxel_grid<'py>(
         cloud.validate()?;
         f::voxel_grid(&cloud, &prm)
     })?;
-    cloud_to_dict(py, out)
+    PyCloud::from_core(py, out)
 }
 
 /// Normals by PCA → (normals n × 3 toward the viewpoint(s), curvature n).
@@ -406,45 +403,55 @@ fn pipeline_defaults() -> String {
     s::PipelineConfig::default().to_toml_string()
 }
 
-/// Runs the pipeline on a cloud dict → dict with filtered, planes, table, table_hull,
-/// clusters, stages, config (the effective TOML).
+record! {
+    /// A plane the pipeline found: a x + b y + c z + d = 0, its inliers and their RMS
+    /// distance (m).
+    PlaneFit as "PlaneFit" {
+        coefficients: [f64; 4],
+        inliers: usize,
+        rms: f64,
+    }
+}
+
+record! {
+    /// One stage of a pipeline run: points in and out, seconds.
+    StageTime as "StageTime" {
+        name: String,
+        points_in: usize,
+        points_out: usize,
+        seconds: f64,
+    }
+}
+
+record! {
+    /// What `run_pipeline` found: the filtered cloud, the planes, the table (its points
+    /// and hull, n × 3), the objects above it, per-stage timings and the effective config.
+    PipelineResult as "PipelineResult" {
+        filtered: Py<PyCloud>,
+        planes: Vec<Py<PlaneFit>>,
+        table: Option<Py<PyCloud>>,
+        table_hull: Py<PyArray2<f64>>,
+        clusters: Vec<Py<PyCloud>>,
+        stages: Vec<Py<StageTime>>,
+        config: String,
+    }
+}
+
+/// Runs the pipeline on a cloud → PipelineResult. `config`: TOML text (read from
+/// `config_name`, for messages); `sets`: (STAGE.PARAM, VALUE) overrides.
 #[pyfunction]
 #[pyo3(signature = (cloud, config=None, config_name="config", sets=vec![], threads=0))]
-fn run_pipeline<'py>(
-    py: Python<'py>,
-    cloud: &Bound<'py, PyDict>,
+fn run_pipeline(
+    py: Python<'_>,
+    cloud: &Bound<'_, PyCloud>,
     config: Option<&str>,
     config_name: &str,
     sets: Vec<(String, String)>,
     threads: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let get3 = |k: &str| -> PyResult<Option<Vec<[f64; 3]>>> {
-        match cloud.get_item(k)? {
-            None => Ok(None),
-            Some(v) if v.is_none() => Ok(None),
-            Some(v) => {
-                let a: PyReadonlyArray2<'py, f64> = v.extract()?;
-                Ok(Some(rows::<3>(&a, k)?.into_owned()))
-            }
-        }
-    };
-    let get1 = |k: &str| -> PyResult<Option<Vec<u32>>> {
-        match cloud.get_item(k)? {
-            None => Ok(None),
-            Some(v) if v.is_none() => Ok(None),
-            Some(v) => {
-                let a: PyReadonlyArray1<'py, u32> = v.extract()?;
-                Ok(Some(flat1(&a).into_owned()))
-            }
-        }
-    };
+) -> PyResult<PipelineResult> {
     let c = Cloud {
-        points: get3("points")?.ok_or_else(|| invalid("cloud has no points"))?,
-        normals: get3("normals")?,
-        viewpoints: get3("viewpoints")?,
-        scan: get1("scan")?,
-        ray: get1("ray")?,
         intensity: None,
+        ..cloud.get().to_core(py)?
     };
     let mut cfg = match config {
         None => s::PipelineConfig::default(),
@@ -454,36 +461,26 @@ fn run_pipeline<'py>(
         cfg.set(k, v).map_err(to_py)?;
     }
     let r = run(py, || with_threads(threads, || s::run_pipeline(&c, &cfg)))?;
-    let d = PyDict::new(py);
-    d.set_item("filtered", cloud_to_dict(py, r.filtered)?)?;
-    let planes = PyList::empty(py);
-    for p in &r.planes {
-        let x = PyDict::new(py);
-        x.set_item("coefficients", p.plane.coefficients().to_vec())?;
-        x.set_item("inliers", p.inliers)?;
-        x.set_item("rms", p.rms)?;
-        planes.append(x)?;
-    }
-    d.set_item("planes", planes)?;
-    d.set_item("table", r.table.map(|t| cloud_to_dict(py, t)).transpose()?)?;
-    d.set_item("table_hull", rows_to_py(py, r.table_hull)?)?;
-    let cl = PyList::empty(py);
-    for c in r.clusters {
-        cl.append(cloud_to_dict(py, c)?)?;
-    }
-    d.set_item("clusters", cl)?;
-    let st = PyList::empty(py);
-    for s in &r.stages {
-        let x = PyDict::new(py);
-        x.set_item("name", &s.name)?;
-        x.set_item("points_in", s.points_in)?;
-        x.set_item("points_out", s.points_out)?;
-        x.set_item("seconds", s.seconds)?;
-        st.append(x)?;
-    }
-    d.set_item("stages", st)?;
-    d.set_item("config", cfg.to_toml_string())?;
-    Ok(d)
+    let planes = r.planes.iter().map(|p| PlaneFit {
+        coefficients: p.plane.coefficients(),
+        inliers: p.inliers,
+        rms: p.rms,
+    });
+    let stages = r.stages.iter().map(|x| StageTime {
+        name: x.name.clone(),
+        points_in: x.points_in,
+        points_out: x.points_out,
+        seconds: x.seconds,
+    });
+    Ok(PipelineResult {
+        filtered: PyCloud::from_core(py, r.filtered)?,
+        planes: list(py, planes.collect())?,
+        table: r.table.map(|t| PyCloud::from_core(py, t)).transpose()?,
+        table_hull: rows_to_py(py, r.table_hull)?.unbind(),
+        clusters: clouds(py, r.clusters)?,
+        stages: list(py, stages.collect())?,
+        config: cfg.to_toml_string(),
+    })
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -503,5 +500,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(euclidean_clusters, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(run_pipeline, m)?)?;
+    m.add_class::<PlaneFit>()?;
+    m.add_class::<StageTime>()?;
+    m.add_class::<PipelineResult>()?;
     Ok(())
 }

@@ -1,9 +1,10 @@
 //! Bindings of `lamina::sim`: scenes, sweeps, the simulated rig, ray casting.
 
 use crate::convert::{matrix_to_py, rows, rows_to_py, vec_to_py};
+use crate::convert::{mesh_from_py, mesh_to_py};
 use crate::errors::{invalid, run, with_threads};
 use crate::frames::PyHandEye;
-use crate::io::{mesh_from_py, mesh_to_py, traj_from_py, traj_to_py};
+use crate::io::{traj_from_py, traj_to_py};
 use crate::scan::PyScanner;
 use lamina::frames::HandEye;
 use lamina::scan::Scanner;

@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from .. import _lamina
+from .._errors import InvalidInputError
 from .._files import staged, write_text_atomic
 from .._lamina import HandEye, Scanner
 from ..cloud import Cloud
@@ -81,9 +82,9 @@ def _latency(url: str) -> float:
     try:
         lat = float(v) / 1e3
     except ValueError:
-        raise ValueError(f"{url}: latency_ms must be a number of milliseconds") from None
+        raise InvalidInputError(f"{url}: latency_ms must be a number of milliseconds") from None
     if not 0.0 <= lat < 1.0:
-        raise ValueError(f"{url}: latency_ms {v} outside 0 … 1000")
+        raise InvalidInputError(f"{url}: latency_ms {v} outside 0 … 1000")
     return lat
 
 
@@ -102,9 +103,9 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
     emulator's true clocks, to check everything but the fit exactly."""
     he = hand_eye or HandEye()
     if len(rec.scans) < 2:
-        raise ValueError(f"{rec.scanner}: {len(rec.scans)} scans received (need at least 2)")
+        raise InvalidInputError(f"{rec.scanner}: {len(rec.scans)} scans received (need at least 2)")
     if len(rec.samples) < 2:
-        raise ValueError(f"{rec.arm}: {len(rec.samples)} arm samples received (need at least 2)")
+        raise InvalidInputError(f"{rec.arm}: {len(rec.samples)} arm samples received (need at least 2)")
     # the layout most scans have (a telegram or two in flight while the range changes differ)
     layout = Counter((len(s.ranges), s.start_deg, s.step_deg) for s in rec.scans).most_common(1)[0][0]
     s0 = next(s for s in rec.scans if (len(s.ranges), s.start_deg, s.step_deg) == layout)
@@ -163,7 +164,7 @@ def assemble(rec: Recording, hand_eye: HandEye | None = None, naive: bool = Fals
         rem = np.ascontiguousarray([s.remission for s in scans], dtype=np.float64)[keep]
     first, last = np.ascontiguousarray(p0[keep]), np.ascontiguousarray(p1[keep])
     d = _lamina.transform_rays(ranges, first, last, scanner=sc, hand_eye=he)
-    cloud = Cloud._from_dict(d)
+    cloud = Cloud._from_core(d)
     if rem is not None and len(cloud):
         cloud.intensity = rem[cloud.scan, cloud.ray]
     log = ScanLog(ranges, first, t_first[keep])
@@ -251,7 +252,7 @@ def _output_at(times: np.ndarray, bits: list, bit: int, t: np.ndarray) -> np.nda
     output words at `times` (host s): the value of the sample before, and between two
     samples that differ, the one nearer in time (the switch is taken halfway)."""
     if any(b is None for b in bits):
-        raise ValueError("laser=doN: the arm's samples carry no digital outputs")
+        raise InvalidInputError("laser=doN: the arm's samples carry no digital outputs")
     v = (np.asarray(bits, dtype=np.uint64) >> np.uint64(bit)) & np.uint64(1)
     j = np.clip(np.searchsorted(times, t), 1, len(times) - 1)
     nearer_after = (t - times[j - 1]) > (times[j] - t)
@@ -313,11 +314,11 @@ def acquire(scanner: str, arm: str, out_dir: str | os.PathLike, duration: float 
     are gated on the program's digital output 0 unless ``?laser=`` says otherwise)."""
     su, au = parse_url(scanner), parse_url(arm)
     if su.scheme not in SCANNERS:
-        raise ValueError(f"{su}: not a scanner URL (lms4000://, lms400://)")
+        raise InvalidInputError(f"{su}: not a scanner URL (lms4000://, lms400://)")
     if au.scheme not in ARMS:
-        raise ValueError(f"{au}: not an arm URL (rtde://, rsi://, poses://, poses+udp://)")
+        raise InvalidInputError(f"{au}: not an arm URL (rtde://, rsi://, poses://, poses+udp://)")
     if drive is not None and au.scheme != "rtde":
-        raise ValueError(f"{au}: lamina drives the motion on a UR (rtde://) only; other controllers run the program "
+        raise InvalidInputError(f"{au}: lamina drives the motion on a UR (rtde://) only; other controllers run the program "
                          "`lamina path export` writes")
     if drive is not None and duration is None:
         duration = drive.duration + 1.0

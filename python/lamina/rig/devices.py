@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .. import _lamina
-from .._errors import LaminaError
+from .._errors import InvalidInputError, LaminaError
 from .raw import RawWriter
 from .streams import ArmSample, PoseLineDecoder, Reply, RtdeDecoder, Scan, ScannerDecoder, rsi_sample, rtde_outputs
 from .urls import DeviceUrl, parse_range
@@ -298,7 +298,7 @@ class RtdeClient(_Client):
         tcp = url.option("tcp")
         self.tcp = tuple(float(v) for v in tcp.split(",")) if tcp else None
         if self.tcp is not None and len(self.tcp) != 6:
-            raise ValueError(f"{url}: tcp= needs 6 numbers x,y,z,rx,ry,rz (m, rad)")
+            raise InvalidInputError(f"{url}: tcp= needs 6 numbers x,y,z,rx,ry,rz (m, rad)")
         self.decoder = RtdeDecoder(tcp=self.tcp)
         self.outputs = rtde_outputs(url.laser_bit)
         self.controller_version: list[int] | None = None

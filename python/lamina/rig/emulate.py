@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _lamina
+from .._errors import InvalidInputError
 from .._lamina import HandEye, Scanner
 from ..sim import last_ray_poses
 
@@ -44,7 +45,7 @@ def scanner_model(kind: str, rate_hz: float | None = None) -> Scanner:
                        rate_hz or c["rate_hz"])
     if kind == "lms400":
         return Scanner(55.0, 125.0, 0.5, 0.7, 3.0, rate_hz or 190.0)
-    raise ValueError(f"unknown scanner '{kind}' (lms4000 or lms400)")
+    raise InvalidInputError(f"unknown scanner '{kind}' (lms4000 or lms400)")
 
 
 def segment_durations(trajectory) -> np.ndarray:

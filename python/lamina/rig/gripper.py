@@ -11,7 +11,7 @@ import struct
 import time
 
 from .. import _lamina
-from .._errors import LaminaError
+from .._errors import InvalidInputError, LaminaError
 from .urls import DeviceUrl
 
 ANSWER_TIMEOUT = 1.0
@@ -84,7 +84,7 @@ class PG70:
 
     def move_to(self, opening_mm: float) -> None:
         if not 0.0 <= opening_mm <= 69.0:
-            raise ValueError(f"PG 70 opening {opening_mm} mm outside 0–69 mm")
+            raise InvalidInputError(f"PG 70 opening {opening_mm} mm outside 0–69 mm")
         self._call("move_pos", opening_mm)
 
     def stop(self) -> None:

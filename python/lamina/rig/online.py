@@ -42,7 +42,7 @@ class OnlineAssembler:
     core's (``OnlineSync``): one call per scan or sample, the GIL released while it works."""
 
     def __init__(self, kind: str, hand_eye: HandEye | None = None, window_s: float = 20.0, refit_s: float = 0.5,
-                 on_points: Callable[[list[Scan], dict], None] | None = None, clock: Callable[[], float] = time.monotonic,
+                 on_points: Callable[[list[Scan], _lamina.Cloud], None] | None = None, clock: Callable[[], float] = time.monotonic,
                  on_ready: Callable[[Scan, np.ndarray, np.ndarray, float], None] | None = None,
                  max_pending: int = 4096):
         self.kind, self.he = kind, hand_eye or HandEye()
@@ -129,7 +129,7 @@ class OnlineAssembler:
                 return
             done = self.clock()
             self.stats.scans += len(scans)
-            self.stats.points += len(cloud["points"])
+            self.stats.points += len(cloud)
             self.stats.latency_s.extend(done - s.host for s in scans)
             if self.on_points is not None:
                 self.on_points(scans, cloud)

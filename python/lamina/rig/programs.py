@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _lamina
+from .._errors import InvalidInputError
 
 MAX_SPEED = 2.0   # m/s at s = 100 (lamina::sim::MAX_LINEAR_SPEED)
 
@@ -54,4 +55,4 @@ def export_program(traj, robot: str, laser_output: int = 0) -> str:
             lines.append("  LIN {{X {:.3f}, Y {:.3f}, Z {:.3f}, A {:.4f}, B {:.4f}, C {:.4f}}}".format(*abc[i + 1]))
         lines += [f"  $OUT[{laser_output + 1}] = FALSE", "END", ""]
         return "\n".join(lines)
-    raise ValueError(f"unknown robot '{robot}' (ur, comau, kuka)")
+    raise InvalidInputError(f"unknown robot '{robot}' (ur, comau, kuka)")

@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 from typing import Iterator
 
+from .._errors import InvalidInputError
+
 MAGIC = b"LAMINA-RAW 1\n"
 HEAD = struct.Struct("<dBBI")
 MAX_RECORD = 1 << 24
@@ -77,12 +79,12 @@ def read_raw(path: str | os.PathLike) -> tuple[dict[int, str], Iterator[tuple[fl
     fh = open(path, "rb")
     if fh.read(len(MAGIC)) != MAGIC:
         fh.close()
-        raise ValueError(f"{path}: not a lamina raw capture (no 'LAMINA-RAW 1' line)")
+        raise InvalidInputError(f"{path}: not a lamina raw capture (no 'LAMINA-RAW 1' line)")
     try:
         streams = {int(k): v for k, v in json.loads(fh.readline())["streams"].items()}
     except (ValueError, KeyError, TypeError):
         fh.close()
-        raise ValueError(f"{path}: line 2: the stream list is not valid JSON") from None
+        raise InvalidInputError(f"{path}: line 2: the stream list is not valid JSON") from None
 
     def records():
         with fh:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _lamina
+from .._errors import InvalidInputError
 
 #: Range limits of the models (metres), from the datasheets (SPEC §1, §12).
 RANGE_LIMITS = {"lms4000": (0.65, 3.15), "lms400": (0.7, 3.0)}
@@ -83,7 +84,7 @@ class ScannerDecoder:
 
     def __init__(self, kind: str, dialect: str = "b"):
         if kind not in RANGE_LIMITS:
-            raise ValueError(f"unknown scanner '{kind}'")
+            raise InvalidInputError(f"unknown scanner '{kind}'")
         self.kind = kind
         self.dialect = "b" if kind == "lms400" else dialect
         self.stats = StreamStats()
@@ -183,7 +184,7 @@ def laser_bit(option: str | None) -> int | None:
     o = option.lower()
     if o.startswith("do") and o[2:].isdigit() and 0 <= int(o[2:]) <= 17:
         return int(o[2:])
-    raise ValueError(f"laser={option}: give the digital output that is on while the laser is, e.g. laser=do0")
+    raise InvalidInputError(f"laser={option}: give the digital output that is on while the laser is, e.g. laser=do0")
 
 
 def _pose_matrix(p) -> np.ndarray:

@@ -15,6 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from urllib.parse import parse_qsl, urlsplit
 
+from .._errors import InvalidInputError
+
 DEFAULT_PORTS = {"lms4000": 2111, "lms400": 2111, "rtde": 30004}
 SCANNERS = ("lms4000", "lms400")
 ARMS = ("rtde", "rsi", "poses", "poses+udp")
@@ -51,36 +53,36 @@ class DeviceUrl:
 def parse_url(text: str) -> DeviceUrl:
     """Parses a device URL; a ValueError says what is wrong."""
     if "://" not in text:
-        raise ValueError(f"'{text}' is not a device URL (lms4000://HOST, lms400://HOST, rtde://HOST, rsi://:PORT, poses://HOST:PORT)")
+        raise InvalidInputError(f"'{text}' is not a device URL (lms4000://HOST, lms400://HOST, rtde://HOST, rsi://:PORT, poses://HOST:PORT)")
     u = urlsplit(text)
     scheme = u.scheme.lower()
     known = SCANNERS + ARMS + ("pg70",)
     if scheme not in known:
-        raise ValueError(f"{text}: unknown device '{scheme}' (one of {', '.join(known)})")
+        raise InvalidInputError(f"{text}: unknown device '{scheme}' (one of {', '.join(known)})")
     opts = dict(parse_qsl(u.query, keep_blank_values=True))
     if scheme == "pg70":
         if not u.path:
-            raise ValueError(f"{text}: pg70 needs a serial device, e.g. pg70:///dev/ttyUSB0")
+            raise InvalidInputError(f"{text}: pg70 needs a serial device, e.g. pg70:///dev/ttyUSB0")
         return DeviceUrl(scheme, "", 0, u.path, opts)
     try:
         port = u.port
     except ValueError:
-        raise ValueError(f"{text}: the port is not a number") from None
+        raise InvalidInputError(f"{text}: the port is not a number") from None
     host = u.hostname or ""
     if scheme in LISTENERS:
         host = host or "127.0.0.1"
         if port is None:
-            raise ValueError(f"{text}: {scheme} needs the port to listen on, e.g. {scheme}://:49152")
+            raise InvalidInputError(f"{text}: {scheme} needs the port to listen on, e.g. {scheme}://:49152")
     elif not host:
-        raise ValueError(f"{text}: no host")
+        raise InvalidInputError(f"{text}: no host")
     if port is None:
         if scheme not in DEFAULT_PORTS:
-            raise ValueError(f"{text}: {scheme} needs a port")
+            raise InvalidInputError(f"{text}: {scheme} needs a port")
         port = DEFAULT_PORTS[scheme]
     if not 0 < port < 65536:
-        raise ValueError(f"{text}: port {port} out of range")
+        raise InvalidInputError(f"{text}: port {port} out of range")
     if scheme in SCANNERS and opts.get("cola", "b").lower() not in ("a", "b"):
-        raise ValueError(f"{text}: cola must be a or b")
+        raise InvalidInputError(f"{text}: cola must be a or b")
     from .streams import laser_bit
 
     # option: (the device it belongs to, what else is said, its parser)
@@ -91,11 +93,11 @@ def parse_url(text: str) -> DeviceUrl:
         if key not in opts:
             continue
         if scheme != device:
-            raise ValueError(f"{text}: {wrong_device}")
+            raise InvalidInputError(f"{text}: {wrong_device}")
         try:
             parse(opts[key])
         except ValueError as e:
-            raise ValueError(f"{text}: {e}") from None
+            raise InvalidInputError(f"{text}: {e}") from None
     return DeviceUrl(scheme, host, port, "", opts)
 
 
@@ -108,7 +110,7 @@ def parse_range(text: str | None) -> tuple[int, int, int | None] | None:
     except ValueError:
         v = []
     if len(v) not in (2, 3) or not v[0] < v[1]:
-        raise ValueError(f"range={text}: give START,STOP[,STEP] in degrees with START < STOP (e.g. range=70,110)")
+        raise InvalidInputError(f"range={text}: give START,STOP[,STEP] in degrees with START < STOP (e.g. range=70,110)")
     return round(v[0] * 1e4), round(v[1] * 1e4), (round(v[2] * 1e4) if len(v) == 3 else None)
 
 
@@ -128,9 +130,9 @@ def parse_encoder_sync(text: str | None) -> tuple[tuple[float, float, float], fl
         else:
             raise ValueError
     except ValueError:
-        raise ValueError(f"encoder_sync={text}: give AXIS,TICKS_PER_MM, AXIS x, y, z or three numbers "
+        raise InvalidInputError(f"encoder_sync={text}: give AXIS,TICKS_PER_MM, AXIS x, y, z or three numbers "
                          "(e.g. encoder_sync=x,10)") from None
     n = sum(v * v for v in axis) ** 0.5
     if not n > 0 or not k > 0 or k != k:
-        raise ValueError(f"encoder_sync={text}: the axis must not be zero and the ticks per mm positive")
+        raise InvalidInputError(f"encoder_sync={text}: the axis must not be zero and the ticks per mm positive")
     return (axis[0] / n, axis[1] / n, axis[2] / n), k * 1000.0
