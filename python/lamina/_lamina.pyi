@@ -59,8 +59,9 @@ class Scanner:
     rate_hz: float
     def angles(self) -> F64: ...
 
-class Record:
-    """A frozen result record (each concrete class below): read-only fields."""
+class _Record:
+    """Stub-only base of the frozen result records below (not in the module): read-only
+    fields, their names in __match_args__, and to_dict()."""
     __match_args__: ClassVar[tuple[str, ...]]
     def to_dict(self) -> dict[str, object]: ...
 
@@ -89,7 +90,7 @@ class Cloud:
     def intensity(self) -> F64 | None: ...
     def __len__(self) -> int: ...
 
-class PcdHeader(Record):
+class PcdHeader(_Record):
     width: int
     height: int
     viewpoint: list[float]
@@ -237,18 +238,18 @@ def euclidean_clusters(
 ) -> list[I64]: ...
 def pipeline_defaults() -> str: ...
 
-class PlaneFit(Record):
+class PlaneFit(_Record):
     coefficients: list[float]
     inliers: int
     rms: float
 
-class StageTime(Record):
+class StageTime(_Record):
     name: str
     points_in: int
     points_out: int
     seconds: float
 
-class PipelineResult(Record):
+class PipelineResult(_Record):
     filtered: Cloud
     planes: list[PlaneFit]
     table: Cloud | None
@@ -306,7 +307,7 @@ class KdTree:
     def __len__(self) -> int: ...
 
 # ------------------------------------------------------------------ meshes and their evaluation
-class GridMesh(Record):
+class GridMesh(_Record):
     vertices: F64
     faces: U32
     source: I64
@@ -320,7 +321,7 @@ class GridMesh(Record):
     zip_triangles: int
     open_seams: int
 
-class ProximityMesh(Record):
+class ProximityMesh(_Record):
     vertices: F64
     faces: U32
     source: I64
@@ -343,7 +344,7 @@ def watertight_mesh(
 ) -> tuple[F64, U32]: ...
 def mesh_mass_properties(vertices: F64, faces: U32) -> tuple[float, F64, F64]: ...
 
-class Topology(Record):
+class Topology(_Record):
     vertices: int
     faces: int
     edges: int
@@ -361,13 +362,13 @@ class Topology(Record):
     genus: int | None
     euler_characteristic: int
 
-class FScore(Record):
+class FScore(_Record):
     tau: float
     precision: float
     recall: float
     f: float
 
-class MeshEvaluation(Record):
+class MeshEvaluation(_Record):
     accuracy: float
     completeness: float
     chamfer_l1: float
@@ -394,14 +395,14 @@ def evaluate_mesh(
 def point_mesh_distance(points: F64, vertices: F64, triangles: U32, threads: int = 0) -> F64: ...
 
 # ------------------------------------------------------------------ parts, grasps, the pick
-class ReebNode(Record):
+class ReebNode(_Record):
     band: int
     mu: tuple[float, float]
     area: float
     centroid: list[float]
     part: int
 
-class Parts(Record):
+class Parts(_Record):
     mu: F64
     face_part: U32
     parts: int
@@ -410,7 +411,7 @@ class Parts(Record):
 
 def segment_parts(vertices: F64, faces: U32, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> Parts: ...
 
-class Grasp(Record):
+class Grasp(_Record):
     part: int
     score: float
     position: list[float]
@@ -426,7 +427,7 @@ class Grasp(Record):
     friction_angle_deg: float
     force: float
 
-class GraspPlan(Record):
+class GraspPlan(_Record):
     grasps: list[Grasp]
     mass: float
     centre_of_mass: list[float]
@@ -454,7 +455,7 @@ def plan_grasps(
 ) -> GraspPlan: ...
 def gripper_boxes(opening: float, behind: float = 0.0, gripper_toml: str | None = None) -> list[tuple[list[float], list[float]]]: ...
 
-class ArmModel(Record):
+class ArmModel(_Record):
     name: str
     dh: list[tuple[float, float, float, float]]
     limits: list[tuple[float, float]]
@@ -462,7 +463,7 @@ class ArmModel(Record):
     radii: list[float]
     home: list[float]
 
-class PickPlan(Record):
+class PickPlan(_Record):
     samples: F64
     grasp: int
     flipped: bool
@@ -496,13 +497,13 @@ def plan_pick(
 ) -> PickPlan: ...
 
 # ------------------------------------------------------------------ calibration
-class Similarity(Record):
+class Similarity(_Record):
     rotation: list[list[float]]
     translation: list[float]
     scale: float
     rms: float
 
-class Direction(Record):
+class Direction(_Record):
     vector: list[float]
     ratio: float
     std: float | None
@@ -510,7 +511,7 @@ class Direction(Record):
     description: str
     advice: str
 
-class CalibrationReport(Record):
+class CalibrationReport(_Record):
     target: str
     centre: list[float] | None
     radius: float | None
@@ -548,7 +549,7 @@ def calibrate(
 ) -> tuple[HandEye, CalibrationReport]: ...
 
 # ------------------------------------------------------------------ live
-class LiveResult(Record):
+class LiveResult(_Record):
     vertices: F64
     faces: U32
     source: U32

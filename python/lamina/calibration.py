@@ -103,10 +103,10 @@ class Calibration:
         mm = [None if s is None else 1e3 * s for s in r.std_translation]
         deg = [None if s is None else math.degrees(s) for s in r.std_rotation]
         lines = [self.hand_eye.to_toml().rstrip("\n"), "", "[calibration]", f"target = {_toml_str(r.target)}"]
-        if r.target == "sphere":
+        if r.radius is not None and r.centre is not None:   # a sphere
             lines += [f"radius_mm = {_toml_float(1e3 * r.radius)}",
                       "centre_mm = [" + ", ".join(_toml_float(1e3 * c) for c in r.centre) + "]"]
-        else:
+        elif r.normal is not None and r.d is not None:      # a plane
             lines += ["plane_normal = [" + ", ".join(_toml_float(c) for c in r.normal) + "]",
                       f"plane_d_mm = {_toml_float(1e3 * r.d)}"]
         lines += [

@@ -66,7 +66,9 @@ class Cloud:
         def flat(a: np.ndarray | None, dtype: type) -> np.ndarray | None:
             return None if a is None else np.ascontiguousarray(a, dtype=dtype).reshape(-1)
 
-        return _lamina.Cloud(rows(self.points, "points"), rows(self.normals, "normals"),
+        points = rows(self.points, "points")
+        assert points is not None  # a Cloud always has points
+        return _lamina.Cloud(points, rows(self.normals, "normals"),
                              rows(self.viewpoints, "viewpoints"), flat(self.scan, np.uint32), flat(self.ray, np.uint32),
                              flat(self.intensity, np.float64))
 

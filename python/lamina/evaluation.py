@@ -56,9 +56,10 @@ def evaluate(mesh, truth, samples: int = 100_000, seed: int = 0, taus=(0.001, 0.
     tv = np.ascontiguousarray(tv, dtype=np.float64)
     tf = None if tf is None else np.ascontiguousarray(tf, dtype=np.uint32)
     tn = None if tn is None else np.ascontiguousarray(tn, dtype=np.float64)
-    d = _lamina.evaluate_mesh(v, f, tv, tf, tn, samples, seed, list(taus), threads).to_dict()
+    r = _lamina.evaluate_mesh(v, f, tv, tf, tn, samples, seed, list(taus), threads)
+    d = r.to_dict()
     d["truth"] = "mesh" if tf is not None and len(tf) else "points"
-    d["relative"] = {k: d[k] / d["diagonal"] if d["diagonal"] > 0 else float("nan") for k in DISTANCES}
+    d["relative"] = {k: getattr(r, k) / r.diagonal if r.diagonal > 0 else float("nan") for k in DISTANCES}
     return d
 
 

@@ -61,13 +61,14 @@ def _table_z(d: Path) -> float | None:
 def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
     the table plane ``z = table_z``."""
-    out = {"table_z": table_z, "objects": []}
+    objects: list[dict] = []
+    out: dict = {"table_z": table_z, "objects": objects}
     items = list(meshes.items())
     for i, (name, m) in enumerate(items):
         others = [o for j, (_, o) in enumerate(items) if j != i]
         r = plan_grasps(m, None, others, gripper, table_z, **kw).to_dict()
         out["gripper"] = r.pop("gripper")
-        out["objects"].append({"file": name, **r})
+        objects.append({"file": name, **r})
     return out
 
 

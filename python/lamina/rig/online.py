@@ -129,9 +129,9 @@ class OnlineAssembler:
                 return
             done = self.clock()
             self.stats.scans += len(scans)
-            self.stats.points += len(cloud)
+            self.stats.points += 0 if cloud is None else len(cloud)
             self.stats.latency_s.extend(done - s.host for s in scans)
-            if self.on_points is not None:
+            if self.on_points is not None and cloud is not None:
                 self.on_points(scans, cloud)
         finally:
             self.stats.cpu_s += time.thread_time() - t_cpu
