@@ -57,13 +57,13 @@ def run(target, poses, sweep, scale, seed, scene, he):
     secs = time.perf_counter() - t0
     dt, dr = errors(c.hand_eye, he)
     rep = c.report
-    st = [s for s in rep["std_translation"] if s is not None]
-    sr = [s for s in rep["std_rotation"] if s is not None]
-    weak = sum(d["kind"] != "observable" for d in rep["directions"])
+    st = [s for s in rep.std_translation if s is not None]
+    sr = [s for s in rep.std_rotation if s is not None]
+    weak = sum(d.kind != "observable" for d in rep.directions)
     return dict(target=target, poses=poses, sweep=sweep, scans=poses * sweep, noise=scale, seed=seed, dt_mm=dt,
                 dr_deg=dr, sigma_t_mm=1e3 * math.sqrt(sum(s * s for s in st)),
-                sigma_r_deg=math.degrees(math.sqrt(sum(s * s for s in sr))), rms_mm=1e3 * rep["rms"],
-                points=rep["points"], condition=rep["condition"], weak=weak, seconds=secs)
+                sigma_r_deg=math.degrees(math.sqrt(sum(s * s for s in sr))), rms_mm=1e3 * rep.rms,
+                points=rep.points, condition=rep.condition, weak=weak, seconds=secs)
 
 
 def table(rows, key):

@@ -49,8 +49,8 @@ def main() -> None:
                        mpts_per_s=s.points / t.sum() / 1e6)
             if label == "everything":
                 f = s.finish()
-                row["objects"] = len(f["objects"])
-                row["triangles"] = int(len(f["faces"]))
+                row["objects"] = len(f.objects)
+                row["triangles"] = int(len(f.faces))
                 if v == 10:
                     out["finished"] = f
             rows.append(row)
@@ -63,14 +63,13 @@ def main() -> None:
     t0 = time.perf_counter()
     cloud = res.log.to_cloud(threads=1)
     t1 = time.perf_counter()
-    _lamina.ProximityGraph.from_cloud(np.ascontiguousarray(cloud.points), np.ascontiguousarray(cloud.scan),
-                                      np.ascontiguousarray(cloud.viewpoints))
+    _lamina.ProximityGraph.from_cloud(cloud._core())
     t2 = time.perf_counter()
     from lamina.reconstruct import scan_grid
 
-    m = scan_grid(cloud, max_edge=f["max_edge"])
+    m = scan_grid(cloud, max_edge=f.max_edge)
     t3 = time.perf_counter()
-    same = (np.array_equal(m.vertices, f["vertices"]) and np.array_equal(m.faces, f["faces"]))
+    same = (np.array_equal(m.vertices, f.vertices) and np.array_equal(m.faces, f.faces))
     out["offline"] = dict(transform_s=t1 - t0, graph_s=t2 - t1, mesh_s=t3 - t2, total_s=t3 - t0,
                           mpts_per_s=len(cloud.points) / (t3 - t0) / 1e6, mesh_equal=bool(same))
     print(f"offline on the same scans (transform + graph + scan-grid mesh): {t3 - t0:.2f} s = "

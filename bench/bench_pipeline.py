@@ -61,7 +61,7 @@ def child(name: str, threads: int) -> dict:
 
     leaf = 0.01
     row("voxel grid", f"leaf {leaf}", lambda: F.voxel_grid(pts, [leaf]), lambda: pc.voxel_down_sample(leaf),
-        len(F.voxel_grid(pts, [leaf])["points"]), len(pc.voxel_down_sample(leaf).points))
+        len(F.voxel_grid(pts, [leaf]).points), len(pc.voxel_down_sample(leaf).points))
     row("statistical outlier", "k 50, 1.0σ", lambda: F.statistical_outlier(pts, 50, 1.0, threads=lt),
         lambda: pc.remove_statistical_outlier(50, 1.0),
         len(F.statistical_outlier(pts, 50, 1.0, threads=lt)[0]), len(pc.remove_statistical_outlier(50, 1.0)[1]))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
-from typing import Optional
+from typing import NoReturn, Optional
 
 import typer
 from rich.console import Console
@@ -17,7 +17,7 @@ out = Console()
 err = Console(stderr=True)
 
 
-def _fail(msg: str) -> None:
+def _fail(msg: str) -> NoReturn:
     err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
     raise typer.Exit(1)
 

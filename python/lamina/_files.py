@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -38,7 +38,7 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
 
 
 @contextmanager
-def staged(out: str | os.PathLike, into: dict[str, str | os.PathLike] | None = None,
+def staged(out: str | os.PathLike, into: Mapping[str, str | os.PathLike] | None = None,
            beside: bool = False) -> Iterator[Path]:
     """A stage folder inside ``out`` (created if needed), or beside it (``beside``: ``out``
     is made only when everything is written). When the block ends without an error,

@@ -19,6 +19,7 @@ import os
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -186,7 +187,7 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
     except (AnyReaderError, Exception) as e:  # rosbags raises several kinds for damaged bags
         raise InvalidInputError(f"{path}: not a readable ROS 1 or ROS 2 bag ({e})") from None
     tf = TfBuffer()
-    scans = []
+    scans: list[Any] = []   # sensor_msgs/LaserScan messages (rosbags' generated types)
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
         if scan_topic not in topics:
@@ -195,7 +196,7 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
             raise InvalidInputError(f"{path}: '{scan_topic}' carries {topics[scan_topic]}, not sensor_msgs/LaserScan")
         conns = [c for c in reader.connections if c.topic in (scan_topic, "/tf", "/tf_static", "tf", "tf_static")]
         for conn, _, raw in reader.messages(connections=conns):
-            msg = reader.deserialize(raw, conn.msgtype)
+            msg: Any = reader.deserialize(raw, conn.msgtype)
             if conn.topic == scan_topic:
                 scans.append(msg)
             elif conn.msgtype == "tf2_msgs/msg/TFMessage":
@@ -213,7 +214,7 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
         reader.close()
     if not scans:
         raise InvalidInputError(f"{path}: no messages on '{scan_topic}'")
-    first = scans[0]
+    first: Any = scans[0]
     n = len(first.ranges)
     for k, s in enumerate(scans):
         if len(s.ranges) != n or not math.isclose(s.angle_min, first.angle_min, abs_tol=1e-9) \

@@ -31,14 +31,9 @@ D2_BINS = 32
 D2_PAIRS = 20_000
 
 
-def _sample(v: np.ndarray, f: np.ndarray, n: int, rng) -> np.ndarray:
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    k = rng.choice(len(f), size=n, p=area / area.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    flip = r1 + r2 > 1
-    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
-    return a[k] + r1[:, None] * (b[k] - a[k]) + r2[:, None] * (c[k] - a[k])
+def _sample(v: np.ndarray, f: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """``n`` points by area: the core's sampler (``TriMesh::sample_surface``)."""
+    return _lamina.mesh_sample_surface(v, f, n, seed)[0]
 
 
 def descriptor(vertices, faces, seed: int = 0) -> dict:
@@ -54,11 +49,11 @@ def descriptor(vertices, faces, seed: int = 0) -> dict:
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     fmu = mu[f].mean(axis=1)
     h_mu, _ = np.histogram(fmu, bins=MU_BINS, range=(0.0, 1.0), weights=area)
-    rng = np.random.default_rng(seed)
-    p, q = _sample(v, f, D2_PAIRS, rng), _sample(v, f, D2_PAIRS, rng)
+    # three independent draws: the two ends of the D2 pairs, and the points for the extents
+    p, q = _sample(v, f, D2_PAIRS, 3 * seed), _sample(v, f, D2_PAIRS, 3 * seed + 1)
     d = np.linalg.norm(p - q, axis=1)
     h_d2, _ = np.histogram(d / d.max(), bins=D2_BINS, range=(0.0, 1.0))
-    pts = _sample(v, f, 5000, rng)
+    pts = _sample(v, f, 5000, 3 * seed + 2)
     ev = np.linalg.eigvalsh(np.cov((pts - pts.mean(0)).T))
     ext = np.sort(4.0 * np.sqrt(np.maximum(ev, 0.0)))[::-1]
     vol = abs(_lamina.mesh_mass_properties(v, f)[0])

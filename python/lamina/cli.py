@@ -456,7 +456,7 @@ def live(
     if out_dir is not None:
         files = write_live(r, out_dir)
         out.print(f"wrote {len(files)} files to {out_dir}", highlight=False)
-    if v is not None:
+    if v is not None and r.session is not None and r.final is not None:
         c = r.session.cloud()
         v.time(max(r.scans - 1, 0))
         v.cloud(r.session.points_since(state["logged"]), f"world/cloud/{state['chunk']:04d}")
@@ -581,7 +581,8 @@ def grasps(
     else:
         if not input.exists():
             raise FileNotFoundError(2, "no such file", str(input))
-        mesh, labels = input, None
+        mesh: Path | tuple = input
+        labels = None
         if input.suffix == ".ply" and b"comment lamina parts" in input.read_bytes()[:200]:
             from .parts import read_labelled_ply
 
@@ -760,7 +761,7 @@ def _demo_grasps(res, out_dir: Path) -> None:
 
         from .pick import pick_scene_dir
     except ImportError:
-        pick_scene_dir = None
+        pick_scene_dir = None  # type: ignore[assignment]
     for k, (o, (name, m)) in enumerate(zip(r["objects"], closed.items())):
         g = o["grasps"]
         c = classify(m.vertices, m.faces, db)

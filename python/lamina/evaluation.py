@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from . import _lamina
-from ._errors import InvalidInputError, ParseError
+from ._errors import ParseError
 from .cloud import Cloud
 
 __all__ = ["evaluate", "topology", "read_truth", "sample_surface", "DISTANCES"]
@@ -69,20 +69,10 @@ def topology(vertices, faces) -> dict:
                                  np.ascontiguousarray(faces, dtype=np.uint32)).to_dict()
 
 
-def sample_surface(vertices, faces, n: int, rng: np.random.Generator):
+def sample_surface(vertices, faces, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """``n`` points uniform by area on a mesh, with the unit normal of the face each lies
-    on: ``(points n × 3, normals n × 3)``. A ValueError when the mesh has no area."""
-    v, f = np.asarray(vertices, dtype=np.float64), np.asarray(faces)
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    fn = np.cross(b - a, c - a)
-    area = np.linalg.norm(fn, axis=1)
-    keep = area > 0
-    if not keep.any():
-        raise InvalidInputError("the mesh has no area")
-    fi = rng.choice(np.flatnonzero(keep), size=n, p=area[keep] / area[keep].sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    flip = r1 + r2 > 1
-    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
-    pts = a[fi] + r1[:, None] * (b[fi] - a[fi]) + r2[:, None] * (c[fi] - a[fi])
-    return pts, fn[fi] / area[fi, None]
+    on: ``(points n × 3, normals n × 3)`` — the core's sampler (``TriMesh::sample_surface``,
+    the one the accuracy metrics use). InvalidInputError when the mesh has no area."""
+    return _lamina.mesh_sample_surface(np.ascontiguousarray(vertices, dtype=np.float64),
+                                       np.ascontiguousarray(faces, dtype=np.uint32), n, seed)
 

@@ -22,7 +22,6 @@ import tomllib
 from . import _lamina
 from ._errors import InvalidInputError
 from ._files import staged, write_text_atomic
-from .evaluation import sample_surface
 from .grasping import DEFAULT_GRIPPER, plan_grasps
 
 __all__ = ["ARM", "convex_pieces", "mass_properties", "PickResult", "pick", "pick_scene_dir",
@@ -44,6 +43,24 @@ def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
     return density * vol, com, density * inertia
 
 
+def _area_samples(v: np.ndarray, f: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Points by area with their faces' normals, drawn from ``rng`` — the one sampler lamina
+    still has outside the core's ``TriMesh::sample_surface``: the convex pieces (and so the
+    simulated pick) depend on these exact samples; they move to the core together with
+    the pieces themselves (issue 15, not done yet), when the demo's picks may change."""
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    fn = np.cross(b - a, c - a)
+    area = np.linalg.norm(fn, axis=1)
+    keep = area > 0
+    if not keep.any():
+        raise InvalidInputError("the mesh has no area")
+    fi = rng.choice(np.flatnonzero(keep), size=n, p=area[keep] / area[keep].sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    flip = r1 + r2 > 1
+    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
+    return a[fi] + r1[:, None] * (b[fi] - a[fi]) + r2[:, None] * (c[fi] - a[fi]), fn[fi] / area[fi, None]
+
+
 def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: float = 0.006, seed: int = 0,
                   samples: int = 8000) -> list[np.ndarray]:
     """The surface cut into ``pieces`` compact patches — k-means (12 rounds) of points
@@ -51,7 +68,7 @@ def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: flo
     thickened ``thickness`` inward along the face normals: point sets whose convex hulls
     (MuJoCo builds them) cover the surface, which is all contacts need."""
     rng = np.random.default_rng(seed)
-    pts, nrm = sample_surface(v, f, samples, rng)
+    pts, nrm = _area_samples(v, f, samples, rng)
     fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     vn = np.zeros_like(v)
     for k in range(3):

@@ -94,7 +94,7 @@ def _dense(v, f, n=60000, seed=0):
     from .evaluation import sample_surface
 
     try:
-        return sample_surface(v, f, n, np.random.default_rng(seed))
+        return sample_surface(v, f, n, seed)
     except ValueError:  # no area: its vertices, unshaded
         return v, np.zeros_like(v)
 

@@ -199,8 +199,28 @@ fn mesh_mass_properties<'py>(
     ))
 }
 
+/// `n` points on a mesh in proportion to area (seeded), with the unit normal of the
+/// triangle each lies on → (points n × 3, normals n × 3). `TriMesh::sample_surface`.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, n, seed=0))]
+fn mesh_sample_surface<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+    n: usize,
+    seed: u64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let mesh = crate::convert::mesh_from_py(&vertices, &faces)?;
+    if n > 100_000_000 {
+        return Err(invalid("n ≤ 10⁸ samples"));
+    }
+    let (p, nrm) = run(py, || mesh.sample_surface(n, seed))?;
+    Ok((rows_to_py(py, p)?, rows_to_py(py, nrm)?))
+}
+
 pub fn register(md: &Bound<'_, PyModule>) -> PyResult<()> {
     md.add_function(wrap_pyfunction!(mesh_mass_properties, md)?)?;
+    md.add_function(wrap_pyfunction!(mesh_sample_surface, md)?)?;
     md.add_function(wrap_pyfunction!(proximity_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(viewpoint_mesh, md)?)?;
     md.add_function(wrap_pyfunction!(scan_grid_mesh, md)?)?;

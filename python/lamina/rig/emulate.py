@@ -25,6 +25,7 @@ import struct
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -35,13 +36,14 @@ from ..sim import last_ray_poses
 
 #: The emulated LMS4000: 55°…125° in 841 steps of 0.0833° (as its telegram states the
 #: step, in 1/10000°), 0.65–3.15 m, 600 Hz, shots at 864 kHz.
-LMS4000 = dict(start_deg=55.0, step_deg=0.0833, rays=841, range=(0.65, 3.15), rate_hz=600.0, shot_hz=864_000.0)
+LMS4000: dict[str, Any] = dict(start_deg=55.0, step_deg=0.0833, rays=841, range=(0.65, 3.15), rate_hz=600.0, shot_hz=864_000.0)
 
 
 def scanner_model(kind: str, rate_hz: float | None = None) -> Scanner:
     if kind == "lms4000":
         c = LMS4000
-        return Scanner(c["start_deg"], c["start_deg"] + (c["rays"] - 1) * c["step_deg"], c["step_deg"], *c["range"],
+        lo, hi = c["range"]
+        return Scanner(c["start_deg"], c["start_deg"] + (c["rays"] - 1) * c["step_deg"], c["step_deg"], lo, hi,
                        rate_hz or c["rate_hz"])
     if kind == "lms400":
         return Scanner(55.0, 125.0, 0.5, 0.7, 3.0, rate_hz or 190.0)
@@ -603,7 +605,7 @@ class EmulatedRig:
         freq = 125.0
         running = False
         send = _Sender(self.faults, random.Random(self.faults.seed + 1), arm=True)
-        next_t = None
+        next_t = 0.0   # set when the client starts the stream
         try:
             while not self._stop.is_set():
                 try:
@@ -672,6 +674,8 @@ class EmulatedRig:
 
     # ---- the arm: KUKA RSI ----
     def _rsi_loop(self) -> None:
+        target = self.rsi_target
+        assert target is not None  # started only with a target
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         s.bind((self.host, 0))
         s.settimeout(0.001)
@@ -684,7 +688,7 @@ class EmulatedRig:
                     pose = list(self.arm_pose(t - self._t0))
                     pkt = _lamina.rsi_rob_packet(list(_lamina.kuka_pose_zyz(pose, inverse=True)), ipoc)
                     try:
-                        s.sendto(pkt, self.rsi_target)
+                        s.sendto(pkt, target)
                         self.stats.rsi_sent += 1
                         pending[ipoc] = time.monotonic()
                     except OSError:

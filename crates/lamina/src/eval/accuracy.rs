@@ -53,48 +53,6 @@ pub struct Accuracy {
     pub truth_samples: usize,
 }
 
-fn area_normal(m: &TriMesh, t: &[u32; 3]) -> (f64, Vector3<f64>) {
-    let p = |i: u32| Vector3::from(m.vertices[i as usize]);
-    let n = (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0])));
-    let a = n.norm();
-    (0.5 * a, if a > 0.0 { n / a } else { Vector3::zeros() })
-}
-
-/// `n` points spread over the mesh in proportion to area (seeded), with the normal of
-/// the triangle each lies on.
-///
-/// # Errors
-/// `Error::Invalid` for a mesh with no area.
-pub fn sample_surface(m: &TriMesh, n: usize, seed: u64) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
-    m.validate()?;
-    let mut cum = Vec::with_capacity(m.triangles.len());
-    let mut total = 0.0;
-    for t in &m.triangles {
-        total += area_normal(m, t).0;
-        cum.push(total);
-    }
-    if !(total > 0.0) {
-        return Err(Error::invalid("the mesh has no area to sample"));
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut pts = Vec::with_capacity(n);
-    let mut nrm = Vec::with_capacity(n);
-    for _ in 0..n {
-        let u: f64 = rng.random::<f64>() * total;
-        let i = cum.partition_point(|&c| c < u).min(cum.len() - 1);
-        let t = &m.triangles[i];
-        let (r1, r2): (f64, f64) = (rng.random(), rng.random());
-        let s = r1.sqrt();
-        let (a, b, c) = (1.0 - s, s * (1.0 - r2), s * r2);
-        let p = |k: usize| Vector3::from(m.vertices[t[k] as usize]);
-        let q = p(0) * a + p(1) * b + p(2) * c;
-        pts.push([q.x, q.y, q.z]);
-        let nn = area_normal(m, t).1;
-        nrm.push([nn.x, nn.y, nn.z]);
-    }
-    Ok((pts, nrm))
-}
-
 /// The exact distance of each point to the mesh (nearest point on any triangle).
 ///
 /// # Errors
@@ -116,7 +74,11 @@ impl Target {
         if m.triangles.is_empty() {
             return Err(Error::invalid("the mesh has no triangles"));
         }
-        let normals = m.triangles.iter().map(|t| area_normal(m, t).1).collect();
+        let normals = m
+            .triangles
+            .iter()
+            .map(|t| Vector3::from(m.face_area_normal(t).1))
+            .collect();
         let v = m.vertices.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
         Ok(Target {
             mesh: ParryMesh::new(v, m.triangles.clone()),
@@ -174,11 +136,11 @@ pub fn accuracy(mesh: &TriMesh, truth: &Truth, samples: usize, seed: u64, taus: 
     if let Some(t) = taus.iter().find(|t| !(**t > 0.0 && t.is_finite())) {
         return Err(Error::invalid(format!("F-score threshold {t} must be > 0")));
     }
-    let (ms, mn) = sample_surface(mesh, samples, seed)?;
+    let (ms, mn) = mesh.sample_surface(samples, seed)?;
     let target = Target::new(mesh)?;
     let (mesh_to_truth, truth_to_mesh, lo, hi) = match truth {
         Truth::Mesh(t) => {
-            let (ts, tn) = sample_surface(t, samples, seed.wrapping_add(1))?;
+            let (ts, tn) = t.sample_surface(samples, seed.wrapping_add(1))?;
             let tt = Target::new(t)?;
             let (lo, hi) = t.bounds().ok_or_else(|| Error::invalid("the truth is empty"))?;
             (tt.query(&ms, Some(&mn)), target.query(&ts, Some(&tn)), lo, hi)

@@ -11,5 +11,5 @@
 mod accuracy;
 mod topology;
 
-pub use accuracy::{accuracy, point_distances, sample_surface, Accuracy, FScore, Truth};
+pub use accuracy::{accuracy, point_distances, Accuracy, FScore, Truth};
 pub use topology::{topology, Topology};

@@ -119,6 +119,51 @@ impl TriMesh {
             .sum()
     }
 
+    /// A triangle's area and unit normal (zero for a degenerate one).
+    pub fn face_area_normal(&self, t: &[u32; 3]) -> (f64, [f64; 3]) {
+        let [a, b, c] = t.map(|i| nalgebra::Vector3::from(self.vertices[i as usize]));
+        let n = (b - a).cross(&(c - a));
+        let len = n.norm();
+        let unit = if len > 0.0 { n / len } else { nalgebra::Vector3::zeros() };
+        (0.5 * len, [unit.x, unit.y, unit.z])
+    }
+
+    /// `n` points spread over the surface in proportion to area (seeded ChaCha8), each
+    /// with the unit normal of the triangle it lies on: lamina's one surface sampler
+    /// (accuracy and F-scores, shape descriptors, report previews).
+    ///
+    /// # Errors
+    /// `Error::Invalid` for invalid indices or a mesh with no area.
+    pub fn sample_surface(&self, n: usize, seed: u64) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+        use rand::{Rng, SeedableRng};
+        self.validate()?;
+        let mut cum = Vec::with_capacity(self.triangles.len());
+        let mut total = 0.0;
+        for t in &self.triangles {
+            total += self.face_area_normal(t).0;
+            cum.push(total);
+        }
+        if !(total > 0.0) {
+            return Err(Error::invalid("the mesh has no area to sample"));
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut pts = Vec::with_capacity(n);
+        let mut nrm = Vec::with_capacity(n);
+        for _ in 0..n {
+            let u: f64 = rng.random::<f64>() * total;
+            let i = cum.partition_point(|&c| c < u).min(cum.len() - 1);
+            let t = &self.triangles[i];
+            let (r1, r2): (f64, f64) = (rng.random(), rng.random());
+            let s = r1.sqrt();
+            let (a, b, c) = (1.0 - s, s * (1.0 - r2), s * r2);
+            let p = |k: usize| nalgebra::Vector3::from(self.vertices[t[k] as usize]);
+            let q = p(0) * a + p(1) * b + p(2) * c;
+            pts.push([q.x, q.y, q.z]);
+            nrm.push(self.face_area_normal(t).1);
+        }
+        Ok((pts, nrm))
+    }
+
     /// Signed volume (positive for a closed, outward-oriented mesh).
     pub fn signed_volume(&self) -> f64 {
         self.mass_properties().volume

@@ -4,7 +4,7 @@
 //! crossing triangles).
 
 use crate::common::sphere;
-use lamina::eval::{accuracy, sample_surface, topology, Truth};
+use lamina::eval::{accuracy, topology, Truth};
 use lamina::geom::TriMesh;
 
 /// An n × n grid of squares (two triangles each) on z = z0, side `len`, normals +z.
@@ -120,7 +120,7 @@ fn samples_follow_area() {
         vec![[0, 1, 2], [3, 4, 5]],
     )
     .expect("mesh");
-    let (p, n) = sample_surface(&m, 100_000, 9).expect("sample");
+    let (p, n) = m.sample_surface(100_000, 9).expect("sample");
     let big = p.iter().filter(|q| q[0] < 5.0).count() as f64 / p.len() as f64;
     assert!((big - 0.75).abs() < 0.01, "{big}");
     assert!(p.iter().all(|q| q[2] == 0.0 && q[0] >= 0.0 && q[1] >= 0.0));
