@@ -31,7 +31,7 @@ METHODS = ("graph", "kdtree", "thesis")
 def graph_from_cloud(cloud: Cloud, v: int = 10, **kw) -> ProximityGraph:
     """lamina's proximity graph over ``cloud``, scan by scan when the cloud knows its
     scans (any cloud works; scan order only makes it faster). Node i is point i."""
-    return ProximityGraph.from_cloud(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan)._core(), v=v, **kw)
+    return ProximityGraph.from_cloud(cloud._core(), v=v, **kw)
 
 
 def graph_from_log(log, scanner=None, hand_eye=None, v: int = 10, **kw) -> ProximityGraph:

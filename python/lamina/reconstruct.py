@@ -51,7 +51,7 @@ def _grid_cloud(cloud: Cloud, who: str) -> _lamina.Cloud:
     if not _has_grid(cloud):
         raise InvalidInputError(f"{who} needs each point's scan, ray and viewpoint: give a .carmen log or a cloud from "
                          "`lamina transform`/`simulate` (the voxel grid of `lamina segment` drops them; use --from LOG)")
-    return Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core()
+    return cloud._core()
 
 
 def _result(r: _lamina.GridMesh | _lamina.ProximityMesh, method: str) -> Mesh:
@@ -92,8 +92,7 @@ def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
     """The mesh from proximity alone (Dumitriu et al.): sites of an h-hop independent set
     of the neighbour graph, joined where their graph-Voronoi cells touch, faces from a
     planar embedding (docs/meshing.md). Works on any cloud; uses the scan grid if known."""
-    r = _lamina.proximity_mesh(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core(),
-                               k, h, max_face)
+    r = _lamina.proximity_mesh(cloud._core(), k, h, max_face)
     return _result(r, "proximity")
 
 
@@ -105,8 +104,7 @@ def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, fl
     stray readings), are dropped."""
     if cloud.viewpoints is None:
         raise InvalidInputError("watertight closing needs each point's viewpoint")
-    v, f = _lamina.watertight_mesh(Cloud(cloud.points, viewpoints=cloud.viewpoints, scan=cloud.scan, ray=cloud.ray)._core(),
-                                   voxel, truncation, floor, 64_000_000, shadow_depth, min_component)
+    v, f = _lamina.watertight_mesh(cloud._core(), voxel, truncation, floor, 64_000_000, shadow_depth, min_component)
     return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor,
                        "shadow_depth": shadow_depth, "min_component": min_component})
 

@@ -189,11 +189,7 @@ fn voxel_grid<'py>(
         (None, None) => None,
         _ => return Err(invalid("give both filter_axis and filter_limits, or neither")),
     };
-    let cloud = Cloud {
-        scan: None,
-        ray: None,
-        ..cloud.get().to_core(py)?
-    };
+    let cloud = cloud.get().to_core(py)?;
     let prm = f::VoxelGridParams {
         leaf,
         mode,
@@ -449,6 +445,7 @@ fn run_pipeline(
     sets: Vec<(String, String)>,
     threads: usize,
 ) -> PyResult<PipelineResult> {
+    // the pipeline's outputs carry no intensity (as before the typed boundary)
     let c = Cloud {
         intensity: None,
         ..cloud.get().to_core(py)?
