@@ -53,8 +53,8 @@ macro_rules! record {
                 $( d.set_item(stringify!($f), $crate::types::plain(slf.getattr(stringify!($f))?)?)?; )*
                 Ok(d)
             }
-            fn __repr__(&self) -> String {
-                concat!($py, "(", $(stringify!($f), ", ",)* ")").replace(", )", ")")
+            fn __repr__(&self) -> &'static str {
+                concat!($py, "(", stringify!($($f),*), ")")
             }
         }
     };
