@@ -32,19 +32,20 @@ bench: build ## install the peers (Open3D, scipy) and run the benchmarks
 	@ldconfig -p | grep -q libusb-1.0 || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q libusb-1.0-0 >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q libusb-1.0-0 >/dev/null)); } || echo "note: Open3D needs libusb-1.0 (apt-get install libusb-1.0-0)"
 	$(PIP) install -q "open3d==0.20.*" "scipy>=1.11"   # the [bench] extra of pyproject.toml
 	$(VENV)/bin/maturin develop --release -q --features bench   # adds kiddo (the Rust peer)
-	$(PY) bench/run_all.py
+	cargo bench -q -p lamina --bench kernels   # the kernels' criterion timings (target/criterion)
+	$(PY) bench/run_all.py   # ends by writing docs/benchmarks.md's tables from bench/out (bench/tables.py)
 	$(VENV)/bin/maturin develop --release -q   # back to the plain build
 
 fmt: ## format Rust code
 	cargo fmt --all
 
-lint: venv ## rustfmt --check, clippy, ruff (the [lint] extra; mypy: make typecheck)
+lint: venv typecheck ## rustfmt --check, clippy, ruff and mypy (the [lint] extra)
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	$(PIP) install -q "ruff==0.17.7"
 	$(VENV)/bin/ruff check python tests bench
 
-typecheck: venv ## mypy over the Python package (not clean yet: see CODE_STYLE.md)
+typecheck: venv ## mypy over the Python package
 	$(PIP) install -q "mypy>=1.10"
 	$(PY) -m mypy python/lamina
 

@@ -85,7 +85,7 @@ def absolute_orientation_peers():
     from scipy.spatial.transform import Rotation
 
     rng = np.random.default_rng(0)
-    lines = ["| n | method | rotation error (°) | ms (best of 5) |", "|---|---|---|---|"]
+    rows = []
     r_true = rot([1, 2, 3], 37.0)
     t_true = np.array([0.1, -0.4, 2.0])
     for n in (1000, 100_000):
@@ -116,8 +116,8 @@ def absolute_orientation_peers():
                 r = f()
                 best = min(best, time.perf_counter() - t0)
             err = math.degrees(math.acos(min(1.0, (np.trace(r.T @ r_true) - 1) / 2)))
-            lines.append(f"| {n} | {name} | {err:.2e} | {1e3 * best:.2f} |")
-    return lines
+            rows.append({"n": n, "method": name, "rotation_error_deg": err, "ms": 1e3 * best})
+    return rows
 
 
 def main() -> None:
@@ -151,10 +151,10 @@ def main() -> None:
           + f" (mean {np.mean(dts):.2f}, worst {max(dts):.2f}); angle ° worst {max(drs):.3f}; "
           f"within 0.5 mm and 0.05°: {ok} of 8")
     ao = absolute_orientation_peers()
-    print("\n" + "\n".join(ao))
+    print("\n" + "\n".join(f"| {r['n']} | {r['method']} | {r['rotation_error_deg']:.2e} | {r['ms']:.2f} |" for r in ao))
     (HERE / "out").mkdir(exist_ok=True)
     (HERE / "out" / "calib.json").write_text(json.dumps({"machine": machine(), "scans": rows, "noise": noise_rows,
-                                                        "spread": spread},
+                                                        "spread": spread, "absolute_orientation": ao},
                                                         indent=1, default=float))
 
 

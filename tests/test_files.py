@@ -8,7 +8,7 @@ import lamina
 import numpy as np
 import pytest
 from lamina import _lamina
-from lamina._files import staged, write_text_atomic
+from lamina.workspace import staged, write_text_atomic
 
 
 def modes(tmp_path):

@@ -40,9 +40,11 @@ from . import segmentation  # noqa: E402  (step functions)
 from . import neighbors  # noqa: E402  (graphs, kd-tree, knn)
 from . import evaluation  # noqa: E402  (a mesh against the truth)
 from . import calibration  # noqa: E402  (absolute orientation, hand-eye calibration)
+from . import workspace  # noqa: E402  (a run folder's layout and writers)
+from . import pipeline  # noqa: E402  (the demo's chain in one call)
 
 __all__ = [
-    "calibration", "evaluation", "filter", "neighbors", "segmentation",
+    "calibration", "evaluation", "filter", "neighbors", "pipeline", "segmentation", "workspace",
     "LiveSession",
     "LaminaError",
     "ParseError",

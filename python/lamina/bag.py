@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from ._errors import InvalidInputError
-from ._files import staged, write_text_atomic
 from ._lamina import HandEye, Scanner, interpolate_pose, quaternion_to_matrix
 from .cloud import Cloud
 from .log import ScanLog
+from .workspace import staged, write_text_atomic
 
 __all__ = ["TfBuffer", "BagScans", "read_bag", "bag_log", "import_bag", "write_scanner", "read_scanner"]
 
@@ -204,11 +204,11 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
                 for ts in msg.transforms:
                     tr, ro = ts.transform.translation, ts.transform.rotation
                     q = np.array([ro.x, ro.y, ro.z, ro.w], dtype=float)
-                    n = np.linalg.norm(q)
-                    if not n > 0:
+                    qn = np.linalg.norm(q)
+                    if not qn > 0:
                         raise InvalidInputError(f"{path}: a zero quaternion in {conn.topic} ({ts.header.frame_id} → {ts.child_frame_id})")
                     tf.add(ts.header.frame_id, ts.child_frame_id, _stamp(ts.header),
-                           Tf(np.array([tr.x, tr.y, tr.z], dtype=float), q / n), static)
+                           Tf(np.array([tr.x, tr.y, tr.z], dtype=float), q / qn), static)
         version = 2 if reader.is2 else 1
     finally:
         reader.close()

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _lamina
-from ._files import write_text_atomic
 from ._lamina import HandEye, Scanner
 from .log import ScanLog
+from .workspace import write_text_atomic
 
 __all__ = ["Similarity", "absolute_orientation", "Calibration", "calibrate", "calibration_trajectory", "difference",
            "perturbed"]

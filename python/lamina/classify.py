@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import write_text_atomic
+from .workspace import write_text_atomic
 
 __all__ = ["descriptor", "distance", "Database", "classify"]
 
@@ -129,6 +129,7 @@ def scan_builtin(name: str, yaw: float, seed: int, passes: int, workdir: str | o
     p.write_text(f'[[object]]\nbuiltin = "{name}"\nposition = [0.0, 0.9]\nrotation_zyz_deg = [{yaw}, 0, 0]\n')
     res = simulate(load_scene(str(p)), passes=passes, spacing=0.002, seed=seed)
     c = smooth(res.cloud, 0.015)
+    assert c.viewpoints is not None and c.scan is not None and c.ray is not None   # a simulated cloud has them
     keep = c.points[:, 2] > 0.005  # the table top is z = 0
     c = Cloud(points=c.points[keep], viewpoints=c.viewpoints[keep], scan=c.scan[keep], ray=c.ray[keep])
     w = watertight(c, floor=0.0, min_component=0.02)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
-from ._files import write_text_atomic
+from .workspace import Workspace, object_files, write_text_atomic
 
 __all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_meshes", "grasps_for_dir", "write_json"]
 
@@ -46,18 +46,6 @@ def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | Non
                                friction=friction, table_z=table_z, **kw)
 
 
-def _table_z(d: Path) -> float | None:
-    """The table height from a `lamina segment` summary in ``d``, if it has one."""
-    s = d / "summary.json"
-    if not s.exists():
-        return None
-    planes = json.loads(s.read_text()).get("planes") or []
-    if not planes:
-        return None
-    a, b, c, dd = planes[0]["coefficients"]
-    return None if abs(c) < 0.9 else -dd / c
-
-
 def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
     the table plane ``z = table_z``."""
@@ -74,13 +62,14 @@ def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, 
 
 def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every ``object_NN.ply`` of a directory, each avoiding the others (and the
-    table: ``table_z``, or the plane of a `lamina segment` summary there)."""
-    d = Path(d)
-    files = sorted(d.glob("object_*.ply"))
+    table: ``table_z``, or the plane of a `lamina segment` summary there or in its
+    ``segment/``)."""
+    ws = Workspace(d)
+    files = object_files(d)
     if not files:
         raise FileNotFoundError(f"{d}: no object_NN.ply meshes")
-    tz = table_z if table_z is not None else _table_z(d)
-    return grasps_for_meshes({p.name: _mesh(p) for p in files}, gripper, tz, **kw)
+    tz = table_z if table_z is not None else ws.table_z()
+    return grasps_for_meshes({f.name: _mesh(f.path) for f in files}, gripper, tz, **kw)
 
 
 def write_json(result: dict, path: str | os.PathLike) -> None:

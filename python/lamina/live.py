@@ -18,8 +18,8 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import staged, write_text_atomic
 from ._lamina import HandEye, LiveSession, Scanner
+from .workspace import object_file_name, staged, write_text_atomic
 
 __all__ = ["LiveSession", "Source", "open_source", "run_live", "LiveResult"]
 
@@ -201,7 +201,8 @@ def run_live(src: Source, paced: bool = True, max_scans: int | None = None, spee
     a time, or as fast as possible in the chunks it comes in. ``on_scan(i, session)`` is
     called after each paced scan (or each chunk), e.g. for a viewer."""
     s = LiveSession(src.scanner, src.hand_eye, **session_kw)
-    core, lat = [], []
+    core: list[float] = []
+    lat: list[float] = []
     behind = 0
     t_start = time.perf_counter()
     t0_stamp = None
@@ -272,7 +273,7 @@ def write_live(r: LiveResult, out_dir: str | os.PathLike) -> dict[str, Path]:
             used = np.unique(f[keep])
             remap = np.full(len(v), -1, dtype=np.int64)
             remap[used] = np.arange(len(used))
-            n = f"object_{k:02d}.ply"
+            n = object_file_name(k)
             _lamina.write_mesh(os.fspath(stage / n), np.ascontiguousarray(v[used]),
                                np.ascontiguousarray(remap[f[keep]].astype(np.uint32)))
             names.append(n)

@@ -19,9 +19,9 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import FILE_MODE
 from ._lamina import KdTree, ProximityGraph, ThesisGraph
 from .cloud import Cloud
+from .workspace import FILE_MODE
 
 __all__ = ["ProximityGraph", "ThesisGraph", "KdTree", "graph_from_cloud", "graph_from_log", "thesis_graph_from_cloud", "knn", "Neighbors", "METHODS"]
 
@@ -107,6 +107,7 @@ def knn(cloud: Cloud, k: int, method: str = "graph", threads: int = 0, v: int | 
         raise InvalidInputError(f"method '{method}' is not one of {', '.join(METHODS)}")
     pts = np.ascontiguousarray(cloud.points, dtype=np.float64)
     t0 = time.perf_counter()
+    g: ProximityGraph | ThesisGraph
     if method == "graph":
         g = graph_from_cloud(cloud, v=v or min(max(k, 10), 64))
         t1 = time.perf_counter()

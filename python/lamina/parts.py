@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import staged
+from .workspace import staged
 
 __all__ = ["segment_parts", "write_labelled_ply", "read_labelled_ply", "write_parts"]
 

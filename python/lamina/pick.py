@@ -21,11 +21,11 @@ import tomllib
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import staged, write_text_atomic
 from .grasping import DEFAULT_GRIPPER, plan_grasps
+from .workspace import Workspace, object_file_name, staged, write_text_atomic
 
 __all__ = ["ARM", "convex_pieces", "mass_properties", "PickResult", "pick", "pick_scene_dir",
-           "write_trajectory_csv", "read_trajectory_csv", "scene_meshes"]
+           "write_pick", "write_trajectory_csv", "read_trajectory_csv"]
 
 ARM = _lamina.arm_model()
 TRAJECTORY_HEADER = "t,q1,q2,q3,q4,q5,q6,gripper,phase"
@@ -146,7 +146,7 @@ def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
         # the capsule of this link: its origin to the next frame's origin
         tip = np.array([a, 0.0, d])
         r = [0.1, radii[0], radii[1], radii[2], radii[3], radii[3]][i]
-        length = np.linalg.norm(tip)
+        length = float(np.linalg.norm(tip))
         col = 'contype="0" conaffinity="0"' if i == 0 else 'contype="2" conaffinity="1"'
         geom = (f'<geom type="capsule" fromto="0 0 0 {_f(tip)}" size="{r:.4g}" {col} rgba=".9 .5 .1 1"/>'
                 if length > 1e-6 else "")
@@ -298,7 +298,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
         raise InvalidInputError("the goal must be three finite numbers x, y, z (m)")
     gdims = _gripper_dims(gtext)
     truth = physics is not None
-    if truth:
+    if physics is not None:
         phys = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in physics]
         pt = physics_target
         if pt is None or not 0 <= pt < len(phys):
@@ -425,46 +425,35 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     return PickResult(success, report, samples, xml, {"grasp": plan.grasp, "flipped": plan.flipped, "phase_end": plan.phase_end})
 
 
-def scene_meshes(d: str | os.PathLike) -> tuple[list[Path], float | None]:
-    """The closed object meshes of a scene directory (``closed/object_NN.ply`` as ``lamina
-    demo`` writes them, or ``object_NN.ply`` in it) and the table height of its ``lamina
-    segment`` summary (``segment/summary.json`` or ``summary.json``), if any."""
-    from .grasping import _table_z
-
-    d = Path(d)
-    if not d.is_dir():
-        raise FileNotFoundError(f"{d}: not a directory")
-    for sub in (d / "closed", d):
-        files = sorted(sub.glob("object_*.ply"))
-        if files:
-            break
-    else:
-        raise FileNotFoundError(f"{d}: no closed/object_NN.ply or object_NN.ply meshes")
-    tz = None
-    for s in (d / "segment", d):
-        tz = _table_z(s)
-        if tz is not None:
-            break
-    return files, tz
+def write_pick(r: PickResult, out_dir: str | os.PathLike) -> None:
+    """``trajectory.csv``, ``report.json`` and ``world.xml`` (the MJCF) of a pick into
+    ``out_dir``, all or nothing."""
+    with staged(out_dir) as stage:
+        write_trajectory_csv(stage / "trajectory.csv", r.samples)
+        write_text_atomic(stage / "report.json", json.dumps(r.report, indent=1))
+        write_text_atomic(stage / "world.xml", r.mjcf)
 
 
 def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, physics: str = "reconstructed",
                    **kw) -> PickResult:
-    """``lamina pick``: picks ``object_NN`` of the scene directory ``d`` to ``goal`` and
-    writes ``trajectory.csv``, ``report.json`` and ``world.xml`` (the MJCF) into
-    ``out_dir`` — all or nothing. ``physics="truth"`` runs the physics on the scene's true
-    objects (``truth/*.ply``, written by ``lamina simulate``/``demo``), the reconstructions
-    being what the planner sees."""
-    files, tz = scene_meshes(d)
-    names = [p.stem for p in files]
-    key = f"object_{obj:02d}"
-    if key not in names:
-        raise InvalidInputError(f"{d}: no {key}.ply (objects: {', '.join(names)})")
-    meshes = [_lamina.read_mesh(os.fspath(p)) for p in files]
-    tz = table_z if table_z is not None else (tz if tz is not None else 0.0)
-    target = names.index(key)
+    """``lamina pick``: picks ``object_NN`` of the scene directory ``d`` (its
+    ``closed/object_NN.ply`` as ``lamina demo`` writes them, or ``object_NN.ply`` in it;
+    the table at ``table_z``, or the height of its segmentation's plane, else 0) to
+    ``goal`` and writes the pick into ``out_dir`` (:func:`write_pick`).
+    ``physics="truth"`` runs the physics on the scene's true objects (``truth/*.ply``,
+    written by ``lamina simulate``/``demo``), the reconstructions being what the planner
+    sees."""
+    ws = Workspace(d)
+    files = ws.scene_meshes()
+    numbers = [f.number for f in files]
+    if obj not in numbers:
+        raise InvalidInputError(f"{d}: no {object_file_name(obj)} (objects: {', '.join(f.path.stem for f in files)})")
+    meshes = [_lamina.read_mesh(os.fspath(f.path)) for f in files]
+    tz = table_z if table_z is not None else ws.table_z()
+    tz = tz if tz is not None else 0.0
+    target = numbers.index(obj)
     if physics == "truth":
-        tfiles = sorted(Path(d, "truth").glob("*.ply"))
+        tfiles = ws.truth_files()
         if not tfiles:
             raise FileNotFoundError(f"{d}: no truth/*.ply (written by lamina simulate and lamina demo)")
         true = [_lamina.read_mesh(os.fspath(p)) for p in tfiles]
@@ -477,9 +466,6 @@ def pick_scene_dir(d, obj: int, goal, out_dir, table_z: float | None = None, phy
     else:
         raise InvalidInputError(f"physics must be 'reconstructed' or 'truth', not {physics!r}")
     r.report["scene"] = os.fspath(d)
-    r.report["object_file"] = os.fspath(files[target])
-    with staged(out_dir) as stage:
-        write_trajectory_csv(stage / "trajectory.csv", r.samples)
-        write_text_atomic(stage / "report.json", json.dumps(r.report, indent=1))
-        write_text_atomic(stage / "world.xml", r.mjcf)
+    r.report["object_file"] = os.fspath(files[target].path)
+    write_pick(r, out_dir)
     return r

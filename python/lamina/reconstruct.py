@@ -14,6 +14,7 @@ drops them — the raw points of each object, taken from the log (``--from``).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,10 +22,10 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import staged
 from .cloud import Cloud
+from .workspace import object_files, staged
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_objects", "write_meshes", "reconstruct_dir"]
 
 METHODS = ("quadedge", "scangrid", "proximity", "watertight")  # the first is the default: the best on bench_mesh
 
@@ -120,7 +121,8 @@ def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.01
         return watertight(cloud, **kw)
     if mls:
         cloud = smooth(cloud, mls)
-    mesher = {"quadedge": quad_edge, "scangrid": scan_grid, "proximity": proximity}[method]
+    meshers: dict[str, Callable[..., Mesh]] = {"quadedge": quad_edge, "scangrid": scan_grid, "proximity": proximity}
+    mesher = meshers[method]
     m = mesher(cloud, **kw)
     m.info["mls"] = mls or 0.0
     return m
@@ -139,40 +141,48 @@ def object_points(raw: Cloud, obj: Cloud, radius: float) -> Cloud:
                  scan=pick(raw.scan), ray=pick(raw.ray))
 
 
-def _leaf(seg_dir: Path) -> float:
-    """The voxel leaf the segmentation used (its config.toml), or 3 mm."""
-    try:
-        import tomllib
+def reconstruct_objects(objects, raw: Cloud | None = None, leaf: float = 0.003, method: str = "quadedge",
+                        mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
+    """One mesh per object of ``objects`` (name → its cloud, as the segmentation gave it).
+    Objects without their scan grid (the voxel grid drops it) are rebuilt from ``raw``
+    (the log's cloud): its points within √3 voxel ``leaf`` of them; the watertight and
+    proximity meshers take them as they are when there is no ``raw``."""
+    radius = np.sqrt(3.0) * leaf
+    meshes = {}
+    for name, c in objects.items():
+        if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
+            if raw is None:
+                raise InvalidInputError(f"{name}: the voxel grid dropped the scan grid; give the log with --from LOG")
+            c = object_points(raw, c, radius)
+        meshes[name] = reconstruct(c, method, mls, **kw)
+    return meshes
 
-        cfg = tomllib.loads((seg_dir / "config.toml").read_text())
-        v = cfg.get("voxel_grid", {})
-        if v.get("enabled", True):
-            leaf = v.get("leaf", 0.003)
-            return float(max(leaf) if isinstance(leaf, list) else leaf)
-    except (OSError, ValueError):
-        pass
-    return 0.003
+
+def write_meshes(meshes: dict[str, Mesh], out_dir: str | os.PathLike) -> None:
+    """Every mesh to ``out_dir/NAME`` (all written, or none)."""
+    with staged(out_dir) as stage:
+        for name, m in meshes.items():
+            m.write(stage / name)
 
 
 def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw: Cloud | None = None,
                     method: str = "quadedge", mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
     """Meshes every ``object_NN.ply`` of a ``lamina segment`` directory into
-    ``out_dir/object_NN.ply`` (all written, or none). Objects without their scan grid are
-    rebuilt from ``raw`` (the log's cloud): its points within √3 voxel leaves of them."""
-    seg_dir, out_dir = Path(seg_dir), Path(out_dir)
-    files = sorted(seg_dir.glob("object_*.ply"))
+    ``out_dir/object_NN.ply`` (all written, or none), as :func:`reconstruct_objects`
+    does with the voxel leaf of the directory's ``config.toml`` (3 mm without one)."""
+    from .segmentation import voxel_leaf
+
+    seg_dir = Path(seg_dir)
+    files = object_files(seg_dir)
     if not files:
         raise FileNotFoundError(f"{seg_dir}: no object_NN.ply (is it a `lamina segment` output?)")
-    radius = np.sqrt(3.0) * _leaf(seg_dir)
-    meshes = {}
+    cfg = seg_dir / "config.toml"
+    leaf = voxel_leaf(cfg.read_text()) if cfg.exists() else 0.003
+    objects = {}
     for f in files:
-        c = Cloud.read(f)
-        if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
-            if raw is None:
-                raise InvalidInputError(f"{f}: the voxel grid dropped the scan grid; give the log with --from LOG")
-            c = object_points(raw, c, radius)
-        meshes[f.name] = reconstruct(c, method, mls, **kw)
-    with staged(out_dir) as stage:
-        for name, m in meshes.items():
-            m.write(stage / name)
+        c = objects[f.name] = Cloud.read(f.path)
+        if raw is None and not _has_grid(c) and method not in ("watertight", "proximity"):
+            raise InvalidInputError(f"{f.path}: the voxel grid dropped the scan grid; give the log with --from LOG")
+    meshes = reconstruct_objects(objects, raw, leaf, method, mls, **kw)
+    write_meshes(meshes, out_dir)
     return meshes

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import write_text_atomic
+from .workspace import Workspace, object_files, write_text_atomic
 
 __all__ = ["png_bytes", "render", "write_report"]
 
@@ -173,14 +173,15 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
     """Writes DIR/report.html (or ``out``) and returns its path."""
     from .cloud import Cloud
 
-    d = Path(d)
+    ws = Workspace(d)
+    d = ws.root
     if not d.is_dir():
         raise FileNotFoundError(2, "no such directory", str(d))
-    out = Path(out) if out else d / "report.html"
+    out = Path(out) if out else ws.report
     parts = [f"<h1>lamina report: {html.escape(str(d))}</h1>"]
     found = 0
     # the cloud
-    cloud_file = next((p for p in (d / "cloud.ply", d / "cloud.pcd") if p.exists()), None)
+    cloud_file = next((p for p in (ws.cloud_ply, ws.cloud_ply.with_suffix(".pcd")) if p.exists()), None)
     if cloud_file:
         c = Cloud.read(cloud_file)
         p = c.points
@@ -190,19 +191,18 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
             _img(render(p, _height_colors(p), v), f"cloud, {v}") for v in VIEWS))
         found += 1
     # the segmented objects
-    seg = d / "segment"
-    objs = sorted(seg.glob("object_*.ply"))
+    objs = object_files(ws.segment)
     if objs:
         pts, cols = [], []
         for k, f in enumerate(objs):
-            q = Cloud.read(f).points
+            q = Cloud.read(f.path).points
             pts.append(q)
             cols.append(np.tile(PALETTE[k % len(PALETTE)], (len(q), 1)))
         P, C = np.vstack(pts), np.vstack(cols)
         parts.append(f"<h2>Objects ({len(objs)})</h2>" + "".join(_img(render(P, C, v), f"objects, {v}") for v in VIEWS))
         found += 1
     # summary tables
-    for sf in (seg / "summary.json", d / "summary.json"):
+    for sf in (ws.segment / "summary.json", d / "summary.json"):
         if sf.exists():
             s = json.loads(sf.read_text())
             parts.append(f"<h2>{html.escape(str(sf.relative_to(d)))}</h2>")
@@ -217,43 +217,44 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
                 parts.append(_table([flat]))
             found += 1
     # meshes: renders, evaluation against the truth (truth/NN_name.ply), error histograms
-    truths = [(p.stem, _lamina.read_mesh(os.fspath(p))) for p in sorted((d / "truth").glob("*.ply"))]
-    for sub, title in (("meshes", "Meshes"), ("closed", "Closed meshes")):
-        files = sorted((d / sub).glob("object_*.ply"))
-        if not files:
+    truths = [(p.stem, _lamina.read_mesh(os.fspath(p))) for p in ws.truth_files()]
+    for folder, title in ((ws.meshes, "Meshes"), (ws.closed, "Closed meshes")):
+        sub = folder.name
+        meshes = [o.path for o in object_files(folder)]
+        if not meshes:
             continue
         parts.append(f"<h2>{title}</h2>")
         evals, hist = [], {}
-        for k, f in enumerate(files):
-            v, fc = _lamina.read_mesh(os.fspath(f))
+        for k, mf in enumerate(meshes):
+            v, fc = _lamina.read_mesh(os.fspath(mf))
             if len(fc) == 0:
                 continue
             sp, sn = _dense(v, fc, seed=k)
             col = np.tile(PALETTE[k % len(PALETTE)], (len(sp), 1))
-            parts.append(f"<h3>{html.escape(f.name)} ({len(fc)} triangles)</h3>" + "".join(
-                _img(render(sp, col, vw, normals=sn, radius=2), f"{sub}/{f.name}, {vw}") for vw in VIEWS))
+            parts.append(f"<h3>{html.escape(mf.name)} ({len(fc)} triangles)</h3>" + "".join(
+                _img(render(sp, col, vw, normals=sn, radius=2), f"{sub}/{mf.name}, {vw}") for vw in VIEWS))
             name, truth = _truth_for(truths, v)
             if truth is not None:
                 from .evaluation import evaluate
 
                 e = evaluate((v, fc), truth, samples=20_000)
-                evals.append({"mesh": f.name, "truth": name, "chamfer_mm": 1e3 * e["chamfer_l1"],
+                evals.append({"mesh": mf.name, "truth": name, "chamfer_mm": 1e3 * e["chamfer_l1"],
                               "accuracy_mm": 1e3 * e["accuracy"], "completeness_mm": 1e3 * e["completeness"],
                               "F@2mm": e["fscore"][1]["f"], "watertight": e["topology"]["watertight"]})
-                tp, _ = _dense(*truth, n=50_000, seed=99)
+                tp, _ = _dense(truth[0], truth[1], n=50_000, seed=99)
                 idx, dist = _lamina.knn(np.ascontiguousarray(tp), 1, np.ascontiguousarray(sp[:20_000]))
-                hist[f.name] = 1e3 * np.asarray(dist)[:, 0]
+                hist[mf.name] = 1e3 * np.asarray(dist)[:, 0]
         if evals:
             parts.append(_table(evals))
             parts.append(_svg_hist(f"{title}: distance of the mesh to the truth", hist))
         found += 1
     # picks
-    picks = sorted((d / "pick").glob("object_*/report.json"))
+    picks = ws.pick_reports()
     if picks:
         rows = []
-        for p in picks:
-            r = json.loads(p.read_text())
-            rows.append({"object": p.parent.name, "success": r["success"], "stays_put": r.get("stays_put"),
+        for pr in picks:
+            r = json.loads(pr.read_text())
+            rows.append({"object": pr.parent.name, "success": r["success"], "stays_put": r.get("stays_put"),
                          "release_error_mm": 1e3 * r.get("release_error_m", float("nan")),
                          "grasp_score": r["grasp"]["score"], "duration_s": r["duration_s"]})
         parts.append("<h2>Pick and place</h2>" + _table(rows))

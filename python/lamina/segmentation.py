@@ -20,7 +20,6 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from ._files import staged
 from ._lamina import (
     convex_hull_2d,
     convex_hull_3d,
@@ -30,6 +29,7 @@ from ._lamina import (
     ransac_plane,
 )
 from .cloud import Cloud
+from .workspace import object_file_name, staged
 
 __all__ = [
     "ransac_plane",
@@ -41,12 +41,43 @@ __all__ = [
     "segment",
     "Segmentation",
     "default_config",
+    "table_height",
+    "voxel_leaf",
 ]
 
 
 def default_config() -> str:
     """The default pipeline configuration (TOML): the thesis's chain for LMS400 sweeps."""
     return _lamina.pipeline_defaults()
+
+
+def _level_height(coefficients) -> float | None:
+    """The height of a plane ``a x + b y + c z + d = 0`` that is level enough to be a
+    table (|c| ≥ 0.9 of the unit normal), else None."""
+    a, b, c, d = coefficients
+    return None if abs(c) < 0.9 else -d / c
+
+
+def table_height(summary: str | os.PathLike) -> float | None:
+    """The table's height from a ``summary.json`` that :meth:`Segmentation.write` wrote:
+    its first plane's, when level (see :attr:`Segmentation.table_z`)."""
+    planes = json.loads(Path(summary).read_text()).get("planes") or []
+    return _level_height(planes[0]["coefficients"]) if planes else None
+
+
+def voxel_leaf(config: str, default: float = 0.003) -> float:
+    """The voxel grid's leaf (the largest, when it is per axis) in a pipeline
+    configuration's TOML text, or ``default`` when the grid is off or the text unreadable."""
+    import tomllib
+
+    try:
+        v = tomllib.loads(config).get("voxel_grid", {})
+    except ValueError:
+        return default
+    if not v.get("enabled", True):
+        return default
+    leaf = v.get("leaf", default)
+    return float(max(leaf) if isinstance(leaf, list) else leaf)
 
 
 @dataclass
@@ -66,6 +97,16 @@ class Segmentation:
     points_in: int = 0
     files: dict = field(default_factory=dict)
 
+    @property
+    def table_z(self) -> float | None:
+        """The table's height: the first plane's, when it is level (|c| ≥ 0.9), else None."""
+        return _level_height(self.planes[0].coefficients) if self.planes else None
+
+    @property
+    def leaf(self) -> float:
+        """The voxel leaf the run used (its configuration's; 3 mm when the grid is off)."""
+        return voxel_leaf(self.config)
+
     def summary(self) -> dict:
         """The ``summary.json`` content."""
         clusters = []
@@ -73,7 +114,7 @@ class Segmentation:
             p = c.points
             clusters.append(
                 {
-                    "file": f"object_{i:02d}.ply",
+                    "file": object_file_name(i),
                     "size": len(c),
                     "centroid": p.mean(0).tolist(),
                     "bbox_min": p.min(0).tolist(),
@@ -98,8 +139,8 @@ class Segmentation:
                 self.table.write(stage / "table.ply")
                 files["table"] = out / "table.ply"
             for i, c in enumerate(self.clusters):
-                c.write(stage / f"object_{i:02d}.ply")
-                files[f"object_{i:02d}"] = out / f"object_{i:02d}.ply"
+                c.write(stage / object_file_name(i))
+                files[f"object_{i:02d}"] = out / object_file_name(i)
             (stage / "summary.json").write_text(json.dumps(self.summary(), indent=2))
             (stage / "config.toml").write_text(self.config)
             files["summary"] = out / "summary.json"

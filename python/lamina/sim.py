@@ -14,10 +14,10 @@ from typing import Callable
 import numpy as np
 
 from . import _lamina
-from ._files import staged
 from ._lamina import HandEye, RayMesh, Scanner, Scene
 from .cloud import Cloud
 from .log import ScanLog, Trajectory
+from .workspace import Workspace, staged
 
 __all__ = ["Scene", "RayMesh", "load_scene", "sweep", "simulate", "SimResult", "last_ray_poses"]
 
@@ -62,25 +62,21 @@ class SimResult:
         """Writes ``scan.carmen``, ``cloud.obj``, ``cloud.ply``, ``sweep.path``,
         ``ground_truth.ply`` and ``truth/NN_name.ply`` (each object) into ``out_dir``. The files are made in a staging folder
         and moved in only when all are written, so a failure leaves nothing partial."""
-        out = Path(out_dir)
-        names = {
-            "log": "scan.carmen",
-            "cloud_obj": "cloud.obj",
-            "cloud_ply": "cloud.ply",
-            "path": "sweep.path",
-            "ground_truth": "ground_truth.ply",
-        }
-        with staged(out) as stage:
-            self.log.write(stage / names["log"])
-            self.cloud.write(stage / names["cloud_obj"])
-            self.cloud.write(stage / names["cloud_ply"])
-            self.trajectory.write(stage / names["path"])
+        ws = Workspace(out_dir)
+        files = {"log": ws.log, "cloud_obj": ws.cloud_obj, "cloud_ply": ws.cloud_ply, "path": ws.path,
+                 "ground_truth": ws.ground_truth}
+        with staged(ws.root) as stage:
+            at = Workspace(stage)
+            self.log.write(at.log)
+            self.cloud.write(at.cloud_obj)
+            self.cloud.write(at.cloud_ply)
+            self.trajectory.write(at.path)
             v, f = self.scene.ground_truth()
-            _lamina.write_mesh(os.fspath(stage / names["ground_truth"]), v, f)
-            (stage / "truth").mkdir()
+            _lamina.write_mesh(os.fspath(at.ground_truth), v, f)
+            at.truth.mkdir()
             for k, (name, v, f) in enumerate(self.scene.objects()):
-                _lamina.write_mesh(os.fspath(stage / "truth" / f"{k:02d}_{name}.ply"), v, f)
-        return {k: out / n for k, n in names.items()}
+                _lamina.write_mesh(os.fspath(at.truth_file(k, name)), v, f)
+        return files
 
 
 def simulate(

@@ -24,10 +24,10 @@ import numpy as np
 
 from .. import _lamina
 from .._errors import InvalidInputError
-from .._files import staged, write_text_atomic
 from .._lamina import HandEye, Scanner
 from ..cloud import Cloud
 from ..log import ScanLog
+from ..workspace import staged, write_text_atomic
 from .devices import DatagramListener, DeviceError, PoseStreamClient, RtdeClient, ScannerClient
 from .raw import RawWriter, read_raw
 from .streams import (
@@ -199,7 +199,7 @@ def _encoder_offset(t_zero: np.ndarray, counts: list, axis, per_m: float, track,
     (the variance, as the encoder's zero is unknown): a 0.1 ms grid, then golden-section
     to 1 µs. Identifiable only if the speed along the axis changes during the recording
     (a start, a stop, a reversal); otherwise the clock fit is kept, and said."""
-    out = {"used": False, "offset_s": 0.0, "offset_ms": 0.0, "scans": 0}
+    out: dict[str, object] = {"used": False, "offset_s": 0.0, "offset_ms": 0.0, "scans": 0}
     if any(c is None for c in counts) or len(counts) < 20:
         out["why"] = "the scans carry no encoder counts (is the encoder wired and ?encoder on?)"
         return out
@@ -414,8 +414,9 @@ def replay(raw_path: str | os.PathLike, hand_eye: HandEye | None = None, naive: 
     rec = Recording(str(su), str(au), su.scheme)
     dec = ScannerDecoder(su.scheme, (su.option("cola", "b") or "b").lower() if su.scheme == "lms4000" else "b")
     rtde = RtdeDecoder()
-    if au.scheme == "rtde" and au.option("tcp"):
-        rtde = RtdeDecoder(tcp=tuple(float(v) for v in au.option("tcp").split(",")))
+    tcp = au.option("tcp") if au.scheme == "rtde" else None
+    if tcp:
+        rtde = RtdeDecoder(tcp=tuple(float(v) for v in tcp.split(",")))
     lines = PoseLineDecoder()
     for t, s, direction, data in records:
         if s == 0:

@@ -181,9 +181,8 @@ class ScannerClient(_Client):
             while self._pending and len(got) < len(expect):
                 r = self._pending.pop(0)
                 if r.kind == "sFA":
-                    code, text = r.error
                     raise DeviceError(f"{self.url}: the scanner refused '{payload.split(b' ')[1].decode(errors='replace')}': "
-                                      f"SOPAS error {code}, {text}")
+                                      f"{r.sopas_error()}")
                 if (r.kind, r.name) == expect[len(got)]:
                     got.append(r)
             if len(got) == len(expect):
@@ -243,6 +242,8 @@ class ScannerClient(_Client):
     def _set_range(self) -> None:
         """The output range (start…stop °, step): read the device's own first (restored
         at the end), then write ours; the device applies it on ``Run``."""
+        if self.range is None:
+            return
         d = self.dialect
         r = self._command(_lamina.sopas_command(d, "sRN", "LMPoutputRange"), [("sRA", "LMPoutputRange")])
         _, step, start, stop = _lamina.sopas_ints(d, r[0].args, [2, 4, -4, -4])
@@ -252,6 +253,8 @@ class ScannerClient(_Client):
         self._write_range(want_step if want_step is not None else self.saved_range[0], lo, hi)
 
     def _restore_range(self) -> None:
+        if self.saved_range is None:   # nothing was changed
+            return
         self._login()
         self._write_range(*self.saved_range)
         self._command(_lamina.sopas_command(self.dialect, "sMN", "Run"), [("sAN", "Run")])
@@ -259,7 +262,7 @@ class ScannerClient(_Client):
     def _stream(self) -> None:
         for r in self._pending:
             if r.kind == "sFA":
-                raise DeviceError(f"{self.url}: SOPAS error {r.error[0]}, {r.error[1]}")
+                raise DeviceError(f"{self.url}: {r.sopas_error()}")
         self._pending.clear()
 
         def handle(t: float, data: bytes) -> None:
@@ -267,7 +270,7 @@ class ScannerClient(_Client):
                 if isinstance(rec, Scan):
                     self.on_scan(rec)
                 elif rec.kind == "sFA":
-                    raise DeviceError(f"{self.url}: SOPAS error {rec.error[0]}, {rec.error[1]}")
+                    raise DeviceError(f"{self.url}: {rec.sopas_error()}")
 
         self._pump("telegram", handle)
 

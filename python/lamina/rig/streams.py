@@ -63,6 +63,11 @@ class Reply:
     args: bytes
     error: tuple[int, str] | None = None
 
+    def sopas_error(self) -> str:
+        """``SOPAS error CODE, TEXT`` of an sFA answer."""
+        code, text = self.error if self.error is not None else (-1, "without a code")
+        return f"SOPAS error {code}, {text}"
+
 
 @dataclass
 class StreamStats:
@@ -130,10 +135,10 @@ class ScannerDecoder:
                 return Reply(host, kind, name, args, _lamina.sopas_error(self.dialect, args))
             if name == "LMDscandata" and kind in ("sSN", "sRA") and len(p) > 40:
                 s = _lamina.lmd_decode(self.dialect, p)
-                r = s.ranges()
-                if r is None:
+                r, angles = s.ranges(), s.angles
+                if r is None or angles is None:
                     raise _lamina.TelegramError("scan telegram without a DIST channel")
-                start, step, _ = s.angles
+                start, step, _ = angles
                 enc = s.encoders[0][0] if s.encoders else None
                 return self._scan(host, s.time_since_startup_us, s.time_of_transmission_us, s.telegram_counter, r,
                                   s.remission(), start, step, s.scan_hz, enc)
@@ -206,7 +211,7 @@ class RtdeDecoder:
     recipe: tuple[int, list[str]] | None = None
     tcp: tuple[float, ...] | None = None
     stats: StreamStats = field(default_factory=StreamStats)
-    _split: object = None
+    _split: _lamina.RtdeSplitter | None = None
     _tcp_inv: np.ndarray | None = None
     _last_stamp: float | None = None
 
@@ -217,9 +222,13 @@ class RtdeDecoder:
             self._tcp_inv = np.linalg.inv(_pose_matrix(z))
 
     def packages(self, data: bytes):
+        if self._split is None:
+            self._split = _lamina.RtdeSplitter()
         return self._split.push(data)
 
     def sample(self, host: float, payload: bytes) -> ArmSample | None:
+        if self.recipe is None:   # data before the recipe was confirmed: not ours to read
+            return None
         rid, types = self.recipe
         try:
             v = _lamina.rtde_parse_data(payload, rid, types)

@@ -126,7 +126,8 @@ def parse_encoder_sync(text: str | None) -> tuple[tuple[float, float, float], fl
         if len(parts) == 2 and parts[0].lower() in named:
             axis, k = named[parts[0].lower()], float(parts[1])
         elif len(parts) == 4:
-            axis, k = tuple(float(v) for v in parts[:3]), float(parts[3])
+            x, y, z = (float(v) for v in parts[:3])
+            axis, k = (x, y, z), float(parts[3])
         else:
             raise ValueError
     except ValueError:

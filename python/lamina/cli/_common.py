@@ -1,0 +1,152 @@
+"""What every ``lamina`` command shares: the consoles, the one-line error, the guard
+that turns expected failures into it, the hand-eye option, the viewer and progress bar,
+and the inputs several commands read."""
+
+from __future__ import annotations
+
+import functools
+from enum import Enum
+from pathlib import Path
+from typing import NoReturn, Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from .._errors import LaminaError
+from .._lamina import HandEye
+from ..log import ScanLog, Trajectory
+
+out = Console()
+err = Console(stderr=True)
+
+
+def _fail(msg: str) -> NoReturn:
+    err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
+    raise typer.Exit(1)
+
+
+def _guard(fn):
+    """One clear line and exit status 1 for every expected failure."""
+
+    @functools.wraps(fn)
+    def wrapper(*a, **kw):
+        try:
+            return fn(*a, **kw)
+        except (typer.Exit, typer.Abort):
+            raise
+        except FileNotFoundError as e:
+            _fail(str(e) if e.filename is None else f"{e.filename}: no such file")
+        except (LaminaError, OSError, ValueError) as e:
+            _fail(str(e))
+        except KeyboardInterrupt:
+            _fail("interrupted")
+
+    return wrapper
+
+
+def _hand_eye(path: Optional[Path]) -> HandEye:
+    return HandEye.load(str(path)) if path is not None else HandEye()
+
+
+class Noise(str, Enum):
+    lms400 = "lms400"
+    off = "off"
+
+
+class Method(str, Enum):
+    graph = "graph"
+    kdtree = "kdtree"
+    thesis = "thesis"
+
+
+class Neighbors(str, Enum):
+    graph = "graph"
+    kdtree = "kdtree"
+
+
+RERUN_HELP = "log to the Rerun viewer (spawned with a display; else saved to an .rrd file)"
+
+
+RERUN_FILE_HELP = "the .rrd file to save the recording to (default: lamina.rrd in the output directory)"
+
+
+def _viewer(rerun: bool, rerun_file: Optional[Path], name: str, default: Path):
+    """A Rerun viewer when --rerun (or --rerun-file) is given, else None."""
+    if not rerun and rerun_file is None:
+        return None
+    from ..viewer import Viewer, has_display
+
+    spawn = has_display() and rerun_file is None
+    return Viewer(name, rerun_file or default, spawn=spawn)
+
+
+def _done(v) -> None:
+    if v is not None:
+        v.close()
+        if v.path is not None:
+            out.print(f"Rerun recording saved to {v.path} (open it with `rerun {v.path}`)", highlight=False)
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+        disable=not err.is_terminal,
+    )
+
+
+def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, hand_eye: Optional[Path], passes: int, spacing: float, detail: float,
+              calibration: Optional[int] = None, calibration_sweep: int = 30):
+    from ..sim import load_scene, simulate
+
+    scene = load_scene(scene_spec, detail)
+    he = _hand_eye(hand_eye)
+    traj = Trajectory.read(path) if path is not None else None
+    if calibration is None and path is None and scene_spec == "builtin:calibration":
+        calibration = 300
+    if calibration:
+        if path is not None:
+            _fail("give --path or --calibration, not both")
+        from ..calibration import calibration_trajectory
+
+        # the poses are planned with the nominal (thesis) hand-eye, as a robot would
+        traj = calibration_trajectory(scene, None, poses=calibration, sweep=calibration_sweep, seed=seed)
+    with _progress() as prog:
+        task = prog.add_task("scanning", total=None)
+
+        def tick(done: int, total: int) -> None:
+            prog.update(task, completed=done, total=total)
+
+        return simulate(scene, traj, noise=noise == Noise.lms400, seed=seed, hand_eye=he, passes=passes, spacing=spacing, progress=tick)
+
+
+def _log_scans(v, log, cloud, hand_eye, chunk: int = 64) -> None:
+    """The flange path, the hand-eye, and the scans in chunks: the flange pose and the
+    profile every 10 scans, the chunk's points (the growing cloud) on the scan timeline."""
+    from .._lamina import Scanner
+
+    v.hand_eye(hand_eye.matrix)
+    v.flange_path(log.poses)
+    scan = np.asarray(cloud.scan) if cloud.scan is not None else None
+    starts = np.searchsorted(scan, np.arange(0, len(log) + chunk, chunk)) if scan is not None else None
+    for k, s0 in enumerate(range(0, len(log), chunk)):
+        pts = cloud.points[starts[k]:starts[k + 1]] if starts is not None else None
+        v.scans(s0, log.ranges[s0:s0 + chunk], log.poses[s0:s0 + chunk], Scanner(), pts)
+
+
+def _read_input(path: Path, hand_eye: Optional[Path]):
+    from ..cloud import Cloud
+
+    if path.suffix.lower() == ".carmen":
+        return ScanLog.read(path).to_cloud(None, _hand_eye(hand_eye))
+    if path.suffix.lower() in (".ply", ".pcd", ".obj"):
+        if hand_eye is not None:
+            _fail("--hand-eye applies to .carmen logs only")
+        return Cloud.read(path)
+    _fail(f"{path}: input must be a .carmen log or a .ply, .pcd or .obj cloud")

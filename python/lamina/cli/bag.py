@@ -1,0 +1,33 @@
+"""``lamina import``: a ROS bag → a .carmen log, the hand-eye, the scanner model, a cloud."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._app import app
+from ._common import _guard, out
+
+
+@app.command("import")
+@_guard
+def import_(
+    bag: Path = typer.Argument(..., help="a ROS 1 .bag file or a ROS 2 bag directory (sqlite3 or MCAP)"),
+    scan_topic: str = typer.Option(..., "--scan-topic", help="the sensor_msgs/LaserScan topic"),
+    base_frame: str = typer.Option(..., "--base-frame", help="the robot's base frame in the bag's tf"),
+    laser_frame: Optional[str] = typer.Option(None, "--laser-frame", help="the laser's frame (default: the scans' frame_id; checked against it)"),
+    flange_frame: Optional[str] = typer.Option(None, "--flange-frame", help="the flange (tool) frame the hand-eye is relative to (default: the laser frame's tf parent)"),
+    out_file: Path = typer.Option(..., "--out", help="scan.carmen to write; STEM.hand_eye.toml, STEM.scanner.toml and STEM.ply go beside it"),
+) -> None:
+    """Import a ROS bag: LaserScan + tf/tf2 → scan.carmen (flange pose per scan), the hand-eye and scanner model, and a motion-compensated cloud (per-ray poses interpolated between the first and last ray)."""
+    from ..bag import import_bag
+
+    r = import_bag(bag, scan_topic, base_frame, laser_frame, flange_frame, out_file)
+    sc = r["scanner"]
+    out.print(f"ROS {r['bag_version']} bag: {r['scans']} scans of {r['rays']} rays on {scan_topic} "
+              f"(θ {sc.start_deg:.2f}…{sc.end_deg:.2f}° step {sc.step_deg:.3f}°), {r['points']} points; "
+              f"flange '{r['flange_frame']}', laser '{r['laser_frame']}' in '{r['base_frame']}'", highlight=False)
+    for k, p in r["files"].items():
+        out.print(f"  {k:9s} {p}", highlight=False)

@@ -1,0 +1,57 @@
+"""``lamina classify``: the nearest class of a closed mesh."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .._lamina import read_mesh as lamina_read_mesh
+from ..workspace import object_files
+from ._app import app
+from ._common import _fail, _guard, out
+
+
+@app.command()
+@_guard
+def classify(
+    input: Optional[Path] = typer.Argument(None, help="a closed mesh, or a directory of object_NN.ply"),
+    db: Path = typer.Option(..., "--db", help="class database (JSON); made by --build-db"),
+    build_db: bool = typer.Option(False, "--build-db", help="build --db from the built-in objects (simulated noisy scans, 4 poses each) and exit"),
+    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+) -> None:
+    """Recognise objects: nearest example in a database of shape descriptors (geodesic-integral histogram, D2 shape distribution, size), with a score."""
+    import json
+
+    from ..classify import Database, builtin_database
+    from ..classify import classify as run_classify
+
+    if build_db:
+        t0 = time.perf_counter()
+        d = builtin_database()
+        d.save(db)
+        out.print(f"wrote {db}: {len(d.examples)} examples of {', '.join(d.labels())} ({time.perf_counter() - t0:.1f} s)",
+                  highlight=False)
+        return
+    if input is None:
+        _fail("give a mesh or a directory to classify (or --build-db)")
+    if not db.exists():
+        raise FileNotFoundError(2, "no such file", str(db))
+    d = Database.load(db)
+    files = [o.path for o in object_files(input)] if input.is_dir() else [input]
+    if input.is_dir() and not files:
+        raise FileNotFoundError(f"{input}: no object_NN.ply meshes")
+    results = []
+    for f in files:
+        if not f.exists():
+            raise FileNotFoundError(2, "no such file", str(f))
+        v, fc = lamina_read_mesh(str(f))
+        r = run_classify(v, fc, d)
+        results.append({"file": f.name, **r})
+    if json_out:
+        print(json.dumps(results, indent=1))
+        return
+    for r in results:
+        out.print(f"{r['file']}: {r['label']} (score {r['score']:.3f}, distance {r['distance']:.3f})", highlight=False)

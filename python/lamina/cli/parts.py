@@ -1,0 +1,38 @@
+"""``lamina parts``: a mesh split into parts by its Reeb graph."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .._lamina import read_mesh as lamina_read_mesh
+from ._app import app
+from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _guard, _viewer, out
+
+
+@app.command()
+@_guard
+def parts(
+    mesh: Path = typer.Argument(..., help="a closed mesh (.ply/.obj/.stl)"),
+    out_dir: Path = typer.Option(..., "--out", help="output directory"),
+    levels: int = typer.Option(16, "--levels", min=2, max=1000, help="bands of the geodesic integral μ"),
+    min_area: float = typer.Option(0.03, "--min-area", help="parts below this fraction of the area are merged"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+) -> None:
+    """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Started: it over-segments noisy meshes (docs/parts.md)."""
+    from ..parts import segment_parts, write_parts
+
+    if not mesh.exists():
+        raise FileNotFoundError(2, "no such file", str(mesh))
+    v, f = lamina_read_mesh(str(mesh))
+    r = segment_parts(v, f, levels=levels, min_area=min_area)
+    files = write_parts(v, f, r, out_dir)
+    vw = _viewer(rerun, rerun_file, "parts", out_dir / "lamina.rrd")
+    if vw is not None:
+        vw.parts(v, f, r.face_part)
+        _done(vw)
+    out.print(f"{mesh}: {r.parts} parts, Reeb graph of {len(r.nodes)} nodes and {len(r.arcs)} arcs; "
+              f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)

@@ -1,0 +1,71 @@
+"""``lamina segment``: the cleaning and segmentation pipeline, and its printout."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._app import app
+from ._common import RERUN_FILE_HELP, RERUN_HELP, Neighbors, _done, _fail, _guard, _read_input, _viewer, out
+
+
+def _print_segmentation(seg) -> None:
+    from rich.table import Table
+
+    t = Table(title="stages", title_justify="left")
+    for c in ("stage", "points in", "points out", "seconds"):
+        t.add_column(c, justify="right" if c != "stage" else "left")
+    for s in seg.stages:
+        t.add_row(s.name, str(s.points_in), str(s.points_out), f"{s.seconds:.3f}")
+    out.print(t)
+    for i, p in enumerate(seg.planes):
+        a, b, c, d = p.coefficients
+        out.print(f"plane {i}: {a:+.5f} x {b:+.5f} y {c:+.5f} z {d:+.5f} = 0, {p.inliers} inliers, rms {p.rms * 1000:.2f} mm", soft_wrap=True)
+    summ = seg.summary()
+    t = Table(title=f"{len(seg.clusters)} objects", title_justify="left")
+    for c in ("file", "points", "centroid (m)", "size (m)"):
+        t.add_column(c)
+    for c in summ["clusters"]:
+        ext = [hi - lo for lo, hi in zip(c["bbox_min"], c["bbox_max"])]
+        t.add_row(c["file"], str(c["size"]), " ".join(f"{v:+.3f}" for v in c["centroid"]), " × ".join(f"{v:.3f}" for v in ext))
+    out.print(t)
+
+
+@app.command()
+@_guard
+def segment(
+    input: Optional[Path] = typer.Argument(None, help="scan log (.carmen) or cloud (.ply, .pcd, .obj)"),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="output directory"),
+    config: Optional[Path] = typer.Option(None, "--config", help="pipeline TOML (default: lamina's thesis chain; see --print-config)"),
+    set_: list[str] = typer.Option([], "--set", help="override one parameter: STAGE.PARAM=VALUE (repeatable)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    print_config: bool = typer.Option(False, "--print-config", help="print the effective configuration and exit"),
+    neighbors: Optional[Neighbors] = typer.Option(None, "--neighbors", help="neighbour structure of the stages (same results): kdtree or graph; default: the configuration's"),
+    rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
+    rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+) -> None:
+    """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
+    from ..segmentation import default_config
+    from ..segmentation import segment as run
+
+    if print_config:
+        print(default_config() if config is None else config.read_text(), end="")
+        return
+    if input is None or out_dir is None:
+        _fail("segment needs an INPUT and --out DIR (or --print-config)")
+    cloud = _read_input(input, hand_eye)
+    if neighbors is not None:
+        set_ = [f"neighbors.method={neighbors.value}", *set_]
+    seg = run(cloud, config, set_, input_name=str(input))
+    seg.write(out_dir)
+    v = _viewer(rerun, rerun_file, "segment", out_dir / "lamina.rrd")
+    if v is not None:
+        v.cloud(seg.filtered.points, "world/filtered")
+        if seg.planes:
+            v.plane(seg.planes[0].coefficients, seg.filtered.points.mean(axis=0))
+        v.objects([c.points for c in seg.clusters])
+        _done(v)
+    _print_segmentation(seg)
+    out.print(f"wrote {out_dir}/table.ply, {len(seg.clusters)} object_NN.ply, summary.json", highlight=False)

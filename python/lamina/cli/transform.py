@@ -1,0 +1,37 @@
+"""``lamina transform``: a .carmen log → a cloud in the robot base frame."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..log import ScanLog
+from ._app import app
+from ._common import _fail, _guard, _hand_eye, out
+
+
+@app.command()
+@_guard
+def transform(
+    log: Path = typer.Argument(..., help="scan log (.carmen)"),
+    hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
+    scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML, as `lamina import` writes it); default: the thesis's LMS400 set-up"),
+    out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
+) -> None:
+    """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by scan, ray by ray)."""
+    if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):
+        _fail(f"{out_file}: output must end in .ply, .obj or .pcd")
+    he = _hand_eye(hand_eye)
+    sc = None
+    if scanner is not None:
+        from ..bag import read_scanner
+
+        sc = read_scanner(scanner)
+    lg = ScanLog.read(log)
+    if sc is not None and lg.ranges.shape[1] != sc.rays:
+        _fail(f"{log}: {lg.ranges.shape[1]} readings per scan, but {scanner} describes {sc.rays} rays")
+    cloud = lg.to_cloud(sc, he)
+    cloud.write(out_file)
+    out.print(f"{len(lg)} scans → {len(cloud)} points → {out_file}", highlight=False)
