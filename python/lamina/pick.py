@@ -45,9 +45,12 @@ def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
 
 def _area_samples(v: np.ndarray, f: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Points by area with their faces' normals, drawn from ``rng`` — the one sampler lamina
-    still has outside the core's ``TriMesh::sample_surface``: the convex pieces (and so the
-    simulated pick) depend on these exact samples; they move to the core together with
-    the pieces themselves (issue 15, not done yet), when the demo's picks may change."""
+    still has outside the core's ``TriMesh::sample_surface``, kept for the convex pieces:
+    the demo's picks hang on this exact draw. Its T and doll topple while the world
+    settles (the T by 25–30 cm), and where the T lands decides whether the jug's goal is
+    free: the same pieces built in the core from the core's sampler (tried, issue 15)
+    settle the jug alike (7.6° against 7.4°) but drop the T onto that goal, and the jug's
+    pick fails. They move to the core when the settle no longer decides a pick."""
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     fn = np.cross(b - a, c - a)
     area = np.linalg.norm(fn, axis=1)
