@@ -1,11 +1,17 @@
-"""Runs every benchmark under bench/ (make bench)."""
+"""Runs every benchmark under bench/ (make bench), each in a process of its own (so one's
+memory peak or warm caches do not reach the next), then writes docs/benchmarks.md's
+tables from what they wrote to bench/out (bench/tables.py)."""
 
-import runpy
+import subprocess
+import sys
 from pathlib import Path
 
-for script in ["bench_foundation.py", "bench_pipeline.py", "bench_knn.py", "bench_mesh.py", "bench_calib.py", "bench_classify.py", "bench_pick.py", "bench_live.py", "bench_rig.py"]:
+HERE = Path(__file__).parent
+for script in ["bench_foundation.py", "bench_pipeline.py", "bench_knn.py", "bench_mesh.py", "bench_calib.py",
+               "bench_classify.py", "bench_pick.py", "bench_live.py", "bench_rig.py"]:
     print(f"## {script}\n", flush=True)
-    runpy.run_path(str(Path(__file__).parent / script), run_name="__main__")
+    r = subprocess.run([sys.executable, str(HERE / script)])
+    if r.returncode != 0:
+        sys.exit(f"{script} failed (exit {r.returncode})")
 
-# the tables of docs/benchmarks.md, from what the runs above wrote to bench/out
-runpy.run_path(str(Path(__file__).parent / "tables.py"), run_name="__main__")
+sys.exit(subprocess.run([sys.executable, str(HERE / "tables.py")]).returncode)

@@ -32,9 +32,15 @@ CRITERION = HERE.parent / "target" / "criterion"
 MARK = re.compile(r"(<!-- table: ([a-z_.0-9]+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
 
+_PIPE = re.compile(r"(?<!\\)\|")
+
+
 def _md(head: list[str], rows: list[list[str]]) -> str:
-    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-                     + ["| " + " | ".join(r) + " |" for r in rows])
+    """A Markdown table; a bare ``|`` inside a cell is escaped."""
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(_PIPE.sub(r"\\|", c) for c in cells) + " |"
+
+    return "\n".join([line(head), "|" + "---|" * len(head)] + [line(r) for r in rows])
 
 
 def _bold(ratio: float, at: float = 2.0) -> str:
@@ -129,6 +135,16 @@ def foundation(res: dict) -> dict[str, str]:
     return {"foundation.transform": transform, "foundation.raycast": raycast}
 
 
+def _results(lam: str, o3d: str) -> str:
+    """The results column: both, or one said once when they agree (or Open3D has none)."""
+    if not o3d:
+        return lam
+    if lam == o3d:
+        head, _, _ = lam.partition(", largest")
+        return f"{head} both" + (", same sizes" if head != lam else "")
+    return f"{lam} / {o3d}"
+
+
 def pipeline(res: dict) -> dict[str, str]:
     out = {}
     by = {}
@@ -141,7 +157,7 @@ def pipeline(res: dict) -> dict[str, str]:
         for a, b in zip(one["rows"], many["rows"]):
             rows.append([a["step"], a["params"], f"{_secs(a['lamina_s'])} / {_secs(a['open3d_s'])}", _bold(a["speedup"]),
                          f"{_secs(b['lamina_s'])} / {_secs(b['open3d_s'])}", _bold(b["speedup"]),
-                         f"{a['lamina']} / {a['open3d']}"])
+                         _results(str(a["lamina"]), str(a["open3d"]))])
         out[f"pipeline.{ds}"] = _md(["step", "parameters", "1 core: lamina / Open3D (s)", "speed-up",
                                      f"{many['threads']} cores: lamina / Open3D (s)", "speed-up",
                                      "results (lamina / Open3D)"], rows)
@@ -257,8 +273,16 @@ def pick(res: dict) -> dict[str, str]:
 def live(res: dict) -> dict[str, str]:
     rows = [[str(r["v"]), r["stages"], f"{r['median_ms']:.3f}", f"{r['p99_ms']:.3f}", f"{r['mean_ms']:.3f}",
              f"{100 * r['core_share_500hz']:.1f} %", f"{r['mpts_per_s']:.2f}"] for r in res["rows"]]
-    return {"live": _md(["v", "stages", "per scan median ms", "p99 ms", "mean ms", "share of one core at 500 Hz",
-                         "M points/s"], rows)}
+    out = {"live": _md(["v", "stages", "per scan median ms", "p99 ms", "mean ms", "share of one core at 500 Hz",
+                        "M points/s"], rows)}
+    if "offline" in res and "paced" in res:
+        o, p = res["offline"], res["paced"]
+        out["live.offline"] = (
+            f"Offline on the same scans (transform + graph + scan-grid mesh, one thread): {o['total_s']:.2f} s = "
+            f"{o['mpts_per_s']:.2f} M points/s; the live mesh equals the offline one: **{o['mesh_equal']}**. The "
+            f"simulator paced in real time (190 Hz, {p['scans']} scans): latency median {p['latency_ms_median']:.2f} ms, "
+            f"p99 {p['latency_ms_p99']:.2f} ms, fell behind on {p['fell_behind_scans']} scans.")
+    return out
 
 
 def rig(res: dict) -> dict[str, str]:

@@ -62,17 +62,41 @@ fn value(b: &[u8], ty: u8, size: usize) -> f64 {
     }
 }
 
-/// Parses PCD bytes; `file` names it in messages.
-pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
+/// The header as written: one entry per field, and where the body starts.
+struct Header {
+    fields: Vec<String>,
+    sizes: Vec<usize>,
+    types: Vec<u8>,
+    counts: Vec<usize>,
+    width: Option<usize>,
+    height: usize,
+    points: Option<usize>,
+    viewpoint: [f64; 7],
+    encoding: PcdEncoding,
+    /// The DATA line's number (messages about the body count from it).
+    line: usize,
+    /// The body's first byte.
+    body: usize,
+}
+
+/// Reads the header lines up to and including `DATA` (a bound: each line consumes at
+/// least one byte, and the loop ends at the end of the data).
+fn parse_header(data: &[u8], file: &str) -> Result<Header> {
     let mut pos = 0;
     let mut ln = 0;
-    let mut fields: Vec<String> = vec![];
-    let mut sizes: Vec<usize> = vec![];
-    let mut types: Vec<u8> = vec![];
-    let mut counts: Vec<usize> = vec![];
-    let (mut width, mut height, mut points) = (None, 1usize, None);
-    let mut viewpoint = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
-    let encoding;
+    let mut h = Header {
+        fields: vec![],
+        sizes: vec![],
+        types: vec![],
+        counts: vec![],
+        width: None,
+        height: 1,
+        points: None,
+        viewpoint: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        encoding: PcdEncoding::Ascii,
+        line: 0,
+        body: 0,
+    };
     loop {
         if pos >= data.len() {
             return Err(Error::parse(
@@ -105,10 +129,10 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         };
         match t[0] {
             "VERSION" => {}
-            "FIELDS" | "COLUMNS" => fields = rest.iter().map(|s| s.to_string()).collect(),
-            "SIZE" => sizes = uints("SIZE")?,
+            "FIELDS" | "COLUMNS" => h.fields = rest.iter().map(|s| s.to_string()).collect(),
+            "SIZE" => h.sizes = uints("SIZE")?,
             "TYPE" => {
-                types = rest
+                h.types = rest
                     .iter()
                     .map(|s| match *s {
                         "F" | "I" | "U" => Ok(s.as_bytes()[0]),
@@ -116,10 +140,10 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                     })
                     .collect::<Result<_>>()?
             }
-            "COUNT" => counts = uints("COUNT")?,
-            "WIDTH" => width = uints("WIDTH")?.first().copied(),
-            "HEIGHT" => height = uints("HEIGHT")?.first().copied().unwrap_or(1),
-            "POINTS" => points = uints("POINTS")?.first().copied(),
+            "COUNT" => h.counts = uints("COUNT")?,
+            "WIDTH" => h.width = uints("WIDTH")?.first().copied(),
+            "HEIGHT" => h.height = uints("HEIGHT")?.first().copied().unwrap_or(1),
+            "POINTS" => h.points = uints("POINTS")?.first().copied(),
             "VIEWPOINT" => {
                 if rest.len() != 7 {
                     return Err(Error::parse(
@@ -128,72 +152,204 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
                         "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz)",
                     ));
                 }
-                for (v, s) in viewpoint.iter_mut().zip(rest) {
+                for (v, s) in h.viewpoint.iter_mut().zip(rest) {
                     *v = s
                         .parse()
                         .map_err(|_| Error::parse(file, ln, format!("VIEWPOINT: '{s}' is not a number")))?;
                 }
             }
             "DATA" => {
-                encoding = match rest.first().copied() {
+                h.encoding = match rest.first().copied() {
                     Some("ascii") => PcdEncoding::Ascii,
                     Some("binary") => PcdEncoding::Binary,
                     Some("binary_compressed") => PcdEncoding::BinaryCompressed,
                     o => return Err(Error::parse(file, ln, format!("unknown DATA encoding {o:?}"))),
                 };
-                break;
+                h.line = ln;
+                h.body = pos;
+                return Ok(h);
             }
             o => return Err(Error::parse(file, ln, format!("unknown header key '{o}'"))),
         }
     }
-    let nf = fields.len();
+}
+
+/// Each field's type, size, count and offset in a record, the record's size, and the
+/// number of points — checked against each other.
+fn layout(h: &mut Header, file: &str) -> Result<(Vec<Field>, usize, usize)> {
+    let ln = h.line;
+    let nf = h.fields.len();
     if nf == 0 {
         return Err(Error::parse(file, ln, "no FIELDS line in the header"));
     }
-    if counts.is_empty() {
-        counts = vec![1; nf];
+    if h.counts.is_empty() {
+        h.counts = vec![1; nf];
     }
-    if sizes.len() != nf || types.len() != nf || counts.len() != nf {
+    if h.sizes.len() != nf || h.types.len() != nf || h.counts.len() != nf {
         return Err(Error::parse(
             file,
             ln,
             format!(
                 "FIELDS has {nf} entries but SIZE {}, TYPE {}, COUNT {}",
-                sizes.len(),
-                types.len(),
-                counts.len()
+                h.sizes.len(),
+                h.types.len(),
+                h.counts.len()
             ),
         ));
     }
-    let mut layout = Vec::with_capacity(nf);
+    let mut fields = Vec::with_capacity(nf);
     let mut off = 0usize;
     for i in 0..nf {
-        let ok = matches!((types[i], sizes[i]), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8));
-        if !ok || counts[i] == 0 || counts[i] > 1 << 20 {
+        let (ty, size, count) = (h.types[i], h.sizes[i], h.counts[i]);
+        let ok = matches!((ty, size), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8));
+        if !ok || count == 0 || count > 1 << 20 {
             return Err(Error::parse(
                 file,
                 ln,
-                format!("field '{}' has an unsupported TYPE/SIZE/COUNT", fields[i]),
+                format!("field '{}' has an unsupported TYPE/SIZE/COUNT", h.fields[i]),
             ));
         }
-        layout.push(Field {
-            ty: types[i],
-            size: sizes[i],
-            count: counts[i],
+        fields.push(Field {
+            ty,
+            size,
+            count,
             offset: off,
         });
-        off += sizes[i] * counts[i];
+        off += size * count;
     }
-    let step = off;
-    let width = width.ok_or_else(|| Error::parse(file, ln, "no WIDTH in the header"))?;
-    let n = points.unwrap_or(width.saturating_mul(height));
-    if width.checked_mul(height) != Some(n) {
+    let width = h
+        .width
+        .ok_or_else(|| Error::parse(file, ln, "no WIDTH in the header"))?;
+    let n = h.points.unwrap_or(width.saturating_mul(h.height));
+    if width.checked_mul(h.height) != Some(n) {
         return Err(Error::parse(
             file,
             ln,
-            format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {height}"),
+            format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {}", h.height),
         ));
     }
+    Ok((fields, off, n))
+}
+
+/// An ascii body: one line per point, the values of every field (all `count` of them);
+/// the first value of each field is kept.
+fn ascii_rows(body: &[u8], layout: &[Field], n: usize, file: &str, ln: usize) -> Result<Vec<Vec<f64>>> {
+    let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
+    let per: usize = layout.iter().map(|f| f.count).sum();
+    if text.len() / 2 + 1 < n {
+        return Err(Error::parse(
+            file,
+            ln,
+            format!("header declares {n} points, the body is too short for them"),
+        ));
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    for p in 0..n {
+        let Some((i, l)) = lines.next() else {
+            return Err(Error::parse(
+                file,
+                ln + 1,
+                format!("file ends after {p} of {n} points (truncated)"),
+            ));
+        };
+        let lno = ln + 1 + i;
+        let toks: Vec<&str> = l.split_whitespace().collect();
+        if toks.len() != per {
+            return Err(Error::parse(
+                file,
+                lno,
+                format!("point has {} values, the header declares {per}", toks.len()),
+            ));
+        }
+        let mut row = Vec::with_capacity(layout.len());
+        let mut k = 0;
+        for f in layout {
+            let bad = || Error::parse(file, lno, format!("'{}' is not a number", toks[k]));
+            // a 4-byte float field holds the f32 nearest to the text, as PCL reads it
+            let v = if f.ty == b'F' && f.size == 4 {
+                toks[k].parse::<f32>().map_err(|_| bad())? as f64
+            } else {
+                toks[k].parse::<f64>().map_err(|_| bad())?
+            };
+            row.push(v);
+            k += f.count;
+        }
+        out.push(row);
+    }
+    Ok(out)
+}
+
+/// A binary body: `n` records of `step` bytes (point-major).
+fn binary_rows(body: &[u8], layout: &[Field], step: usize, n: usize, file: &str, at: usize) -> Result<Vec<Vec<f64>>> {
+    let need = n
+        .checked_mul(step)
+        .filter(|&b| b <= body.len())
+        .ok_or_else(|| Error::ParseBinary {
+            file: file.into(),
+            offset: at as u64,
+            msg: format!(
+                "binary body has {} bytes, {n} points of {step} bytes need more (truncated)",
+                body.len()
+            ),
+        })?;
+    let body = &body[..need];
+    Ok((0..n)
+        .map(|p| {
+            layout
+                .iter()
+                .map(|f| value(&body[p * step + f.offset..], f.ty, f.size))
+                .collect()
+        })
+        .collect())
+}
+
+/// A binary_compressed body: compressed and uncompressed sizes (u32 each), then LZF of
+/// the field-major records (field f occupies n × size·count bytes from n × offset).
+fn compressed_rows(
+    body: &[u8],
+    layout: &[Field],
+    step: usize,
+    n: usize,
+    file: &str,
+    at: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let bad = |o: usize, m: String| Error::ParseBinary {
+        file: file.into(),
+        offset: (at + o) as u64,
+        msg: m,
+    };
+    if body.len() < 8 {
+        return Err(bad(0, "compressed body shorter than its 8-byte size header".into()));
+    }
+    let csize = u32::from_le_bytes(body[0..4].try_into().expect("4 bytes")) as usize;
+    let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
+    if n.checked_mul(step) != Some(usize_) {
+        return Err(bad(
+            4,
+            format!("uncompressed size {usize_} differs from {n} points × {step} bytes"),
+        ));
+    }
+    if 8 + csize > body.len() {
+        return Err(bad(
+            0,
+            format!("compressed size {csize} runs past the end of the file (truncated)"),
+        ));
+    }
+    let raw = lzf_decompress(&body[8..8 + csize], usize_).map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
+    Ok((0..n)
+        .map(|p| {
+            layout
+                .iter()
+                .map(|f| value(&raw[n * f.offset + p * f.size * f.count..], f.ty, f.size))
+                .collect()
+        })
+        .collect())
+}
+
+/// The cloud from the rows (the first value of every field, per point): x y z, and the
+/// normals, viewpoints, scan, ray and intensity when their fields are there.
+fn cloud_from_rows(rows: &[Vec<f64>], fields: &[String], file: &str, ln: usize) -> Result<Cloud> {
     let col = |name: &str| fields.iter().position(|f| f == name);
     let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
         return Err(Error::parse(file, ln, "FIELDS lacks x, y and z"));
@@ -202,131 +358,40 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         (Some(a), Some(b), Some(c)) => Some([a, b, c]),
         _ => None,
     };
-    let inormal = tri("normal_x", "normal_y", "normal_z");
-    let ivp = tri("vp_x", "vp_y", "vp_z");
-    let iscan = col("scan");
-    let iray = col("ray");
-    let iint = col("intensity");
-    let body = &data[pos..];
-    // per point, the first value of every field
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let mut get_rows = |rec: &dyn Fn(usize, usize) -> f64| {
-        rows = (0..n).map(|p| (0..nf).map(|f| rec(p, f)).collect()).collect();
-    };
-    match encoding {
-        PcdEncoding::Ascii => {
-            let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii body is not text"))?;
-            let per: usize = counts.iter().sum();
-            if text.len() / 2 + 1 < n {
-                return Err(Error::parse(
-                    file,
-                    ln,
-                    format!("header declares {n} points, the body is too short for them"),
-                ));
-            }
-            let mut out = Vec::with_capacity(n);
-            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-            for p in 0..n {
-                let Some((i, l)) = lines.next() else {
-                    return Err(Error::parse(
-                        file,
-                        ln + 1,
-                        format!("file ends after {p} of {n} points (truncated)"),
-                    ));
-                };
-                let lno = ln + 1 + i;
-                let toks: Vec<&str> = l.split_whitespace().collect();
-                if toks.len() != per {
-                    return Err(Error::parse(
-                        file,
-                        lno,
-                        format!("point has {} values, the header declares {per}", toks.len()),
-                    ));
-                }
-                let mut row = Vec::with_capacity(nf);
-                let mut k = 0;
-                for f in &layout {
-                    let bad = || Error::parse(file, lno, format!("'{}' is not a number", toks[k]));
-                    // a 4-byte float field holds the f32 nearest to the text, as PCL reads it
-                    let v = if f.ty == b'F' && f.size == 4 {
-                        toks[k].parse::<f32>().map_err(|_| bad())? as f64
-                    } else {
-                        toks[k].parse::<f64>().map_err(|_| bad())?
-                    };
-                    row.push(v);
-                    k += f.count;
-                }
-                out.push(row);
-            }
-            rows = out;
-        }
-        PcdEncoding::Binary => {
-            let need = n
-                .checked_mul(step)
-                .filter(|&b| b <= body.len())
-                .ok_or_else(|| Error::ParseBinary {
-                    file: file.into(),
-                    offset: pos as u64,
-                    msg: format!(
-                        "binary body has {} bytes, {n} points of {step} bytes need more (truncated)",
-                        body.len()
-                    ),
-                })?;
-            let body = &body[..need];
-            get_rows(&|p, f| {
-                let fl = layout[f];
-                value(&body[p * step + fl.offset..], fl.ty, fl.size)
-            });
-        }
-        PcdEncoding::BinaryCompressed => {
-            let bad = |o: usize, m: String| Error::ParseBinary {
-                file: file.into(),
-                offset: (pos + o) as u64,
-                msg: m,
-            };
-            if body.len() < 8 {
-                return Err(bad(0, "compressed body shorter than its 8-byte size header".into()));
-            }
-            let csize = u32::from_le_bytes(body[0..4].try_into().expect("4 bytes")) as usize;
-            let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
-            if n.checked_mul(step) != Some(usize_) {
-                return Err(bad(
-                    4,
-                    format!("uncompressed size {usize_} differs from {n} points × {step} bytes"),
-                ));
-            }
-            if 8 + csize > body.len() {
-                return Err(bad(
-                    0,
-                    format!("compressed size {csize} runs past the end of the file (truncated)"),
-                ));
-            }
-            let raw = lzf_decompress(&body[8..8 + csize], usize_).map_err(|(o, m)| bad(8 + o, format!("LZF: {m}")))?;
-            // field-major: field f occupies n × size·count bytes starting at n × offset
-            get_rows(&|p, f| {
-                let fl = layout[f];
-                let base = n * fl.offset;
-                value(&raw[base + p * fl.size * fl.count..], fl.ty, fl.size)
-            });
-        }
-    }
     let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
-    let cloud = Cloud {
+    Ok(Cloud {
         points: pick3([ix, iy, iz]),
-        normals: inormal.map(pick3),
-        viewpoints: ivp.map(pick3),
-        scan: iscan.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-        ray: iray.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-        intensity: iint.map(|c| rows.iter().map(|r| r[c]).collect()),
+        normals: tri("normal_x", "normal_y", "normal_z").map(pick3),
+        viewpoints: tri("vp_x", "vp_y", "vp_z").map(pick3),
+        scan: col("scan").map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+        ray: col("ray").map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+        intensity: col("intensity").map(|c| rows.iter().map(|r| r[c]).collect()),
+    })
+}
+
+/// Parses PCD bytes; `file` names it in messages.
+pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
+    let mut h = parse_header(data, file)?;
+    let (fields, step, n) = layout(&mut h, file)?;
+    let body = &data[h.body..];
+    if !h.fields.iter().any(|f| f == "x") || !h.fields.iter().any(|f| f == "y") || !h.fields.iter().any(|f| f == "z") {
+        return Err(Error::parse(file, h.line, "FIELDS lacks x, y and z"));
+    }
+    let rows = match h.encoding {
+        PcdEncoding::Ascii => ascii_rows(body, &fields, n, file, h.line)?,
+        PcdEncoding::Binary => binary_rows(body, &fields, step, n, file, h.body)?,
+        PcdEncoding::BinaryCompressed => compressed_rows(body, &fields, step, n, file, h.body)?,
     };
+    let cloud = cloud_from_rows(&rows, &h.fields, file, h.line)?;
+    let width = h.width.unwrap_or(n);
     Ok((
         cloud,
         PcdHeader {
-            fields,
+            fields: h.fields,
             width,
-            height,
-            viewpoint,
-            encoding,
+            height: h.height,
+            viewpoint: h.viewpoint,
+            encoding: h.encoding,
         },
     ))
 }

@@ -156,9 +156,16 @@ impl AsciiTokens<'_> {
     }
 }
 
-/// Parses PLY bytes; `file` names it in messages.
-pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
-    // header
+/// The header: the encoding, the elements with their properties, the header's last
+/// line number, and where the body starts.
+struct Header {
+    encoding: PlyEncoding,
+    elements: Vec<Element>,
+    lines: usize,
+    body: usize,
+}
+
+fn parse_header(data: &[u8], file: &str) -> Result<Header> {
     let end = find_header_end(data)
         .ok_or_else(|| Error::parse(file, 1, "no 'end_header' line: not a PLY file or truncated header"))?;
     let header = std::str::from_utf8(&data[..end.0]).map_err(|_| Error::parse(file, 1, "PLY header is not text"))?;
@@ -230,46 +237,95 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
         }
     }
     let encoding = encoding.ok_or_else(|| Error::parse(file, header_lines, "header has no 'format' line"))?;
-    let vertex = elements
-        .iter()
-        .position(|e| e.name == "vertex")
-        .ok_or_else(|| Error::parse(file, header_lines, "no 'vertex' element"))?;
-    let vprops: Vec<String> = elements[vertex]
-        .props
-        .iter()
-        .map(|p| match p {
-            Prop::Scalar(n, _) | Prop::List(n, _, _) => n.clone(),
-        })
-        .collect();
-    let col = |n: &str| vprops.iter().position(|p| p == n);
-    let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
-        return Err(Error::parse(
-            file,
-            header_lines,
-            "vertex element lacks x, y and z properties",
-        ));
-    };
-    let normal = match (col("nx"), col("ny"), col("nz")) {
-        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-        _ => None,
-    };
-    let vp = match (col("vp_x"), col("vp_y"), col("vp_z")) {
-        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-        _ => None,
-    };
-    let iscan = col("scan");
-    let iray = col("ray");
-    let iint = col("intensity");
+    Ok(Header {
+        encoding,
+        elements,
+        lines: header_lines,
+        body: end.1,
+    })
+}
 
-    let body = &data[end.1..];
-    // bound declared counts by what the body can hold (≥ 1 byte or 2 chars per value)
-    let min_bytes: usize = elements
+/// Where the vertex element's properties are among its values.
+struct VertexColumns {
+    xyz: [usize; 3],
+    normal: Option<[usize; 3]>,
+    viewpoint: Option<[usize; 3]>,
+    scan: Option<usize>,
+    ray: Option<usize>,
+    intensity: Option<usize>,
+}
+
+impl VertexColumns {
+    fn of(el: &Element, file: &str, ln: usize) -> Result<Self> {
+        let names: Vec<&str> = el
+            .props
+            .iter()
+            .map(|p| match p {
+                Prop::Scalar(n, _) | Prop::List(n, _, _) => n.as_str(),
+            })
+            .collect();
+        let col = |n: &str| names.iter().position(|p| *p == n);
+        let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        let xyz =
+            tri("x", "y", "z").ok_or_else(|| Error::parse(file, ln, "vertex element lacks x, y and z properties"))?;
+        Ok(Self {
+            xyz,
+            normal: tri("nx", "ny", "nz"),
+            viewpoint: tri("vp_x", "vp_y", "vp_z"),
+            scan: col("scan"),
+            ray: col("ray"),
+            intensity: col("intensity"),
+        })
+    }
+
+    /// An empty cloud with room for `n` vertices and the attributes the columns name.
+    fn cloud(&self, n: usize) -> Cloud {
+        Cloud {
+            points: Vec::with_capacity(n),
+            normals: self.normal.map(|_| Vec::with_capacity(n)),
+            viewpoints: self.viewpoint.map(|_| Vec::with_capacity(n)),
+            scan: self.scan.map(|_| Vec::with_capacity(n)),
+            ray: self.ray.map(|_| Vec::with_capacity(n)),
+            intensity: self.intensity.map(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// One vertex's values onto the cloud.
+    fn push(&self, c: &mut Cloud, vals: &[f64]) {
+        let three = |i: [usize; 3]| [vals[i[0]], vals[i[1]], vals[i[2]]];
+        c.points.push(three(self.xyz));
+        if let (Some(v), Some(i)) = (c.normals.as_mut(), self.normal) {
+            v.push(three(i));
+        }
+        if let (Some(v), Some(i)) = (c.viewpoints.as_mut(), self.viewpoint) {
+            v.push(three(i));
+        }
+        if let (Some(v), Some(i)) = (c.scan.as_mut(), self.scan) {
+            v.push(vals[i] as u32);
+        }
+        if let (Some(v), Some(i)) = (c.ray.as_mut(), self.ray) {
+            v.push(vals[i] as u32);
+        }
+        if let (Some(v), Some(i)) = (c.intensity.as_mut(), self.intensity) {
+            v.push(vals[i]);
+        }
+    }
+}
+
+/// Declared counts bounded by what the body can hold (≥ 1 byte or 2 characters per
+/// value): a wrong count fails here, before anything is allocated for it.
+fn check_counts(h: &Header, body: &[u8], file: &str) -> Result<()> {
+    let min_bytes: usize = h
+        .elements
         .iter()
         .map(|e| {
             let per: usize = e
                 .props
                 .iter()
-                .map(|p| match (p, encoding) {
+                .map(|p| match (p, h.encoding) {
                     (_, PlyEncoding::Ascii) => 2,
                     (Prop::Scalar(_, t), _) => t.size(),
                     (Prop::List(_, c, _), _) => c.size(),
@@ -281,96 +337,111 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     if min_bytes > body.len() {
         return Err(Error::parse(
             file,
-            header_lines,
+            h.lines,
             format!(
                 "declared element counts need at least {min_bytes} bytes, the body has {} (truncated or wrong counts)",
                 body.len()
             ),
         ));
     }
-    let mut out = PlyData::default();
-    let nv = elements[vertex].count;
-    out.cloud.points.reserve(nv);
-    let mut normals = normal.map(|_| Vec::with_capacity(nv));
-    let mut vps = vp.map(|_| Vec::with_capacity(nv));
-    let mut scans = iscan.map(|_| Vec::with_capacity(nv));
-    let mut rays = iray.map(|_| Vec::with_capacity(nv));
-    let mut ints = iint.map(|_| Vec::with_capacity(nv));
-    let mut bin = Cursor {
-        data: body,
-        pos: 0,
-        big: encoding == PlyEncoding::BinaryBigEndian,
-        file,
-    };
-    let body_text = if encoding == PlyEncoding::Ascii {
-        Some(
-            std::str::from_utf8(body)
-                .map_err(|_| Error::parse(file, header_lines + 1, "ascii PLY body is not text"))?,
-        )
-    } else {
-        None
-    };
-    let mut asc = body_text.map(|t| AsciiTokens {
-        lines: t.lines().enumerate(),
-        current: "".split_whitespace(),
-        line: header_lines,
-        file,
-    });
-    let mut vals = vec![0.0f64; 0];
-    for (ei, el) in elements.iter().enumerate() {
-        for _ in 0..el.count {
-            vals.clear();
-            let mut face: Vec<u32> = Vec::new();
-            for p in &el.props {
-                let mut next = |t: Scalar| -> Result<f64> {
-                    match asc.as_mut() {
-                        Some(a) => a.next(),
-                        None => bin.read(t),
-                    }
-                };
-                match p {
-                    Prop::Scalar(_, t) => vals.push(next(*t)?),
-                    Prop::List(name, c, it) => {
-                        let n = next(*c)?;
-                        if !(n >= 0.0 && n.fract() == 0.0 && n <= 1e6) {
-                            return Err(Error::parse(
-                                file,
-                                header_lines,
-                                format!("list length {n} in element '{}' is invalid", el.name),
-                            ));
+    Ok(())
+}
+
+/// One value source for the body: ascii tokens or binary scalars.
+enum Values<'a> {
+    Ascii(AsciiTokens<'a>),
+    Binary(Cursor<'a>),
+}
+
+impl Values<'_> {
+    fn next(&mut self, t: Scalar) -> Result<f64> {
+        match self {
+            Values::Ascii(a) => a.next(),
+            Values::Binary(b) => b.read(t),
+        }
+    }
+}
+
+/// Reads one record of `el`: its scalar values (a list's length in its place) into
+/// `vals`, and a face's vertex indices into `face` (other lists are skipped).
+fn read_record(
+    src: &mut Values,
+    el: &Element,
+    vals: &mut Vec<f64>,
+    face: &mut Vec<u32>,
+    file: &str,
+    ln: usize,
+) -> Result<()> {
+    vals.clear();
+    face.clear();
+    for p in &el.props {
+        match p {
+            Prop::Scalar(_, t) => vals.push(src.next(*t)?),
+            Prop::List(name, c, it) => {
+                let n = src.next(*c)?;
+                if !(n >= 0.0 && n.fract() == 0.0 && n <= 1e6) {
+                    return Err(Error::parse(
+                        file,
+                        ln,
+                        format!("list length {n} in element '{}' is invalid", el.name),
+                    ));
+                }
+                let keep = el.name == "face" && (name == "vertex_indices" || name == "vertex_index");
+                for _ in 0..n as usize {
+                    let v = src.next(*it)?;
+                    if keep {
+                        if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
+                            return Err(Error::parse(file, ln, format!("face index {v} is invalid")));
                         }
-                        let keep = el.name == "face" && (name == "vertex_indices" || name == "vertex_index");
-                        for _ in 0..n as usize {
-                            let v = next(*it)?;
-                            if keep {
-                                if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f64) {
-                                    return Err(Error::parse(file, header_lines, format!("face index {v} is invalid")));
-                                }
-                                face.push(v as u32);
-                            }
-                        }
-                        vals.push(n);
+                        face.push(v as u32);
                     }
                 }
+                vals.push(n);
             }
+        }
+    }
+    Ok(())
+}
+
+/// Parses PLY bytes; `file` names it in messages.
+pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
+    let h = parse_header(data, file)?;
+    let ln = h.lines;
+    let vertex = h
+        .elements
+        .iter()
+        .position(|e| e.name == "vertex")
+        .ok_or_else(|| Error::parse(file, ln, "no 'vertex' element"))?;
+    let columns = VertexColumns::of(&h.elements[vertex], file, ln)?;
+    let body = &data[h.body..];
+    check_counts(&h, body, file)?;
+    let nv = h.elements[vertex].count;
+    let mut src = if h.encoding == PlyEncoding::Ascii {
+        let text = std::str::from_utf8(body).map_err(|_| Error::parse(file, ln + 1, "ascii PLY body is not text"))?;
+        Values::Ascii(AsciiTokens {
+            lines: text.lines().enumerate(),
+            current: "".split_whitespace(),
+            line: ln,
+            file,
+        })
+    } else {
+        Values::Binary(Cursor {
+            data: body,
+            pos: 0,
+            big: h.encoding == PlyEncoding::BinaryBigEndian,
+            file,
+        })
+    };
+    let mut out = PlyData {
+        cloud: columns.cloud(nv),
+        triangles: vec![],
+    };
+    let (mut vals, mut face) = (Vec::new(), Vec::new());
+    for (ei, el) in h.elements.iter().enumerate() {
+        for _ in 0..el.count {
+            read_record(&mut src, el, &mut vals, &mut face, file, ln)?;
             if ei == vertex {
-                let p = [vals[ix], vals[iy], vals[iz]];
-                out.cloud.points.push(p);
-                if let (Some(v), Some(c)) = (normals.as_mut(), normal) {
-                    v.push([vals[c[0]], vals[c[1]], vals[c[2]]]);
-                }
-                if let (Some(v), Some(c)) = (vps.as_mut(), vp) {
-                    v.push([vals[c[0]], vals[c[1]], vals[c[2]]]);
-                }
-                if let (Some(v), Some(c)) = (scans.as_mut(), iscan) {
-                    v.push(vals[c] as u32);
-                }
-                if let (Some(v), Some(c)) = (rays.as_mut(), iray) {
-                    v.push(vals[c] as u32);
-                }
-                if let (Some(v), Some(c)) = (ints.as_mut(), iint) {
-                    v.push(vals[c]);
-                }
+                columns.push(&mut out.cloud, &vals);
             } else if face.len() >= 3 {
                 for j in 1..face.len() - 1 {
                     out.triangles.push([face[0], face[j], face[j + 1]]);
@@ -378,15 +449,10 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
             }
         }
     }
-    out.cloud.normals = normals;
-    out.cloud.viewpoints = vps;
-    out.cloud.scan = scans;
-    out.cloud.ray = rays;
-    out.cloud.intensity = ints;
     if let Some(i) = crate::geom::first_non_finite(&out.cloud.points) {
         return Err(Error::parse(
             file,
-            header_lines,
+            ln,
             format!("vertex {i} has a non-finite coordinate"),
         ));
     }
@@ -398,7 +464,7 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
     {
         return Err(Error::parse(
             file,
-            header_lines,
+            ln,
             format!("face {i} {t:?} refers to a vertex beyond the {nv} vertices"),
         ));
     }
