@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
+import sys
+from pathlib import Path
 
 import lamina
 import numpy as np
@@ -19,14 +20,8 @@ from lamina import filter as F
 from lamina import neighbors as N
 from lamina import reconstruct as R
 
-
-def best(fn, repeat: int) -> float:
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        t = min(t, time.perf_counter() - t0)
-    return t
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import best_of as best  # noqa: E402
 
 
 def main() -> None:
