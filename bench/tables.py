@@ -117,7 +117,8 @@ def kernels(res: dict) -> dict[str, str]:
 
 def foundation(res: dict) -> dict[str, str]:
     t = res["transform"]
-    cores = t.get("cores") or res.get("cores") or 2
+    m = re.search(r"(\d+) cores", res.get("machine", ""))
+    cores = m.group(1) if m else "all"
     transform = _md(["implementation", "Mpoints/s", "vs numpy"], [
         ["numpy einsum", f"{t['numpy_points_per_s'] / 1e6:.1f}", "1.0×"],
         ["lamina, 1 core", f"{t['lamina_1core_points_per_s'] / 1e6:.1f}", _bold(t["ratio_1core_vs_numpy"], 5.0)],
@@ -339,9 +340,11 @@ def render(bench: str, res: dict) -> dict[str, str]:
     return RENDER[bench](res)
 
 
-def tables() -> tuple[dict[str, str], list[str]]:
-    """Every table the JSON files at hand give, and the benchmarks without results."""
-    collect_kernels()
+def tables(collect: bool = True) -> tuple[dict[str, str], list[str]]:
+    """Every table the JSON files at hand give, and the benchmarks without results;
+    ``collect`` first gathers criterion's last run into kernels.json."""
+    if collect:
+        collect_kernels()
     got, missing = {}, []
     for bench in RENDER:
         p = OUT / f"{bench}.json"
@@ -354,7 +357,7 @@ def tables() -> tuple[dict[str, str], list[str]]:
 
 def main(argv: list[str]) -> int:
     check = "--check" in argv
-    got, missing = tables()
+    got, missing = tables(collect=not check)
     text = DOCS.read_text()
     stale, unknown, seen = [], [], set()
 

@@ -142,17 +142,19 @@ def object_points(raw: Cloud, obj: Cloud, radius: float) -> Cloud:
 
 
 def reconstruct_objects(objects, raw: Cloud | None = None, leaf: float = 0.003, method: str = "quadedge",
-                        mls: float | None = 0.015, **kw) -> dict[str, Mesh]:
+                        mls: float | None = 0.015, folder: str | os.PathLike | None = None, **kw) -> dict[str, Mesh]:
     """One mesh per object of ``objects`` (name → its cloud, as the segmentation gave it).
     Objects without their scan grid (the voxel grid drops it) are rebuilt from ``raw``
     (the log's cloud): its points within √3 voxel ``leaf`` of them; the watertight and
-    proximity meshers take them as they are when there is no ``raw``."""
+    proximity meshers take them as they are when there is no ``raw``. ``folder``: where
+    the objects' files are, for messages."""
     radius = np.sqrt(3.0) * leaf
     meshes = {}
     for name, c in objects.items():
         if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
             if raw is None:
-                raise InvalidInputError(f"{name}: the voxel grid dropped the scan grid; give the log with --from LOG")
+                where = Path(folder) / name if folder is not None else name
+                raise InvalidInputError(f"{where}: the voxel grid dropped the scan grid; give the log with --from LOG")
             c = object_points(raw, c, radius)
         meshes[name] = reconstruct(c, method, mls, **kw)
     return meshes
@@ -178,11 +180,7 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
         raise FileNotFoundError(f"{seg_dir}: no object_NN.ply (is it a `lamina segment` output?)")
     cfg = seg_dir / "config.toml"
     leaf = voxel_leaf(cfg.read_text()) if cfg.exists() else 0.003
-    objects = {}
-    for f in files:
-        c = objects[f.name] = Cloud.read(f.path)
-        if raw is None and not _has_grid(c) and method not in ("watertight", "proximity"):
-            raise InvalidInputError(f"{f.path}: the voxel grid dropped the scan grid; give the log with --from LOG")
-    meshes = reconstruct_objects(objects, raw, leaf, method, mls, **kw)
+    objects = {f.name: Cloud.read(f.path) for f in files}
+    meshes = reconstruct_objects(objects, raw, leaf, method, mls, seg_dir, **kw)
     write_meshes(meshes, out_dir)
     return meshes

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from ..pipeline import Run
+from ..pipeline import NO_MUJOCO, Run
 from ._app import app
 from ._common import _guard, _hand_eye, _progress, out
 from .segment import _print_segmentation
@@ -82,7 +82,7 @@ def _object(r: Run) -> None:
         p, rep = o.pick, o.pick.report
         picked = (f"pick to ({o.goal[0]:+.2f}, {o.goal[1]:.2f}): {'success' if p.success else 'failed'} "
                   f"({1e3 * rep['release_error_m']:.0f} mm at release{'' if rep['stays_put'] else ', then it topples'})")
-    elif o.pick_error is not None and o.pick_error.startswith("needs MuJoCo"):
+    elif o.pick_error == NO_MUJOCO:
         picked = f"pick: {o.pick_error}"
     else:
         e = o.pick_error or ""

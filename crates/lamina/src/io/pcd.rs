@@ -174,9 +174,9 @@ fn parse_header(data: &[u8], file: &str) -> Result<Header> {
     }
 }
 
-/// Each field's type, size, count and offset in a record, the record's size, and the
-/// number of points — checked against each other.
-fn layout(h: &mut Header, file: &str) -> Result<(Vec<Field>, usize, usize)> {
+/// Each field's type, size, count and offset in a record, the record's size, the width
+/// and the number of points — checked against each other.
+fn layout(h: &mut Header, file: &str) -> Result<(Vec<Field>, usize, usize, usize)> {
     let ln = h.line;
     let nf = h.fields.len();
     if nf == 0 {
@@ -228,7 +228,7 @@ fn layout(h: &mut Header, file: &str) -> Result<(Vec<Field>, usize, usize)> {
             format!("POINTS {n} differs from WIDTH × HEIGHT = {width} × {}", h.height),
         ));
     }
-    Ok((fields, off, n))
+    Ok((fields, off, width, n))
 }
 
 /// An ascii body: one line per point, the values of every field (all `count` of them);
@@ -347,45 +347,61 @@ fn compressed_rows(
         .collect())
 }
 
-/// The cloud from the rows (the first value of every field, per point): x y z, and the
-/// normals, viewpoints, scan, ray and intensity when their fields are there.
-fn cloud_from_rows(rows: &[Vec<f64>], fields: &[String], file: &str, ln: usize) -> Result<Cloud> {
-    let col = |name: &str| fields.iter().position(|f| f == name);
-    let (Some(ix), Some(iy), Some(iz)) = (col("x"), col("y"), col("z")) else {
-        return Err(Error::parse(file, ln, "FIELDS lacks x, y and z"));
-    };
-    let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
-        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-        _ => None,
-    };
-    let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
-    Ok(Cloud {
-        points: pick3([ix, iy, iz]),
-        normals: tri("normal_x", "normal_y", "normal_z").map(pick3),
-        viewpoints: tri("vp_x", "vp_y", "vp_z").map(pick3),
-        scan: col("scan").map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-        ray: col("ray").map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-        intensity: col("intensity").map(|c| rows.iter().map(|r| r[c]).collect()),
-    })
+/// Where the cloud's attributes are among the fields: x y z (required), and the normals,
+/// viewpoints, scan, ray and intensity when their fields are there.
+struct Columns {
+    xyz: [usize; 3],
+    normal: Option<[usize; 3]>,
+    viewpoint: Option<[usize; 3]>,
+    scan: Option<usize>,
+    ray: Option<usize>,
+    intensity: Option<usize>,
+}
+
+impl Columns {
+    fn of(fields: &[String], file: &str, ln: usize) -> Result<Self> {
+        let col = |name: &str| fields.iter().position(|f| f == name);
+        let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        Ok(Self {
+            xyz: tri("x", "y", "z").ok_or_else(|| Error::parse(file, ln, "FIELDS lacks x, y and z"))?,
+            normal: tri("normal_x", "normal_y", "normal_z"),
+            viewpoint: tri("vp_x", "vp_y", "vp_z"),
+            scan: col("scan"),
+            ray: col("ray"),
+            intensity: col("intensity"),
+        })
+    }
+
+    /// The cloud from the rows (the first value of every field, per point).
+    fn cloud(&self, rows: &[Vec<f64>]) -> Cloud {
+        let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
+        Cloud {
+            points: pick3(self.xyz),
+            normals: self.normal.map(pick3),
+            viewpoints: self.viewpoint.map(pick3),
+            scan: self.scan.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+            ray: self.ray.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
+            intensity: self.intensity.map(|c| rows.iter().map(|r| r[c]).collect()),
+        }
+    }
 }
 
 /// Parses PCD bytes; `file` names it in messages.
 pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     let mut h = parse_header(data, file)?;
-    let (fields, step, n) = layout(&mut h, file)?;
+    let (fields, step, width, n) = layout(&mut h, file)?;
+    let columns = Columns::of(&h.fields, file, h.line)?;
     let body = &data[h.body..];
-    if !h.fields.iter().any(|f| f == "x") || !h.fields.iter().any(|f| f == "y") || !h.fields.iter().any(|f| f == "z") {
-        return Err(Error::parse(file, h.line, "FIELDS lacks x, y and z"));
-    }
     let rows = match h.encoding {
         PcdEncoding::Ascii => ascii_rows(body, &fields, n, file, h.line)?,
         PcdEncoding::Binary => binary_rows(body, &fields, step, n, file, h.body)?,
         PcdEncoding::BinaryCompressed => compressed_rows(body, &fields, step, n, file, h.body)?,
     };
-    let cloud = cloud_from_rows(&rows, &h.fields, file, h.line)?;
-    let width = h.width.unwrap_or(n);
     Ok((
-        cloud,
+        columns.cloud(&rows),
         PcdHeader {
             fields: h.fields,
             width,
