@@ -98,16 +98,19 @@ def proximity(cloud: Cloud, k: int = 8, h: int = 3, max_face: int = 6) -> Mesh:
 
 
 def watertight(cloud: Cloud, voxel: float = 0.0025, truncation: float = 0.01, floor: float | None = None,
-               shadow_depth: float = 0.03, min_component: float = 0.0) -> Mesh:
+               shadow_depth: float = 0.03, min_component: float = 0.0, free: Cloud | None = None,
+               close_gaps: float = 0.03) -> Mesh:
     """A closed, oriented, manifold mesh of the readings (each needs its viewpoint): what
-    the rays saw is kept, what they never reached is closed (docs/meshing.md). The smallest
-    closed components, together under ``min_component`` of the total volume (bubbles from
-    stray readings), are dropped."""
-    if cloud.viewpoints is None:
+    the rays saw is kept, what they never reached is closed (docs/meshing.md). ``free``:
+    readings around the object (the table's, a neighbour's) whose rays only carve free
+    space. The smallest closed components, together under ``min_component`` of the total
+    volume, are dropped (off by default: the closing makes one component per object)."""
+    if cloud.viewpoints is None or (free is not None and free.viewpoints is None):
         raise InvalidInputError("watertight closing needs each point's viewpoint")
-    v, f = _lamina.watertight_mesh(cloud._core(), voxel, truncation, floor, 64_000_000, shadow_depth, min_component)
+    v, f = _lamina.watertight_mesh(cloud._core(), voxel, truncation, floor, 64_000_000, shadow_depth, min_component,
+                                   None if free is None else free._core(), close_gaps)
     return Mesh(v, f, {"method": "watertight", "voxel": voxel, "truncation": truncation, "floor": floor,
-                       "shadow_depth": shadow_depth, "min_component": min_component})
+                       "shadow_depth": shadow_depth, "min_component": min_component, "close_gaps": close_gaps})
 
 
 def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.015, **kw) -> Mesh:

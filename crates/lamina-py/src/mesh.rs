@@ -104,7 +104,7 @@ fn scan_grid_mesh(
 /// Watertight closing (signed distance from the rays with free-space carving, marching
 /// tetrahedra) → (vertices, faces).
 #[pyfunction]
-#[pyo3(signature = (cloud, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03, min_component=0.0))]
+#[pyo3(signature = (cloud, voxel=0.0025, truncation=0.01, floor=None, max_vertices=64_000_000, shadow_depth=0.03, min_component=0.0, free=None, close_gaps=0.03))]
 #[allow(clippy::too_many_arguments)]
 fn watertight_mesh<'py>(
     py: Python<'py>,
@@ -115,9 +115,12 @@ fn watertight_mesh<'py>(
     max_vertices: usize,
     shadow_depth: f64,
     min_component: f64,
+    free: Option<&Bound<'py, PyCloud>>,
+    close_gaps: f64,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
     let cloud = cloud.get().to_core(py)?;
-    if cloud.viewpoints.is_none() {
+    let free = free.map(|f| f.get().to_core(py)).transpose()?;
+    if cloud.viewpoints.is_none() || free.as_ref().is_some_and(|f| f.viewpoints.is_none()) {
         return Err(invalid("watertight closing needs each point's viewpoint"));
     }
     let p = m::WatertightParams {
@@ -127,8 +130,9 @@ fn watertight_mesh<'py>(
         max_vertices,
         shadow_depth,
         min_component,
+        close_gaps,
     };
-    let r = run(py, || m::watertight_mesh(&cloud, &p))?;
+    let r = run(py, || m::watertight_mesh_with_free(&cloud, free.as_ref(), &p))?;
     crate::convert::mesh_to_py(py, r)
 }
 

@@ -28,4 +28,4 @@ pub use viewpoint::viewpoint_mesh;
 /// The viewpoint triangulation's parameters and result (those of every grid mesher).
 pub type ViewpointParams = GridMeshParams;
 pub type ViewpointMesh = GridMesh;
-pub use watertight::{watertight_mesh, WatertightParams};
+pub use watertight::{watertight_mesh, watertight_mesh_with_free, WatertightParams};

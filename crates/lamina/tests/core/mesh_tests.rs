@@ -154,31 +154,17 @@ fn watertight_closing_is_closed_outward_and_through_the_readings() {
             t.watertight && t.oriented && t.edge_manifold && t.vertex_manifold,
             "noise {noise}: {t:?}"
         );
-        // one closed body: rays interpolated between readings ≈ 8 mm apart (without
-        // them, the closing fell apart into per-ray pieces); with noise, a stray bubble
-        // may float beside it, which `min_component` removes
-        let one = if noise {
-            topology(
-                &watertight_mesh(
-                    &cloud,
-                    &WatertightParams {
-                        min_component: 0.02,
-                        ..p
-                    },
-                )
-                .expect("closed"),
-            )
-        } else {
-            t.clone()
-        };
-        assert_eq!(one.components, 1, "noise {noise}: {one:?}");
-        assert!(t.components <= 3, "noise {noise}: {t:?}");
+        // one closed body, noise or not (no bubble: nothing removed afterwards)
+        assert_eq!(t.components, 1, "noise {noise}: {t:?}");
+        // rays interpolated between readings ≈ 8 mm apart: without them (and without the
+        // bridging of unseen gaps) the closing is a comb of per-ray pieces
         let bare = Cloud {
             scan: None,
             ray: None,
             ..cloud.clone()
         };
-        let comb = watertight_mesh(&bare, &p).expect("closed");
+        let unbridged = WatertightParams { close_gaps: 0.0, ..p };
+        let comb = watertight_mesh(&bare, &unbridged).expect("closed");
         assert!(topology(&comb).components > 1, "the comb without interpolated rays");
         assert!(signed_volume(&m) > 0.0, "normals point outside");
         // the closed surface passes through the readings (within a voxel, or the noise)
