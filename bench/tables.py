@@ -246,6 +246,18 @@ def classify(res: dict) -> dict[str, str]:
                 *[[f"without {d}", f"{res[d]['accuracy']:.3f}", ""] for d in ("size", "mu", "d2") if d in res]])}
 
 
+def parts(res: dict) -> dict[str, str]:
+    import bench_parts
+
+    rows = res["rows"]
+    return {"parts": _md(["object", "seed", "faces", "components", "true parts", "parts ≥ 3 %", "all parts",
+                          "matched area", "threshold", "s"],
+                         [[r["object"], str(r["seed"]), str(r["faces"]), str(r["components"]), str(r["true_parts"]),
+                           str(r["significant"]), str(r["parts"]), f"{r['matched']:.2f}", f"{r['threshold']:.2f}",
+                           f"{r['seconds']:.2f}"] for r in rows]),
+            "parts.summary": bench_parts.summary(rows)}
+
+
 def pick(res: dict) -> dict[str, str]:
     names = {"reconstructed": "the reconstruction", "truth": "the true objects"}
     srows = []
@@ -331,7 +343,7 @@ def rig(res: dict) -> dict[str, str]:
 
 RENDER: dict[str, Callable[[dict], dict[str, str]]] = {
     "kernels": kernels, "foundation": foundation, "pipeline": pipeline, "knn": knn, "mesh": mesh, "calib": calib,
-    "classify": classify, "pick": pick, "live": live, "rig": rig,
+    "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig,
 }
 
 

@@ -407,6 +407,7 @@ class Parts(_Record):
     mu: F64
     face_part: U32
     parts: int
+    persistence_threshold: float
     nodes: list[ReebNode]
     arcs: list[tuple[int, int]]
 

@@ -26,6 +26,7 @@ record! {
         mu: Py<PyArray1<f64>>,
         face_part: Py<PyArray1<u32>>,
         parts: usize,
+        persistence_threshold: f64,
         nodes: Vec<Py<ReebNode>>,
         arcs: Vec<(u32, u32)>,
     }
@@ -60,6 +61,7 @@ fn segment_parts(
         mu: vec_to_py(py, r.mu).unbind(),
         face_part: vec_to_py(py, r.face_part).unbind(),
         parts: r.parts,
+        persistence_threshold: r.persistence_threshold,
         nodes: list(py, nodes.collect())?,
         arcs: r.arcs,
     })

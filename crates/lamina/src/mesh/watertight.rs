@@ -280,7 +280,10 @@ fn interpolate(cloud: &Cloud, real: &[usize], p: &WatertightParams, rays: &mut V
             rays.push(Ray {
                 o: oa + (ob - oa) * t,
                 q: qa + (qb - qa) * t,
-                n: (na + (nb - na) * t).try_normalize(1e-6).filter(|_| na.dot(&nb) > 0.0).unwrap_or_else(Vector3::zeros),
+                n: (na + (nb - na) * t)
+                    .try_normalize(1e-6)
+                    .filter(|_| na.dot(&nb) > 0.0)
+                    .unwrap_or_else(Vector3::zeros),
                 kind: RayKind::Between,
             });
         }
@@ -358,7 +361,11 @@ fn accumulate(rays: &[Ray], g: &Grid, p: &WatertightParams) -> Accumulated {
                 }
                 let u = (r.q - r.o) / len;
                 // the band's reach along the ray: τ head-on, up to BAND · τ grazing
-                let cos = if r.n == Vector3::zeros() { 1.0 } else { r.n.dot(&u).abs() };
+                let cos = if r.n == Vector3::zeros() {
+                    1.0
+                } else {
+                    r.n.dot(&u).abs()
+                };
                 let reach = tau / cos.max(1.0 / BAND);
                 let front = FRONT * tau;
                 // the part of the ray inside the grid: through its point and its shadow
@@ -391,9 +398,8 @@ fn accumulate(rays: &[Ray], g: &Grid, p: &WatertightParams) -> Accumulated {
                 for s in 0..=steps {
                     let t = (t0 + s as f64 * 0.5 * h).min(t1);
                     let c = r.o + u * t;
-                    let base: [usize; 3] = std::array::from_fn(|k| {
-                        (((c[k] - g.lo[k]) / h).floor().max(0.0) as usize).min(g.dims[k] - 2)
-                    });
+                    let base: [usize; 3] =
+                        std::array::from_fn(|k| (((c[k] - g.lo[k]) / h).floor().max(0.0) as usize).min(g.dims[k] - 2));
                     for d in 0..8 {
                         let (x, y, z) = (base[0] + (d & 1), base[1] + (d >> 1 & 1), base[2] + (d >> 2));
                         let j = g.idx(x, y, z);
@@ -409,7 +415,11 @@ fn accumulate(rays: &[Ray], g: &Grid, p: &WatertightParams) -> Accumulated {
                         // signed distances to the surface: along the ray, and to the
                         // reading's tangent plane (positive in front)
                         let sd = len - along;
-                        let sp = if r.n == Vector3::zeros() { sd } else { (v + r.o - r.q).dot(&r.n) };
+                        let sp = if r.n == Vector3::zeros() {
+                            sd
+                        } else {
+                            (v + r.o - r.q).dot(&r.n)
+                        };
                         if sd > tau && sp > tau {
                             if r.kind != RayKind::Between {
                                 a.carved[j] = a.carved[j].saturating_add(1);
@@ -490,7 +500,10 @@ fn close_unseen(f: &mut [f32], a: &Accumulated, g: &Grid, p: &WatertightParams) 
     // the border stands for everything beyond the grid, which nothing dilates into
     let outside: Vec<bool> = dilated.iter().enumerate().map(|(j, &d)| !d || g.on_border(j)).collect();
     let closed = squared_distance(&outside, g.dims);
-    let below = |j: usize| p.floor.is_some_and(|fl| g.lo[2] + (j / (g.dims[0] * g.dims[1])) as f64 * g.h < fl);
+    let below = |j: usize| {
+        p.floor
+            .is_some_and(|fl| g.lo[2] + (j / (g.dims[0] * g.dims[1])) as f64 * g.h < fl)
+    };
     let added: Vec<bool> = (0..f.len())
         .map(|j| {
             !inside[j]
@@ -547,7 +560,15 @@ impl Grid {
     /// edges, the face diagonals along +(1, 1) and the cube diagonal, both ways): the
     /// edges the marching tetrahedra cross, so connectivity here is the mesh's.
     fn neighbours(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
-        const STEPS: [[i64; 3]; 7] = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 0, 1], [0, 1, 1], [1, 1, 1]];
+        const STEPS: [[i64; 3]; 7] = [
+            [1, 0, 0],
+            [0, 1, 0],
+            [0, 0, 1],
+            [1, 1, 0],
+            [1, 0, 1],
+            [0, 1, 1],
+            [1, 1, 1],
+        ];
         let d = self.dims;
         let c = [(j % d[0]) as i64, (j / d[0] % d[1]) as i64, (j / (d[0] * d[1])) as i64];
         STEPS.iter().flat_map(|s| [*s, s.map(|x| -x)]).filter_map(move |s| {

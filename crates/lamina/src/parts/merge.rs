@@ -1,5 +1,5 @@
-//! Parts from the Reeb graph: chains of regular nodes, critical nodes joined to their
-//! best-connected chain, small parts and stray components merged.
+//! Parts from the simplified Reeb graph: its arcs, arcs continuing each other joined,
+//! small parts merged into their best-connected neighbour.
 
 use super::mu::Item;
 use super::mu::Surface;
@@ -7,80 +7,186 @@ use super::reeb::ReebGraph;
 use super::*;
 use std::collections::BinaryHeap;
 
-/// Labels every node of `g` with its part (numbered by the lowest node); the number of parts.
-pub(super) fn assign_parts(m: &TriMesh, s: &Surface, g: &mut ReebGraph, min_area: f64) -> usize {
+/// Labels every face with its part — the arcs of the persistence-simplified Reeb graph,
+/// arcs continuing each other joined, small parts merged — and every node of `g` with
+/// the part of its first face; the number of parts and the persistence threshold used.
+pub(super) fn assign_parts(
+    m: &TriMesh,
+    s: &Surface,
+    mu: &[f64],
+    g: &mut ReebGraph,
+    min_area: f64,
+) -> (Vec<u32>, usize, f64) {
     let (comp, area) = (&s.comp, &s.area);
-    let (shared, first_face, up, down) = (&g.shared, &g.first_face, &g.up, &g.down);
-    let nodes = &mut g.nodes;
-    let nn = nodes.len();
     let nf = m.triangles.len();
-    // parts: chains of regular nodes; critical nodes join their best-connected chain
-    let regular: Vec<bool> = (0..nn).map(|n| up[n].len() == 1 && down[n].len() == 1).collect();
-    let mut pp = UnionFind::new(nn);
-    let mut keys: Vec<(u32, u32)> = shared.keys().copied().collect();
-    keys.sort_unstable();
-    for &(a, b) in &keys {
-        if regular[a as usize] && regular[b as usize] {
-            pp.union(a, b);
+    let arcs = super::persistence::arcs(s, mu, None);
+    // a face's arc: the one most of its vertices are in (ties: the highest-μ vertex's)
+    let face_arc: Vec<u32> = m
+        .triangles
+        .iter()
+        .map(|t| {
+            let l = t.map(|v| arcs.of[v as usize]);
+            if l[1] == l[2] {
+                l[1]
+            } else if l[0] == l[1] || l[0] == l[2] {
+                l[0]
+            } else {
+                let top = (0..3)
+                    .max_by(|&i, &j| mu[t[i] as usize].total_cmp(&mu[t[j] as usize]))
+                    .unwrap_or(0);
+                l[top]
+            }
+        })
+        .collect();
+    let n = arcs.count.max(1);
+    let mut border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
+    let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
+    for (&(a, b), faces) in &s.edge_faces {
+        let l = (p(a) - p(b)).norm();
+        for i in 0..faces.len() {
+            for j in i + 1..faces.len() {
+                let (x, y) = (face_arc[faces[i] as usize], face_arc[faces[j] as usize]);
+                if x != y {
+                    *border.entry((x.min(y), x.max(y))).or_default() += l;
+                }
+            }
         }
     }
-    for n in 0..nn as u32 {
-        if regular[n as usize] {
-            continue;
-        }
-        let best = keys
-            .iter()
-            .filter(|&&(a, b)| (a == n || b == n) && regular[(if a == n { b } else { a }) as usize])
-            .max_by(|x, y| shared[x].total_cmp(&shared[y]).then(y.cmp(x)));
-        if let Some(&(a, b)) = best {
-            let o = if a == n { b } else { a };
-            pp.union(o, n);
-        }
+    let mut moments = vec![Moments::default(); n];
+    for f in 0..nf {
+        let t = m.triangles[f];
+        moments[face_arc[f] as usize].add(area[f], (p(t[0]) + p(t[1]) + p(t[2])) / 3.0);
     }
-    // merge small parts into the neighbour with the longest shared boundary
-    let comp_area: FxHashMap<u32, f64> = {
-        let mut ca: FxHashMap<u32, f64> = FxHashMap::default();
-        for f in 0..nf {
-            *ca.entry(comp[m.triangles[f][0] as usize]).or_default() += area[f];
-        }
-        ca
-    };
-    let node_comp: Vec<u32> = first_face.iter().map(|&f| comp[m.triangles[f][0] as usize]).collect();
-    // a component smaller than `min_area` of the largest one (a stray bubble) is one part
-    let biggest = comp_area.values().copied().fold(0.0, f64::max);
-    let mut first_of_comp: FxHashMap<u32, u32> = FxHashMap::default();
-    for n in 0..nn as u32 {
-        let c = node_comp[n as usize];
-        if comp_area[&c] < min_area * biggest {
-            let f = *first_of_comp.entry(c).or_insert(n);
-            pp.union(f, n);
-        }
+    let joined = join_continuations(&moments, &border);
+    let face_region: Vec<u32> = face_arc.iter().map(|&a| joined[a as usize]).collect();
+    // small parts into the neighbour with the longest shared border
+    let mut region_area = vec![0.0; n];
+    let mut region_comp = vec![0u32; n];
+    for f in 0..nf {
+        region_area[face_region[f] as usize] += area[f];
+        region_comp[face_region[f] as usize] = comp[m.triangles[f][0] as usize];
     }
-    let roots: Vec<u32> = pp.roots();
-    let mut part_area = vec![0.0; nn];
-    for n in 0..nn {
-        part_area[roots[n] as usize] += nodes[n].area;
+    let mut comp_area: FxHashMap<u32, f64> = FxHashMap::default();
+    for f in 0..nf {
+        *comp_area.entry(comp[m.triangles[f][0] as usize]).or_default() += area[f];
     }
-    let mut part_border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
-    for (&(x, y), &l) in shared {
-        let (a, b) = (roots[x as usize], roots[y as usize]);
+    let mut region_border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
+    for (&(x, y), &l) in &border {
+        let (a, b) = (joined[x as usize], joined[y as usize]);
         if a != b {
-            *part_border.entry((a.min(b), a.max(b))).or_default() += l;
+            *region_border.entry((a.min(b), a.max(b))).or_default() += l;
         }
     }
-    let merged = merge_small(&part_area, &part_border, |r| {
-        min_area * comp_area[&node_comp[r as usize]]
+    let merged = merge_small(&region_area, &region_border, |r| {
+        min_area * comp_area.get(&region_comp[r as usize]).copied().unwrap_or(0.0)
     });
-    // number the parts by their lowest node (`merged` maps a root to its final
-    // representative, which maps to itself)
+    // number the parts by their first face
     let mut label: FxHashMap<u32, u32> = FxHashMap::default();
-    for n in 0..nn as u32 {
-        let r = merged[roots[n as usize] as usize];
-        let next = label.len() as u32;
-        let l = *label.entry(r).or_insert(next);
-        nodes[n as usize].part = l;
+    let face_part: Vec<u32> = face_region
+        .iter()
+        .map(|&r| {
+            let next = label.len() as u32;
+            *label.entry(merged[r as usize]).or_insert(next)
+        })
+        .collect();
+    for (node, &f) in g.nodes.iter_mut().zip(&g.first_face) {
+        node.part = face_part[f];
     }
-    label.len()
+    (face_part, label.len(), arcs.threshold)
+}
+
+/// Area moments of a region of the surface: its area, and the area-weighted sums of its
+/// face centroids and their outer products (additive, so regions merge by adding).
+#[derive(Clone, Default)]
+struct Moments {
+    a: f64,
+    s: nalgebra::Vector3<f64>,
+    ss: nalgebra::Matrix3<f64>,
+}
+
+impl Moments {
+    fn add(&mut self, a: f64, c: nalgebra::Vector3<f64>) {
+        self.a += a;
+        self.s += a * c;
+        self.ss += a * c * c.transpose();
+    }
+    fn join(&self, o: &Moments) -> Moments {
+        Moments {
+            a: self.a + o.a,
+            s: self.s + o.s,
+            ss: self.ss + o.ss,
+        }
+    }
+    /// Principal axis, its spread (σ along it) and the region's radius (σ across it).
+    fn shape(&self) -> Option<(nalgebra::Vector3<f64>, f64, f64)> {
+        if !(self.a > 0.0) {
+            return None;
+        }
+        let c = self.s / self.a;
+        let cov = self.ss / self.a - c * c.transpose();
+        let e = cov.symmetric_eigen();
+        let mut k = [0, 1, 2];
+        k.sort_by(|&i, &j| e.eigenvalues[j].total_cmp(&e.eigenvalues[i]));
+        let l = k.map(|i| e.eigenvalues[i].max(0.0));
+        Some((
+            e.eigenvectors.column(k[0]).into(),
+            l[0].sqrt(),
+            (0.5 * (l[1] + l[2])).sqrt(),
+        ))
+    }
+}
+
+/// The largest angle between the axes of two regions that continue each other (25°).
+const CONTINUE_COS: f64 = 0.906;
+/// Regions continue each other only if both are elongated: σ along the axis at least this
+/// many times σ across it (a sphere has no axis to continue).
+const ELONGATED: f64 = 1.5;
+/// ... of about the same thickness: radii within this ratio.
+const SAME_RADIUS: f64 = 1.5;
+
+/// Joins adjacent regions that are one primitive cut by the Reeb graph — the two halves
+/// of a bar or a capsule, whose μ peaks at both ends: both elongated, their axes within
+/// 25° and along the line between them, their radii within 1.5×, and their union as
+/// elongated as either. Pairs are tried by shared border, longest first, until none
+/// joins (each join removes a region: at most regions − 1 joins). Returns each region's
+/// representative.
+fn join_continuations(moments: &[Moments], border: &FxHashMap<(u32, u32), f64>) -> Vec<u32> {
+    let n = moments.len();
+    let mut uf = UnionFind::new(n);
+    let mut mom = moments.to_vec();
+    let mut pairs: Vec<((u32, u32), f64)> = border.iter().map(|(&k, &l)| (k, l)).collect();
+    pairs.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    loop {
+        let mut joined = false;
+        for &((x, y), _) in &pairs {
+            let (a, b) = (uf.find(x), uf.find(y));
+            if a == b {
+                continue;
+            }
+            let (ma, mb) = (&mom[a as usize], &mom[b as usize]);
+            let (Some((ua, la, ra)), Some((ub, lb, rb))) = (ma.shape(), mb.shape()) else {
+                continue;
+            };
+            let Some((_, lu, ru)) = ma.join(mb).shape() else {
+                continue;
+            };
+            let line = (mb.s / mb.a - ma.s / ma.a).try_normalize(1e-12);
+            let aligned = ua.dot(&ub).abs() >= CONTINUE_COS
+                && line.is_some_and(|d| d.dot(&ua).abs() >= CONTINUE_COS && d.dot(&ub).abs() >= CONTINUE_COS);
+            let elongated = la >= ELONGATED * ra && lb >= ELONGATED * rb && lu / ru >= (la / ra).min(lb / rb);
+            let same = ra.max(rb) <= SAME_RADIUS * ra.min(rb).max(1e-12);
+            if aligned && elongated && same {
+                let j = ma.join(mb);
+                uf.union(a, b);
+                mom[uf.find(a) as usize] = j;
+                joined = true;
+            }
+        }
+        if !joined {
+            break;
+        }
+    }
+    uf.roots()
 }
 
 /// Merges every region smaller than its threshold into the neighbour it shares the

@@ -26,6 +26,7 @@
 
 mod merge;
 mod mu;
+mod persistence;
 mod reeb;
 
 use crate::error::{Error, Result};
@@ -72,6 +73,8 @@ pub struct Parts {
     /// Part of each face, 0..parts.
     pub face_part: Vec<u32>,
     pub parts: usize,
+    /// The persistence below which (maximum, saddle) pairs of μ were cancelled.
+    pub persistence_threshold: f64,
     pub nodes: Vec<ReebNode>,
     /// Reeb-graph arcs (node pairs, lower band first).
     pub arcs: Vec<(u32, u32)>,
@@ -92,12 +95,12 @@ pub fn segment_parts(m: &TriMesh, opts: &PartOptions) -> Result<Parts> {
     let surface = mu::Surface::new(m);
     let mu = mu::geodesic_integral(m, &surface, opts.bases);
     let mut g = reeb::ReebGraph::new(m, &surface, &mu, opts.levels);
-    let parts = merge::assign_parts(m, &surface, &mut g, opts.min_area);
-    let face_part: Vec<u32> = g.node_of.iter().map(|&n| g.nodes[n as usize].part).collect();
+    let (face_part, parts, threshold) = merge::assign_parts(m, &surface, &mu, &mut g, opts.min_area);
     Ok(Parts {
         mu,
         face_part,
         parts,
+        persistence_threshold: threshold,
         nodes: g.nodes,
         arcs: g.arcs,
     })

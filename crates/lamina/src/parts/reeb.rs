@@ -4,19 +4,13 @@
 use super::mu::Surface;
 use super::*;
 
-/// The Reeb graph and the maps the parts step needs.
+/// The banded Reeb graph (Hilaga's multiresolution level: `levels` bands), reported with
+/// the parts; the parts themselves come from the persistence-simplified graph.
 pub(super) struct ReebGraph {
     pub(super) nodes: Vec<ReebNode>,
-    /// Per face: its node.
-    pub(super) node_of: Vec<u32>,
     /// Per node: its first face.
     pub(super) first_face: Vec<usize>,
-    /// (node, node) → shared boundary length.
-    pub(super) shared: FxHashMap<(u32, u32), f64>,
     pub(super) arcs: Vec<(u32, u32)>,
-    /// Per node: its neighbours in the band above and below.
-    pub(super) up: Vec<Vec<u32>>,
-    pub(super) down: Vec<Vec<u32>>,
 }
 
 impl ReebGraph {
@@ -86,28 +80,16 @@ impl ReebGraph {
                 }
             }
         }
-        let nn = nodes.len();
-        let mut up: Vec<Vec<u32>> = vec![vec![]; nn];
-        let mut down: Vec<Vec<u32>> = vec![vec![]; nn];
         let mut arcs = vec![];
         for &(a, b) in shared.keys() {
             let (ba, bb) = (nodes[a as usize].band, nodes[b as usize].band);
-            let (lo, hi) = if ba <= bb { (a, b) } else { (b, a) };
-            if ba != bb {
-                up[lo as usize].push(hi);
-                down[hi as usize].push(lo);
-            }
-            arcs.push((lo, hi));
+            arcs.push(if ba <= bb { (a, b) } else { (b, a) });
         }
         arcs.sort_unstable();
         ReebGraph {
             nodes,
-            node_of,
             first_face,
-            shared,
             arcs,
-            up,
-            down,
         }
     }
 }
