@@ -1,7 +1,8 @@
 """Parts of a mesh from the Reeb graph of its geodesic integral (``lamina parts``); the
-core's ``parts`` module does the work (docs/parts.md — started: it over-segments noisy
-closings). Outputs: the mesh with a per-face ``part`` property (PLY), one mesh per part,
-and the Reeb graph as JSON.
+core's ``parts`` module does the work (docs/parts.md: the Reeb graph simplified by
+persistence, arcs cut at necks; not yet the construction's parts on most scans).
+Outputs: the mesh with a per-face ``part`` property (PLY), one mesh per part, and the
+Reeb graph as JSON.
 """
 
 from __future__ import annotations

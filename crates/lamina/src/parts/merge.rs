@@ -38,7 +38,8 @@ pub(super) fn assign_parts(
             }
         })
         .collect();
-    let n = arcs.count.max(1);
+    let mut face_arc = face_arc;
+    let (n, widest) = super::necks::split_at_necks(m, mu, &mut face_arc, arcs.count.max(1));
     let mut border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
     let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
     for (&(a, b), faces) in &s.edge_faces {
@@ -52,12 +53,13 @@ pub(super) fn assign_parts(
             }
         }
     }
+    let widths = super::necks::border_widths(m, mu, s, &face_arc);
     let mut moments = vec![Moments::default(); n];
     for f in 0..nf {
         let t = m.triangles[f];
         moments[face_arc[f] as usize].add(area[f], (p(t[0]) + p(t[1]) + p(t[2])) / 3.0);
     }
-    let joined = join_continuations(&moments, &border);
+    let joined = join_continuations(&moments, &widest, &border, &widths);
     let face_region: Vec<u32> = face_arc.iter().map(|&a| joined[a as usize]).collect();
     // small parts into the neighbour with the longest shared border
     let mut region_area = vec![0.0; n];
@@ -143,17 +145,43 @@ const CONTINUE_COS: f64 = 0.906;
 const ELONGATED: f64 = 1.5;
 /// ... of about the same thickness: radii within this ratio.
 const SAME_RADIUS: f64 = 1.5;
+/// A border shorter than this fraction of the wider region's widest level set is where a
+/// thin part meets a thick one.
+const THICK: f64 = 0.5;
 
-/// Joins adjacent regions that are one primitive cut by the Reeb graph — the two halves
-/// of a bar or a capsule, whose μ peaks at both ends: both elongated, their axes within
-/// 25° and along the line between them, their radii within 1.5×, and their union as
-/// elongated as either. Pairs are tried by shared border, longest first, until none
-/// joins (each join removes a region: at most regions − 1 joins). Returns each region's
-/// representative.
-fn join_continuations(moments: &[Moments], border: &FxHashMap<(u32, u32), f64>) -> Vec<u32> {
+/// Joins adjacent regions that are one primitive cut by the Reeb graph. Two elongated
+/// regions join when one continues the other — the two halves of a bar or a capsule,
+/// whose μ peaks at both ends: axes within 25° of each other and of the line between
+/// them, radii within 1.5×, their union as elongated as either (two elongated regions
+/// at an angle are a branching: never joined). Otherwise they join when the border
+/// between them is no narrowing: the level set along it ([`super::necks::border_widths`])
+/// at least 0.7 × the widest level set of the narrower region, and at least [`THICK`] of
+/// the wider one's (two halves of a sphere join; a head on its neck, or a thin handle on
+/// a thick body, does not). Pairs are tried by shared
+/// border, longest first, until none joins (each join removes a region: at most
+/// regions − 1 joins). Returns each region's representative.
+fn join_continuations(
+    moments: &[Moments],
+    widest: &[f64],
+    border: &FxHashMap<(u32, u32), f64>,
+    widths: &FxHashMap<(u32, u32), f64>,
+) -> Vec<u32> {
     let n = moments.len();
     let mut uf = UnionFind::new(n);
     let mut mom = moments.to_vec();
+    let mut wide = widest.to_vec();
+    wide.resize(n, 0.0);
+    // the width of the border between two current regions (summed over their members)
+    let between = |uf: &mut UnionFind, a: u32, b: u32| -> f64 {
+        widths
+            .iter()
+            .filter(|(&(x, y), _)| {
+                let (rx, ry) = (uf.find(x), uf.find(y));
+                (rx == a && ry == b) || (rx == b && ry == a)
+            })
+            .map(|(_, &l)| l)
+            .sum()
+    };
     let mut pairs: Vec<((u32, u32), f64)> = border.iter().map(|(&k, &l)| (k, l)).collect();
     pairs.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     loop {
@@ -173,12 +201,20 @@ fn join_continuations(moments: &[Moments], border: &FxHashMap<(u32, u32), f64>) 
             let line = (mb.s / mb.a - ma.s / ma.a).try_normalize(1e-12);
             let aligned = ua.dot(&ub).abs() >= CONTINUE_COS
                 && line.is_some_and(|d| d.dot(&ua).abs() >= CONTINUE_COS && d.dot(&ub).abs() >= CONTINUE_COS);
-            let elongated = la >= ELONGATED * ra && lb >= ELONGATED * rb && lu / ru >= (la / ra).min(lb / rb);
-            let same = ra.max(rb) <= SAME_RADIUS * ra.min(rb).max(1e-12);
-            if aligned && elongated && same {
-                let j = ma.join(mb);
+            let (ea, eb) = (la >= ELONGATED * ra, lb >= ELONGATED * rb);
+            let join = if ea && eb {
+                let same = ra.max(rb) <= SAME_RADIUS * ra.min(rb).max(1e-12);
+                aligned && same && lu / ru >= (la / ra).min(lb / rb)
+            } else {
+                let (l, wa, wb) = (between(&mut uf, a, b), wide[a as usize], wide[b as usize]);
+                l >= 0.7 * wa.min(wb) && l >= THICK * wa.max(wb)
+            };
+            if join {
+                let (j, w) = (ma.join(mb), wide[a as usize].max(wide[b as usize]));
                 uf.union(a, b);
-                mom[uf.find(a) as usize] = j;
+                let r = uf.find(a) as usize;
+                mom[r] = j;
+                wide[r] = w;
                 joined = true;
             }
         }

@@ -26,6 +26,7 @@
 
 mod merge;
 mod mu;
+mod necks;
 mod persistence;
 mod reeb;
 

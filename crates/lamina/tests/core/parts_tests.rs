@@ -64,3 +64,40 @@ fn mu_is_pose_invariant_low_in_the_middle_high_at_the_ends() {
         .all(|&(a, b)| p.nodes[b as usize].band >= p.nodes[a as usize].band));
     assert!(segment_parts(&lamina::geom::TriMesh::default(), &PartOptions::default()).is_err());
 }
+
+#[test]
+fn a_snowman_splits_at_its_neck() {
+    // a surface of revolution: a 5 cm bulb (z 0–10 cm), a neck of 1 cm radius at
+    // z = 10 cm, a 3 cm bulb above (z 10–16 cm); μ's minimum lies in the big bulb, so
+    // the graph alone would cut there: the boundary must come from the neck
+    let mut profile = vec![(0.0, 0.0)];
+    let n = 120;
+    for i in 1..n {
+        let z = 0.16 * i as f64 / n as f64;
+        let r = if z <= 0.1 {
+            (0.05 * (std::f64::consts::PI * z / 0.1).sin()).max(0.01)
+        } else {
+            (0.03 * (std::f64::consts::PI * (z - 0.1) / 0.06).sin()).max(0.01)
+        };
+        profile.push((r, z));
+    }
+    profile.push((0.0, 0.16));
+    let m = revolve(&profile, 64);
+    let p = segment_parts(&m, &PartOptions::default()).expect("parts");
+    assert_eq!(p.parts, 2, "bulbs: {} parts", p.parts);
+    // the boundary: vertices of faces in both parts, within one band of μ (16 bands over
+    // the height's 16 cm: 1 cm) of the neck
+    let mut part_of: Vec<Vec<u32>> = vec![vec![]; m.vertices.len()];
+    for (f, t) in m.triangles.iter().enumerate() {
+        for &v in t {
+            part_of[v as usize].push(p.face_part[f]);
+        }
+    }
+    let zs: Vec<f64> = (0..m.vertices.len())
+        .filter(|&v| part_of[v].iter().any(|&q| q != part_of[v][0]))
+        .map(|v| m.vertices[v][2])
+        .collect();
+    assert!(!zs.is_empty());
+    let mean = zs.iter().sum::<f64>() / zs.len() as f64;
+    assert!((mean - 0.1).abs() < 0.01, "boundary at z = {mean}");
+}
