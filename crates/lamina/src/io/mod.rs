@@ -8,6 +8,7 @@
 //! degrees in `.path`); it must not transform or filter geometry.
 
 mod carmen;
+mod columns;
 mod lzf;
 mod mesh_io;
 mod obj;

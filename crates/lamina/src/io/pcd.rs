@@ -6,6 +6,7 @@
 //! as they are: filters drop them, as PCL's do. Written: `x y z` and the attributes the
 //! cloud has, as doubles (so values round-trip exactly), `scan`/`ray` as `U 4`.
 
+use super::columns::Columns;
 use super::lzf::{lzf_compress, lzf_decompress};
 use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
@@ -347,53 +348,13 @@ fn compressed_rows(
         .collect())
 }
 
-/// Where the cloud's attributes are among the fields: x y z (required), and the normals,
-/// viewpoints, scan, ray and intensity when their fields are there.
-struct Columns {
-    xyz: [usize; 3],
-    normal: Option<[usize; 3]>,
-    viewpoint: Option<[usize; 3]>,
-    scan: Option<usize>,
-    ray: Option<usize>,
-    intensity: Option<usize>,
-}
-
-impl Columns {
-    fn of(fields: &[String], file: &str, ln: usize) -> Result<Self> {
-        let col = |name: &str| fields.iter().position(|f| f == name);
-        let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
-            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-            _ => None,
-        };
-        Ok(Self {
-            xyz: tri("x", "y", "z").ok_or_else(|| Error::parse(file, ln, "FIELDS lacks x, y and z"))?,
-            normal: tri("normal_x", "normal_y", "normal_z"),
-            viewpoint: tri("vp_x", "vp_y", "vp_z"),
-            scan: col("scan"),
-            ray: col("ray"),
-            intensity: col("intensity"),
-        })
-    }
-
-    /// The cloud from the rows (the first value of every field, per point).
-    fn cloud(&self, rows: &[Vec<f64>]) -> Cloud {
-        let pick3 = |c: [usize; 3]| -> Vec<[f64; 3]> { rows.iter().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect() };
-        Cloud {
-            points: pick3(self.xyz),
-            normals: self.normal.map(pick3),
-            viewpoints: self.viewpoint.map(pick3),
-            scan: self.scan.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-            ray: self.ray.map(|c| rows.iter().map(|r| r[c] as u32).collect()),
-            intensity: self.intensity.map(|c| rows.iter().map(|r| r[c]).collect()),
-        }
-    }
-}
-
 /// Parses PCD bytes; `file` names it in messages.
 pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     let mut h = parse_header(data, file)?;
     let (fields, step, width, n) = layout(&mut h, file)?;
-    let columns = Columns::of(&h.fields, file, h.line)?;
+    let names: Vec<&str> = h.fields.iter().map(String::as_str).collect();
+    let columns = Columns::find(&names, ["normal_x", "normal_y", "normal_z"])
+        .ok_or_else(|| Error::parse(file, h.line, "FIELDS lacks x, y and z"))?;
     let body = &data[h.body..];
     let rows = match h.encoding {
         PcdEncoding::Ascii => ascii_rows(body, &fields, n, file, h.line)?,
@@ -401,7 +362,13 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
         PcdEncoding::BinaryCompressed => compressed_rows(body, &fields, step, n, file, h.body)?,
     };
     Ok((
-        columns.cloud(&rows),
+        {
+            let mut c = columns.cloud(rows.len());
+            for r in &rows {
+                columns.push(&mut c, r);
+            }
+            c
+        },
         PcdHeader {
             fields: h.fields,
             width,

@@ -4,6 +4,7 @@
 //! viewpoint, PCL's name), `scan`, `ray`; other properties and elements are skipped.
 //! Faces (`vertex_indices` or `vertex_index` lists) are fanned into triangles.
 
+use super::columns::Columns;
 use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
@@ -245,76 +246,6 @@ fn parse_header(data: &[u8], file: &str) -> Result<Header> {
     })
 }
 
-/// Where the vertex element's properties are among its values.
-struct VertexColumns {
-    xyz: [usize; 3],
-    normal: Option<[usize; 3]>,
-    viewpoint: Option<[usize; 3]>,
-    scan: Option<usize>,
-    ray: Option<usize>,
-    intensity: Option<usize>,
-}
-
-impl VertexColumns {
-    fn of(el: &Element, file: &str, ln: usize) -> Result<Self> {
-        let names: Vec<&str> = el
-            .props
-            .iter()
-            .map(|p| match p {
-                Prop::Scalar(n, _) | Prop::List(n, _, _) => n.as_str(),
-            })
-            .collect();
-        let col = |n: &str| names.iter().position(|p| *p == n);
-        let tri = |a: &str, b: &str, c: &str| match (col(a), col(b), col(c)) {
-            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-            _ => None,
-        };
-        let xyz =
-            tri("x", "y", "z").ok_or_else(|| Error::parse(file, ln, "vertex element lacks x, y and z properties"))?;
-        Ok(Self {
-            xyz,
-            normal: tri("nx", "ny", "nz"),
-            viewpoint: tri("vp_x", "vp_y", "vp_z"),
-            scan: col("scan"),
-            ray: col("ray"),
-            intensity: col("intensity"),
-        })
-    }
-
-    /// An empty cloud with room for `n` vertices and the attributes the columns name.
-    fn cloud(&self, n: usize) -> Cloud {
-        Cloud {
-            points: Vec::with_capacity(n),
-            normals: self.normal.map(|_| Vec::with_capacity(n)),
-            viewpoints: self.viewpoint.map(|_| Vec::with_capacity(n)),
-            scan: self.scan.map(|_| Vec::with_capacity(n)),
-            ray: self.ray.map(|_| Vec::with_capacity(n)),
-            intensity: self.intensity.map(|_| Vec::with_capacity(n)),
-        }
-    }
-
-    /// One vertex's values onto the cloud.
-    fn push(&self, c: &mut Cloud, vals: &[f64]) {
-        let three = |i: [usize; 3]| [vals[i[0]], vals[i[1]], vals[i[2]]];
-        c.points.push(three(self.xyz));
-        if let (Some(v), Some(i)) = (c.normals.as_mut(), self.normal) {
-            v.push(three(i));
-        }
-        if let (Some(v), Some(i)) = (c.viewpoints.as_mut(), self.viewpoint) {
-            v.push(three(i));
-        }
-        if let (Some(v), Some(i)) = (c.scan.as_mut(), self.scan) {
-            v.push(vals[i] as u32);
-        }
-        if let (Some(v), Some(i)) = (c.ray.as_mut(), self.ray) {
-            v.push(vals[i] as u32);
-        }
-        if let (Some(v), Some(i)) = (c.intensity.as_mut(), self.intensity) {
-            v.push(vals[i]);
-        }
-    }
-}
-
 /// Declared counts bounded by what the body can hold (≥ 1 byte or 2 characters per
 /// value): a wrong count fails here, before anything is allocated for it.
 fn check_counts(h: &Header, body: &[u8], file: &str) -> Result<()> {
@@ -412,7 +343,15 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
         .iter()
         .position(|e| e.name == "vertex")
         .ok_or_else(|| Error::parse(file, ln, "no 'vertex' element"))?;
-    let columns = VertexColumns::of(&h.elements[vertex], file, ln)?;
+    let names: Vec<&str> = h.elements[vertex]
+        .props
+        .iter()
+        .map(|p| match p {
+            Prop::Scalar(n, _) | Prop::List(n, _, _) => n.as_str(),
+        })
+        .collect();
+    let columns = Columns::find(&names, ["nx", "ny", "nz"])
+        .ok_or_else(|| Error::parse(file, ln, "vertex element lacks x, y and z properties"))?;
     let body = &data[h.body..];
     check_counts(&h, body, file)?;
     let nv = h.elements[vertex].count;

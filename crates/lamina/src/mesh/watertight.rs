@@ -641,16 +641,9 @@ fn fill_voids(f: &mut [f32], g: &Grid, tau: f32) {
     let d = g.dims;
     let mut reached = vec![false; f.len()];
     let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-    for z in 0..d[2] {
-        for y in 0..d[1] {
-            for x in 0..d[0] {
-                if x == 0 || y == 0 || z == 0 || x + 1 == d[0] || y + 1 == d[1] || z + 1 == d[2] {
-                    let j = g.idx(x, y, z);
-                    reached[j] = true; // the border is outside (see `field`)
-                    queue.push_back(j);
-                }
-            }
-        }
+    for j in (0..f.len()).filter(|&j| g.on_border(j)) {
+        reached[j] = true; // the border is outside (see `field`)
+        queue.push_back(j);
     }
     let stride = [1, d[0], d[0] * d[1]];
     while let Some(j) = queue.pop_front() {
