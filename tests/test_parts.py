@@ -6,6 +6,7 @@ import json
 
 import lamina
 import numpy as np
+import pytest
 
 
 def _capsule():
@@ -78,3 +79,73 @@ def test_parts_cli_files_agree(cli, tmp_path):
         raise AssertionError("a truncated file was read")
     except ValueError as e:
         assert "truncated" in str(e)
+
+
+def _snowman(scale=0.6):
+    """Two bulbs on z (radius 5 and 3 cm, a neck of 1 cm at z = 10 cm) times ``scale``."""
+    z = np.linspace(0, 0.16, 121)[1:-1]
+    r = np.where(z <= 0.1, np.maximum(0.05 * np.sin(np.pi * z / 0.1), 0.01),
+                 np.maximum(0.03 * np.sin(np.pi * (z - 0.1) / 0.06), 0.01))
+    n = 48
+    v = [[0.0, 0.0, 0.0]] + [[ri * np.cos(2 * np.pi * k / n), ri * np.sin(2 * np.pi * k / n), zi]
+                             for ri, zi in zip(r, z) for k in range(n)] + [[0.0, 0.0, 0.16]]
+    rows = len(z)
+    f = [[0, 1 + (k + 1) % n, 1 + k] for k in range(n)]
+    for i in range(rows - 1):
+        a, b = 1 + i * n, 1 + (i + 1) * n
+        for k in range(n):
+            f += [[a + k, a + (k + 1) % n, b + (k + 1) % n], [a + k, b + (k + 1) % n, b + k]]
+    top, last = len(v) - 1, 1 + (rows - 1) * n
+    f += [[last + k, last + (k + 1) % n, top] for k in range(n)]
+    return scale * np.array(v), np.array(f, dtype=np.uint32)
+
+
+def _areas(v, f, part, k):
+    a = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    return [float(a[part == q].sum()) for q in range(k)]
+
+
+def test_parts_in_the_chain(cli, tmp_path):
+    v, f = _snowman()
+    lamina.write_mesh(str(tmp_path / "s.ply"), v, f)
+    p = cli("parts", str(tmp_path / "s.ply"), "--out", str(tmp_path / "out"))
+    assert p.returncode == 0, p.stderr
+    assert "2 parts (" in p.stdout
+    _, _, part = _read_labelled(tmp_path / "out" / "labelled.ply")
+    g = json.loads((tmp_path / "out" / "reeb.json").read_text())
+    truth = _areas(v, f, part, 2)
+    assert [q["area"] for q in g["parts"]] == pytest.approx(truth, rel=1e-9)
+    assert truth[0] > 0.05 * sum(truth) and truth[1] > 0.05 * sum(truth)
+    # `lamina grasps` on the parts folder: grasps per part (every label one of the parts)
+    p = cli("grasps", str(tmp_path / "out"), "--out", str(tmp_path / "g.json"), "--per-part", "4")
+    assert p.returncode == 0, p.stderr
+    o, = json.loads((tmp_path / "g.json").read_text())["objects"]
+    assert o["file"] == "labelled.ply" and o["grasps"] and {x["part"] for x in o["grasps"]} <= {0, 1}
+    assert max(sum(x["part"] == q for x in o["grasps"]) for q in (0, 1)) <= 4
+    # a run folder: closed/object_00.ply with parts/object_00/ beside it → per part; the
+    # same closing without parts → one part; parts of another mesh → a clear error
+    from lamina.parts import segment_parts, write_parts
+
+    run = tmp_path / "run"
+    (run / "closed").mkdir(parents=True)
+    lamina.write_mesh(str(run / "closed" / "object_00.ply"), v, f)
+    p = cli("grasps", str(run / "closed"), "--out", str(tmp_path / "g0.json"), "--per-part", "4")
+    assert p.returncode == 0, p.stderr
+    single = json.loads((tmp_path / "g0.json").read_text())["objects"][0]["grasps"]
+    assert {x["part"] for x in single} == {0} and len(single) <= 4
+    write_parts(v, f, segment_parts(v, f), run / "parts" / "object_00")
+    p = cli("grasps", str(run / "closed"), "--out", str(tmp_path / "g1.json"), "--per-part", "4")
+    assert p.returncode == 0, p.stderr
+    per = json.loads((tmp_path / "g1.json").read_text())["objects"][0]["grasps"]
+    assert per == o["grasps"]
+    v2, f2 = _capsule()
+    write_parts(v2, f2, segment_parts(v2, f2), run / "parts" / "object_00")
+    p = cli("grasps", str(run / "closed"), "--out", str(tmp_path / "g2.json"))
+    assert p.returncode == 1 and "run `lamina parts` on it again" in p.stderr and not (tmp_path / "g2.json").exists()
+    write_parts(v, f, segment_parts(v, f), run / "parts" / "object_00")
+    # the report shows each closing's parts, coloured, with their areas
+    p = cli("report", str(run), "--out", str(tmp_path / "r.html"), timeout=200)
+    assert p.returncode == 0, p.stderr
+    page = (tmp_path / "r.html").read_text()
+    assert "<h2>Parts</h2>" in page and "object_00.ply: 2 parts" in page
+    assert f"0: {1e4 * truth[0]:.1f} cm²" in page

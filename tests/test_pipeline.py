@@ -80,4 +80,13 @@ def test_run_is_the_stages_from_their_files(tmp_path):
     for o in r.objects:
         assert o.label in ("jug", "t") and 0 <= o.score <= 1 and o.parts >= 1 and o.grasps["grasps"]
         assert o.pick is None and o.pick_error is None
+        # its parts on disk: the labels its grasps were planned with, the areas it reports
+        from lamina.parts import read_labelled_ply
+
+        lv, lf, lab = read_labelled_ply(ws.parts_dir(o.number) / "labelled.ply")
+        v, f = o.closed.vertices, o.closed.faces
+        assert np.array_equal(lf, f) and np.array_equal(lv, v)
+        a = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+        assert o.part_areas == pytest.approx([a[lab == k].sum() for k in range(o.parts)], rel=1e-9)
+        assert {g["part"] for g in o.grasps["grasps"]} <= set(range(o.parts))
     assert r.objects[0].label == "jug"             # the body, the largest cluster

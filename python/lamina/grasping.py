@@ -46,15 +46,18 @@ def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | Non
                                friction=friction, table_z=table_z, **kw)
 
 
-def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, **kw) -> dict:
+def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, parts: dict | None = None,
+                      **kw) -> dict:
     """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
-    the table plane ``z = table_z``."""
+    the table plane ``z = table_z``; per part where ``parts`` (name → one label per face)
+    has the mesh."""
     objects: list[dict] = []
     out: dict = {"table_z": table_z, "objects": objects}
     items = list(meshes.items())
+    parts = parts or {}
     for i, (name, m) in enumerate(items):
         others = [o for j, (_, o) in enumerate(items) if j != i]
-        r = plan_grasps(m, None, others, gripper, table_z, **kw).to_dict()
+        r = plan_grasps(m, parts.get(name), others, gripper, table_z, **kw).to_dict()
         out["gripper"] = r.pop("gripper")
         objects.append({"file": name, **r})
     return out
@@ -63,13 +66,27 @@ def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, 
 def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every ``object_NN.ply`` of a directory, each avoiding the others (and the
     table: ``table_z``, or the plane of a `lamina segment` summary there or in its
-    ``segment/``)."""
+    ``segment/``), per part where ``parts/object_NN/labelled.ply`` is there or beside the
+    directory (:func:`part_labels`). A `lamina parts` output folder (``labelled.ply``, no
+    objects) gives its mesh's grasps per part."""
+    from .parts import part_labels, read_labelled_ply
+
     ws = Workspace(d)
     files = object_files(d)
-    if not files:
-        raise FileNotFoundError(f"{d}: no object_NN.ply meshes")
     tz = table_z if table_z is not None else ws.table_z()
-    return grasps_for_meshes({f.name: _mesh(f.path) for f in files}, gripper, tz, **kw)
+    labelled = Path(d) / "labelled.ply"
+    if not files and labelled.exists():
+        v, f, labels = read_labelled_ply(labelled)
+        return grasps_for_meshes({labelled.name: (v, f)}, gripper, tz, {labelled.name: labels}, **kw)
+    if not files:
+        raise FileNotFoundError(f"{d}: no object_NN.ply meshes (nor a `lamina parts` labelled.ply)")
+    meshes = {f.name: _mesh(f.path) for f in files}
+    parts = {}
+    for f in files:
+        labels = part_labels(d, f.number, len(meshes[f.name][1]))
+        if labels is not None:
+            parts[f.name] = labels
+    return grasps_for_meshes(meshes, gripper, tz, parts, **kw)
 
 
 def write_json(result: dict, path: str | os.PathLike) -> None:

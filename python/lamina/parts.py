@@ -15,15 +15,26 @@ import numpy as np
 
 from . import _lamina
 from ._errors import InvalidInputError
-from .workspace import staged
+from .workspace import Workspace, staged
 
-__all__ = ["segment_parts", "write_labelled_ply", "read_labelled_ply", "write_parts"]
+__all__ = ["segment_parts", "part_areas", "write_labelled_ply", "read_labelled_ply", "write_parts", "part_labels"]
 
 
 def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> _lamina.Parts:
     """A mesh's parts: μ per vertex, the part of each face, the Reeb graph (docs/parts.md)."""
     return _lamina.segment_parts(np.ascontiguousarray(vertices, dtype=np.float64),
                                  np.ascontiguousarray(faces, dtype=np.uint32), bases, levels, min_area)
+
+
+def part_areas(vertices, faces, face_part, parts: int | None = None) -> list[float]:
+    """The area (m²) of each part 0..``parts`` (default: one more than the largest label)."""
+    v, f = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    lab = np.asarray(face_part, dtype=np.int64)
+    if lab.shape != (len(f),):
+        raise InvalidInputError(f"{len(lab)} part labels for {len(f)} faces")
+    n = int(lab.max()) + 1 if parts is None and len(lab) else (parts or 0)
+    a = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    return [float(x) for x in np.bincount(lab, weights=a, minlength=n)[:n]]
 
 
 def write_labelled_ply(path: str | os.PathLike, vertices, faces, part) -> None:
@@ -87,6 +98,24 @@ def write_parts(vertices, faces, result: _lamina.Parts, out_dir: str | os.PathLi
                             "position": list(n.centroid), "part": n.part} for i, n in enumerate(nodes)],
                  "arcs": [{"from": int(a), "to": int(b), "part": int(nodes[a].part) if nodes[a].part == nodes[b].part else None}
                           for a, b in result.arcs],
-                 "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum())} for k in range(result.parts)]}
+                 "parts": [{"id": k, "file": names[k], "faces": int((fp == k).sum()), "area": area}
+                           for k, area in enumerate(part_areas(v, f, fp, result.parts))]}
         (stage / "reeb.json").write_text(json.dumps(graph, indent=1))
     return {"labelled": out_dir / "labelled.ply", "parts": [out_dir / n for n in names], "graph": out_dir / "reeb.json"}
+
+
+def part_labels(folder: str | os.PathLike, number: int, faces: int):
+    """The per-face parts of object ``number`` that `lamina parts` (or the pipeline) left
+    in ``parts/object_NN/labelled.ply`` of ``folder`` or of its parent (a run folder's
+    ``closed/``); None when there are none. Labels for another mesh (a face count other
+    than ``faces``) are an error, not a guess."""
+    folder = Path(folder)
+    for root in (folder, folder.parent):
+        lp = Workspace(root).parts_dir(number) / "labelled.ply"
+        if lp.exists():
+            _, f, labels = read_labelled_ply(lp)
+            if len(f) != faces:
+                raise InvalidInputError(f"{lp}: parts of a mesh of {len(f)} faces, not of object {number} "
+                                        f"({faces} faces): run `lamina parts` on it again")
+            return labels
+    return None

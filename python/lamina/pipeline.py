@@ -17,6 +17,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ._errors import LaminaError
 from ._lamina import HandEye
 from .log import Trajectory
@@ -64,7 +66,7 @@ class UsedObject:
     closed: Mesh
     label: str
     score: float
-    parts: int
+    part_areas: list[float]      # m², one per part (parts/object_NN/part_KK.ply)
     grasps: dict                 # the object's entry of grasps.json
     goal: tuple[float, ...]
     pick: PickResult | None = None
@@ -73,6 +75,10 @@ class UsedObject:
     @property
     def file(self) -> str:
         return object_file_name(self.number)
+
+    @property
+    def parts(self) -> int:
+        return len(self.part_areas)
 
 
 @dataclass
@@ -167,11 +173,12 @@ def _mesh(sim: SimResult, seg: Segmentation, ws: Workspace, samples: int) -> lis
 
 
 def _use(r: Run, ws: Workspace, goals, table_z: float | None, want_pick: bool, db: Database | None):
-    """Yields each object as it is done: closed, grasped (each avoiding the others and
-    the table), classified against the built-in database, split into parts, picked."""
+    """Yields each object as it is done: closed, split into parts (written to
+    ``parts/object_NN``), grasped per part (each avoiding the others and the table),
+    classified against the built-in database, picked."""
     from .classify import builtin_database, classify
     from .grasping import grasps_for_meshes, write_json
-    from .parts import segment_parts
+    from .parts import part_areas, segment_parts, write_parts
     from .reconstruct import reconstruct_objects, write_meshes
 
     assert r.sim is not None and r.segmentation is not None
@@ -179,7 +186,13 @@ def _use(r: Run, ws: Workspace, goals, table_z: float | None, want_pick: bool, d
                                  floor=0.0)
     write_meshes(closed, ws.closed)
     meshes = [(m.vertices, m.faces) for m in closed.values()]
-    g = grasps_for_meshes(dict(zip(closed, meshes)), table_z=table_z, per_part=5)
+    labels, areas = {}, []
+    for k, (name, m) in enumerate(closed.items()):
+        p = segment_parts(m.vertices, m.faces)
+        write_parts(m.vertices, m.faces, p, ws.parts_dir(k))
+        labels[name] = np.asarray(p.face_part, dtype=np.uint32)
+        areas.append(part_areas(m.vertices, m.faces, labels[name], p.parts))
+    g = grasps_for_meshes(dict(zip(closed, meshes)), table_z=table_z, parts=labels, per_part=5)
     write_json(g, ws.grasps)
     r.gripper = g.get("gripper", "")
     db = db if db is not None else builtin_database()
@@ -188,8 +201,7 @@ def _use(r: Run, ws: Workspace, goals, table_z: float | None, want_pick: bool, d
     for k, (o, m) in enumerate(zip(g["objects"], closed.values())):
         c = classify(m.vertices, m.faces, db)
         goal = tuple(float(x) for x in goals[k % len(goals)])
-        used = UsedObject(k, r.sim.object_under(m.vertices)[0], m, c["label"], c["score"],
-                          segment_parts(m.vertices, m.faces).parts, o, goal)
+        used = UsedObject(k, r.sim.object_under(m.vertices)[0], m, c["label"], c["score"], areas[k], o, goal)
         if picker is None:
             used.pick_error = NO_MUJOCO if want_pick else None
         else:

@@ -248,6 +248,34 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
             parts.append(_table(evals))
             parts.append(_svg_hist(f"{title}: distance of the mesh to the truth", hist))
         found += 1
+    # parts: each closed object's (parts/object_NN/), or a `lamina parts` folder's mesh
+    from .parts import part_areas, part_labels, read_labelled_ply
+
+    labelled: list[tuple[str, Path, int | None]] = []
+    if ws.parts.is_dir():
+        labelled = [(f.name, f.path, f.number) for f in object_files(ws.closed)]
+    if (d / "labelled.ply").exists():
+        labelled.append(("labelled.ply", d / "labelled.ply", None))
+    shown = []
+    for k, (name, path, number) in enumerate(labelled):
+        if number is not None:
+            v, fc = _lamina.read_mesh(os.fspath(path))
+            lab = part_labels(ws.closed, number, len(fc))
+            if lab is None:
+                continue
+        else:
+            v, fc, lab = read_labelled_ply(path)
+        areas = part_areas(v, fc, lab)
+        sp, sn = _dense(v, fc, seed=k)
+        cen = np.ascontiguousarray(v[fc].mean(axis=1))
+        idx, _ = _lamina.knn(cen, 1, np.ascontiguousarray(sp))
+        col = PALETTE[lab[np.asarray(idx)[:, 0]] % len(PALETTE)]
+        legend = ", ".join(f"{p}: {1e4 * a:.1f} cm²" for p, a in enumerate(areas))
+        shown.append(f"<h3>{html.escape(name)}: {len(areas)} parts ({html.escape(legend)})</h3>" + "".join(
+            _img(render(sp, col, vw, normals=sn, radius=2), f"parts of {name}, {vw}") for vw in VIEWS))
+    if shown:
+        parts.append("<h2>Parts</h2>" + "".join(shown))
+        found += 1
     # picks
     picks = ws.pick_reports()
     if picks:
@@ -273,7 +301,8 @@ def write_report(d: str | os.PathLike, out: str | os.PathLike | None = None, ben
                                [r["kiddo"]["query_us"] for r in kiddo], "µs"))
         found += 1
     if not found:
-        raise InvalidInputError(f"{d}: nothing to report (no cloud.ply, segment/, meshes/, closed/, pick/ or summary.json)")
+        raise InvalidInputError(f"{d}: nothing to report (no cloud.ply, segment/, meshes/, closed/, parts/, "
+                                "labelled.ply, pick/ or summary.json)")
     page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>lamina report</title><style>"
             "body{font-family:sans-serif;margin:2em;max-width:1200px}img{margin:4px;border:1px solid #ccc}"
             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px 6px;font-size:13px}"

@@ -8,6 +8,7 @@ A run folder (what ``lamina demo`` fills; ``simulate``, ``segment``, ``reconstru
     segment/     table.ply  object_NN.ply  summary.json  config.toml  ``lamina segment``
     meshes/      object_NN.ply                                        one mesh per object
     closed/      object_NN.ply                                        watertight closings
+    parts/object_NN/  labelled.ply  part_NN.ply  reeb.json            each closing's parts
     grasps.json  classes.json                                         grasps, class database
     pick/object_NN/  trajectory.csv  report.json  world.xml           one pick per object
     report.html                                                       ``lamina report``
@@ -177,6 +178,15 @@ class Workspace:
     @property
     def closed(self) -> Path:
         return self.root / "closed"
+
+    @property
+    def parts(self) -> Path:
+        return self.root / "parts"
+
+    def parts_dir(self, number: int) -> Path:
+        """``parts/object_NN``: the parts of closed object ``number`` (the files of
+        ``lamina parts``)."""
+        return self.parts / f"object_{number:02d}"
 
     @property
     def grasps(self) -> Path:

@@ -15,7 +15,7 @@ from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _viewer,
 @app.command()
 @_guard
 def grasps(
-    input: Path = typer.Argument(..., help="a mesh (.ply/.obj/.stl; a `lamina parts` labelled.ply gives grasps per part), or a directory of object_NN.ply (each avoids the others)"),
+    input: Path = typer.Argument(..., help="a mesh (.ply/.obj/.stl), a `lamina parts` output (its labelled.ply or folder: grasps per part), or a directory of object_NN.ply (each avoids the others; per part where parts/object_NN/ from the pipeline or `lamina parts` lies there or beside it)"),
     out_file: Optional[Path] = typer.Option(None, "--out", help="grasps.json to write"),
     gripper: Optional[Path] = typer.Option(None, "--gripper", help="gripper TOML (default: Schunk PG 70; see --print-gripper)"),
     friction: float = typer.Option(0.4, "--friction", help="Coulomb friction coefficient μ"),

@@ -22,8 +22,8 @@ def parts(
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
 ) -> None:
-    """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Started: it over-segments noisy meshes (docs/parts.md)."""
-    from ..parts import segment_parts, write_parts
+    """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Parts are the arcs of the Reeb graph simplified by persistence, cut at necks (docs/parts.md; bench/bench_parts.py measures how well they match objects built of primitives)."""
+    from ..parts import part_areas, segment_parts, write_parts
 
     if not mesh.exists():
         raise FileNotFoundError(2, "no such file", str(mesh))
@@ -34,5 +34,6 @@ def parts(
     if vw is not None:
         vw.parts(v, f, r.face_part)
         _done(vw)
-    out.print(f"{mesh}: {r.parts} parts, Reeb graph of {len(r.nodes)} nodes and {len(r.arcs)} arcs; "
+    areas = ", ".join(f"{1e4 * a:.1f}" for a in part_areas(v, f, r.face_part, r.parts))
+    out.print(f"{mesh}: {r.parts} parts ({areas} cm²), Reeb graph of {len(r.nodes)} nodes and {len(r.arcs)} arcs; "
               f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)

@@ -3,11 +3,13 @@
 //!
 //! This module labels faces; it must not change the mesh, classify, or read files.
 //!
-//! 1. **μ(v) = Σ_b g(v, b) · area(b)**: geodesic distances g (Dijkstra on the edge graph)
-//!    from `bases` base vertices spread by farthest-point sampling, each weighted by the
-//!    area of the faces nearest to it; normalised per connected component to [0, 1]
-//!    ((μ − min) / (max − min)). μ is small in the middle of a shape and large at the
-//!    ends of its protrusions, and does not depend on the pose.
+//! 1. **μ(v) = Σ_b g(v, b) · area(b)**: geodesic distances g across the faces (fast
+//!    marching, `geodesic.rs`, without its refinement: the errors average over the
+//!    bases) from `bases` base vertices spread by farthest-point
+//!    sampling, each weighted by the area of the faces nearest to it; normalised per
+//!    connected component as Hilaga et al. do, (μ − min) / max, in [0, 1). μ is small in
+//!    the middle of a shape and large at the ends of its protrusions, nearly constant on
+//!    a sphere, and depends neither on the pose nor on the scale.
 //! 2. **Reeb graph** over `levels` equal bands of μ: a node is a connected set of faces
 //!    (through shared edges) whose centroid μ falls in one band; two nodes of adjacent
 //!    bands sharing an edge are joined. Nodes carry their band, μ range, area and centroid.
@@ -18,12 +20,13 @@
 //!    component's area are merged into the neighbour they share the longest boundary with;
 //!    a whole component under `min_area` of the largest one (a stray bubble) is one part.
 //!
-//! Bounded: one Dijkstra per base vertex (O(bases · E log V); the farthest-point sampling's
-//! own searches are the geodesics used), linear passes otherwise;
+//! Bounded: per base vertex one Dijkstra (the farthest-point sampling) and one fast
+//! march (summing μ), O(bases · (E + F) log V); linear passes otherwise;
 //! merging stops when no part is below the threshold or one part is left.
 //!
-//! Files: `mu.rs` (the surface's graph, μ), `reeb.rs` (the Reeb graph), `merge.rs` (parts).
+//! Files: `mu.rs` (the surface's graph, μ), `geodesic.rs` (fast marching), `reeb.rs` (the Reeb graph), `merge.rs` (parts).
 
+mod geodesic;
 mod merge;
 mod mu;
 mod necks;
@@ -69,7 +72,7 @@ pub struct ReebNode {
 /// The segmentation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parts {
-    /// μ per vertex, normalised to [0, 1] per component.
+    /// μ per vertex, (μ − min) / max per component: in [0, 1).
     pub mu: Vec<f64>,
     /// Part of each face, 0..parts.
     pub face_part: Vec<u32>,
@@ -79,6 +82,24 @@ pub struct Parts {
     pub nodes: Vec<ReebNode>,
     /// Reeb-graph arcs (node pairs, lower band first).
     pub arcs: Vec<(u32, u32)>,
+}
+
+/// Geodesic distances over `m`'s surface from vertex `src` by fast marching across the
+/// faces, `refine`d or not (see `geodesic.rs` for the guarantees; the refinement takes
+/// about as long again as the march); `f64::INFINITY` off its component.
+///
+/// # Errors
+/// `Error::Invalid` for an invalid mesh or `src` out of range.
+pub fn geodesic_distances(m: &TriMesh, src: u32, refine: bool) -> Result<Vec<f64>> {
+    m.validate()?;
+    if src as usize >= m.vertices.len() {
+        return Err(Error::invalid(format!(
+            "geodesics: source vertex {src} out of range ({} vertices)",
+            m.vertices.len()
+        )));
+    }
+    let passes = if refine { geodesic::PASSES } else { 0 };
+    Ok(geodesic::fast_marching(&mu::Surface::new(m), src, passes))
 }
 
 /// Segments `m` into parts (see the module header).

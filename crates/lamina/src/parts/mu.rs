@@ -1,14 +1,50 @@
 //! μ, the geodesic integral of Hilaga et al. (2001), over a mesh's edge graph: the
 //! surface's graph (edges, face adjacency, areas, components) and μ on its vertices.
 
+use super::geodesic::fast_marching;
 use super::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+/// Per-vertex lists in one array (compressed rows): the marches walk them for every base,
+/// and one allocation per vertex scattered their reads over the heap.
+pub(super) struct Rows<T> {
+    start: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy> Rows<T> {
+    fn from_lists(lists: Vec<Vec<T>>) -> Rows<T> {
+        let mut start = Vec::with_capacity(lists.len() + 1);
+        start.push(0u32);
+        let mut items = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+        for l in lists {
+            items.extend_from_slice(&l);
+            start.push(items.len() as u32);
+        }
+        Rows { start, items }
+    }
+
+    /// The number of rows (vertices).
+    pub(super) fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+}
+
+impl<T> std::ops::Index<usize> for Rows<T> {
+    type Output = [T];
+    fn index(&self, v: usize) -> &[T] {
+        &self.items[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
 /// A mesh's edge graph and what every step needs of it.
 pub(super) struct Surface {
+    /// Per vertex c: the faces around it as their two other corners (a, b) in order,
+    /// with the sides [ab, ac, bc] — all a march reads of a face.
+    pub(super) fan: Rows<([u32; 2], [f64; 3])>,
     /// Per vertex: (neighbour, edge length).
-    pub(super) adj: Vec<Vec<(u32, f64)>>,
+    pub(super) adj: Rows<(u32, f64)>,
     /// Per edge (min, max vertex): the faces around it.
     pub(super) edge_faces: FxHashMap<(u32, u32), Vec<u32>>,
     pub(super) area: Vec<f64>,
@@ -24,8 +60,14 @@ impl Surface {
         // edge graph and face adjacency
         let mut adj: Vec<Vec<(u32, f64)>> = vec![vec![]; nv];
         let mut edge_faces: FxHashMap<(u32, u32), Vec<u32>> = FxHashMap::default();
+        let mut fan: Vec<Vec<([u32; 2], [f64; 3])>> = vec![vec![]; nv];
         for (f, t) in m.triangles.iter().enumerate() {
             for e in 0..3 {
+                let (c, a, b) = (t[e], t[(e + 1) % 3], t[(e + 2) % 3]);
+                fan[c as usize].push((
+                    [a, b],
+                    [(p(a) - p(b)).norm(), (p(a) - p(c)).norm(), (p(b) - p(c)).norm()],
+                ));
                 let (a, b) = (t[e], t[(e + 1) % 3]);
                 let key = (a.min(b), a.max(b));
                 let list = edge_faces.entry(key).or_default();
@@ -60,7 +102,8 @@ impl Surface {
         }
         let comp: Vec<u32> = par.roots();
         Surface {
-            adj,
+            fan: Rows::from_lists(fan),
+            adj: Rows::from_lists(adj),
             edge_faces,
             area,
             used,
@@ -85,7 +128,7 @@ impl Ord for Item {
 
 /// For every vertex, the index (into `sources`) of its nearest source along the edges
 /// (`u32::MAX` where none reaches): one multi-source Dijkstra; ties go to the lower index.
-pub(super) fn nearest_source(adj: &[Vec<(u32, f64)>], sources: &[u32]) -> Vec<u32> {
+pub(super) fn nearest_source(adj: &Rows<(u32, f64)>, sources: &[u32]) -> Vec<u32> {
     let mut d = vec![f64::INFINITY; adj.len()];
     let mut label = vec![u32::MAX; adj.len()];
     let mut h = BinaryHeap::new();
@@ -112,7 +155,8 @@ pub(super) fn nearest_source(adj: &[Vec<(u32, f64)>], sources: &[u32]) -> Vec<u3
     label
 }
 
-pub(super) fn dijkstra(adj: &[Vec<(u32, f64)>], src: u32) -> Vec<f64> {
+/// Distances from `src` along the edges (Dijkstra).
+fn edge_distances(adj: &Rows<(u32, f64)>, src: u32) -> Vec<f64> {
     let mut d = vec![f64::INFINITY; adj.len()];
     d[src as usize] = 0.0;
     let mut h = BinaryHeap::new();
@@ -164,7 +208,8 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
         let mut next = verts[0];
         for _ in 0..budget {
             bases.push(next);
-            let d = dijkstra(adj, next);
+            // (along the edges: where the farthest point lies needs no better)
+            let d = edge_distances(adj, next);
             for &v in verts {
                 dist[v as usize] = dist[v as usize].min(d[v as usize]);
             }
@@ -190,7 +235,9 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
     }
     let mut mu = vec![0.0; nv];
     for (k, &b) in bases.iter().enumerate() {
-        let d = dijkstra(adj, b);
+        // the march alone (mean error 0.5 %, a few % at worst on obtuse corners): the
+        // refinement would double the cost, and μ sums 150 of them, so its errors average
+        let d = fast_marching(s, b, 0);
         for v in 0..nv {
             if d[v].is_finite() {
                 mu[v] += d[v] * weight[k];
@@ -209,7 +256,9 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
             mu[v] = 0.5 * (prev[v] + m);
         }
     }
-    // normalise per component
+    // normalise per component as Hilaga et al. do, (μ − min) / max: scale-free, and a
+    // shape with no protrusion (a sphere) stays near 0 everywhere instead of having its
+    // numerical ripples stretched over [0, 1]
     let mut range: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
     for v in (0..nv).filter(|&v| used[v]) {
         let e = range.entry(comp[v]).or_insert((f64::INFINITY, f64::NEG_INFINITY));
@@ -218,7 +267,7 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
     }
     for v in (0..nv).filter(|&v| used[v]) {
         let (lo, hi) = range[&comp[v]];
-        mu[v] = if hi > lo { (mu[v] - lo) / (hi - lo) } else { 0.0 };
+        mu[v] = if hi > 0.0 { (mu[v] - lo) / hi } else { 0.0 };
     }
     mu
 }
