@@ -239,11 +239,20 @@ def _confusion(conf: dict) -> str:
 
 
 def classify(res: dict) -> dict[str, str]:
-    return {"classify.full": _confusion(res["full"]["confusion"]),
-            "classify.tabletop": _confusion(res["tabletop"]["confusion"]),
-            "classify.accuracy": _md(["descriptor", "held-aside scans", "tabletop objects"], [
-                ["full", f"{res['full']['accuracy']:.3f}", f"{res['tabletop']['accuracy']:.3f}"],
-                *[[f"without {d}", f"{res[d]['accuracy']:.3f}", ""] for d in ("size", "mu", "d2") if d in res]])}
+    def acc(key):
+        return f"{res[key]['accuracy']:.3f}" if key in res else ""
+
+    out = {"classify.full": _confusion(res["full"]["confusion"]),
+           "classify.tabletop": _confusion(res["tabletop"]["confusion"]),
+           "classify.accuracy": _md(
+               ["descriptor", "held-aside scans alone", "tabletop objects", "held-aside cluttered tables"], [
+                   ["full", acc("full"), acc("tabletop"), acc("clutter")],
+                   ["full, database of objects alone only", "", acc("tabletop_alone"), acc("clutter_alone")],
+                   *[[f"without {d}", acc(d), acc(f"tabletop_without_{d}"), acc(f"clutter_without_{d}")]
+                     for d in ("size", "mu", "d2", "parts") if d in res]])}
+    if "clutter" in res:
+        out["classify.clutter"] = _confusion(res["clutter"]["confusion"])
+    return out
 
 
 def parts(res: dict) -> dict[str, str]:

@@ -55,3 +55,39 @@ def test_database_files_and_cli(small_db, cli, tmp_path):
     assert p.returncode == 1 and "not a lamina class database" in p.stderr
     p = cli("classify", str(tmp_path / "jug.ply"), "--db", str(tmp_path / "none.json"))
     assert p.returncode == 1 and "no such file" in p.stderr
+
+
+def test_graph_distance_by_hand():
+    from lamina.classify import graph_distance
+
+    one = [[1.0, 1.0]]
+    halves = [[0.5, 0.5], [0.5, 0.5]]
+    assert graph_distance(one, one) == pytest.approx(0.0)
+    # one pair: ½ min(1, ½) + ½ min(1, ½) = ½
+    assert graph_distance(one, halves) == pytest.approx(0.5)
+    # greedy, most similar first: (0.6, 0.2)↔(0.6, 0.3) scores 0.4, (0.4, 0.8)↔(0.4, 0.7) 0.55
+    assert graph_distance([[0.6, 0.2], [0.4, 0.8]], [[0.4, 0.7], [0.6, 0.3]]) == pytest.approx(0.05)
+    assert graph_distance([], one) == 1.0
+
+
+def test_clutter_layouts_keep_their_promises(tmp_path):
+    # the scene as loaded (the simulator's own placement): every object in the swept x
+    # range and on the table, footprints ≥ 6 cm apart, the first two 5 mm from an edge
+    from lamina.classify import SWEPT_X, TABLE_CENTRE, TABLE_HALF, clutter_layout, clutter_scene
+
+    for seed in (201, 301, 7):
+        lay = clutter_layout(seed)
+        objs = lamina.load_scene(str(clutter_scene(seed, tmp_path))).objects()
+        assert [n for n, *_ in objs] == [n for n, *_ in lay] and sorted(n for n, *_ in lay) == sorted(BUILTIN_CLASSES)
+        boxes = [(v[:, :2].min(0), v[:, :2].max(0)) for _, v, _ in objs]
+        y0, y1 = TABLE_CENTRE[1] - TABLE_HALF[1], TABLE_CENTRE[1] + TABLE_HALF[1]
+        for lo, hi in boxes:
+            assert lo[0] >= TABLE_CENTRE[0] - SWEPT_X - 1e-4 and hi[0] <= TABLE_CENTRE[0] + SWEPT_X + 1e-4
+            assert lo[1] >= y0 and hi[1] <= y1
+        for i in range(len(boxes)):
+            for j in range(i):
+                (a0, a1), (b0, b1) = boxes[i], boxes[j]
+                gap = max(b0[0] - a1[0], a0[0] - b1[0], b0[1] - a1[1], a0[1] - b1[1])
+                assert gap >= 0.06 - 1e-4, (seed, i, j, gap)
+        for lo, hi in boxes[:2]:
+            assert min(lo[1] - y0, y1 - hi[1]) == pytest.approx(0.005, abs=1e-4)

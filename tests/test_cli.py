@@ -113,6 +113,11 @@ def test_demo(cli, tmp_path):
     assert len(g["objects"]) == len(objects) and all(o["grasps"] for o in g["objects"])
     assert r.stdout.count("best grasp ") == len(objects) and r.stdout.count("class ") >= len(objects)
     assert r.stdout.count(" parts, ") == len(objects)
+    # each object's parts: printed with their areas, written beside closed/ (the labels
+    # its grasps were planned with)
+    assert r.stdout.count("    parts (cm²") == len(objects)
+    for k in range(len(objects)):
+        assert (tmp_path / "d" / "parts" / f"object_{k:02d}" / "labelled.ply").is_file()
     # a pick per object: each report's verdict is the one printed, and most succeed
     reports = sorted((tmp_path / "d" / "pick").glob("object_*/report.json"))
     verdicts = [json.loads(p.read_text())["success"] for p in reports]

@@ -24,7 +24,7 @@ from . import _lamina
 from ._errors import InvalidInputError
 from .workspace import write_text_atomic
 
-__all__ = ["descriptor", "distance", "Database", "classify"]
+__all__ = ["descriptor", "distance", "graph_distance", "Database", "classify", "clutter_layout", "scan_clutter"]
 
 MU_BINS = 16
 D2_BINS = 32
@@ -43,12 +43,23 @@ def descriptor(vertices, faces, seed: int = 0) -> dict:
     f = np.ascontiguousarray(faces, dtype=np.uint32)
     if len(f) == 0:
         raise InvalidInputError("descriptor: the mesh has no faces")
-    r = _lamina.segment_parts(v, f, bases=48, levels=8, min_area=0.0)
+    r = _lamina.segment_parts(v, f, bases=48, levels=8, min_area=0.03)
     mu = np.asarray(r.mu)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     fmu = mu[f].mean(axis=1)
     h_mu, _ = np.histogram(fmu, bins=MU_BINS, range=(0.0, 1.0), weights=area)
+    # the parts graph's nodes: per part its share of the area and of μ's extent (the
+    # length of the arc it is, Hilaga's second attribute)
+    fp = np.asarray(r.face_part)
+    nodes = []
+    for k in range(r.parts):
+        sel = fp == k
+        if sel.any():
+            nodes.append([float(area[sel].sum()), float(fmu[sel].max() - fmu[sel].min())])
+    na = np.array(nodes) if nodes else np.zeros((0, 2))
+    if len(na):
+        na = na / np.maximum(na.sum(axis=0), 1e-12)
     # three independent draws: the two ends of the D2 pairs, and the points for the extents
     p, q = _sample(v, f, D2_PAIRS, 3 * seed), _sample(v, f, D2_PAIRS, 3 * seed + 1)
     d = np.linalg.norm(p - q, axis=1)
@@ -58,13 +69,34 @@ def descriptor(vertices, faces, seed: int = 0) -> dict:
     ext = np.sort(4.0 * np.sqrt(np.maximum(ev, 0.0)))[::-1]
     vol = abs(_lamina.mesh_mass_properties(v, f)[0])
     return {"mu": (h_mu / h_mu.sum()).tolist(), "d2": (h_d2 / h_d2.sum()).tolist(),
-            "size": [*ext.tolist(), float(area.sum()), vol]}
+            "size": [*ext.tolist(), float(area.sum()), vol], "parts": na.tolist()}
+
+
+def graph_distance(x: list, y: list) -> float:
+    """1 − the similarity of two parts graphs by Hilaga's node matching: parts paired
+    greedily, most similar first, a pair scoring ½ min(area shares) + ½ min(μ-extent
+    shares); in [0, 1], 0 for graphs alike. (Hilaga's matching also walks the graph's
+    topology, pairing only neighbours of matched nodes; this pairs the nodes alone.)"""
+    a, b = np.asarray(x, float).reshape(-1, 2), np.asarray(y, float).reshape(-1, 2)
+    if len(a) == 0 or len(b) == 0:
+        return 1.0
+    sim = 0.5 * np.minimum(a[:, None, 0], b[None, :, 0]) + 0.5 * np.minimum(a[:, None, 1], b[None, :, 1])
+    total = 0.0
+    for _ in range(min(len(a), len(b))):
+        i, j = np.unravel_index(int(np.argmax(sim)), sim.shape)
+        total += float(sim[i, j])
+        sim[i, :], sim[:, j] = -1.0, -1.0
+    return float(max(0.0, 1.0 - total))
 
 
 def distance(x: dict, y: dict) -> float:
-    """L1 between the histograms (each in [0, 2]) plus the mean relative difference of the
-    size features (log ratio of extents, area and the cube root of volume)."""
+    """L1 between the histograms (each in [0, 2]) plus the parts graphs' distance
+    (:func:`graph_distance`, in [0, 1]; left out when either has no ``parts``) plus the
+    mean relative difference of the size features (log ratio of extents, area and the
+    cube root of volume)."""
     h = np.abs(np.subtract(x["mu"], y["mu"])).sum() + np.abs(np.subtract(x["d2"], y["d2"])).sum()
+    if "parts" in x and "parts" in y:
+        h += graph_distance(x["parts"], y["parts"])
     sx, sy = np.array(x["size"], float), np.array(y["size"], float)
     sx[4], sy[4] = np.cbrt(sx[4]), np.cbrt(sy[4])
     sx[3], sy[3] = np.sqrt(sx[3]), np.sqrt(sy[3])
@@ -136,8 +168,86 @@ def scan_builtin(name: str, yaw: float, seed: int, passes: int, workdir: str | o
     return w.vertices, w.faces
 
 
-def builtin_database(poses=TRAIN_POSES, classes=BUILTIN_CLASSES) -> Database:
-    """The database of the built-in objects, each scanned at ``poses``."""
+# the cluttered tables the built-in database adds (layout and noise seeds); the
+# benchmark's held-aside tables use others
+TRAIN_CLUTTER = (201, 202)
+TABLE_HALF = (0.6, 0.4)     # the default table: 1.2 × 0.8 m …
+TABLE_CENTRE = (0.0, 0.9)   # … centred here (sim.Table's defaults)
+SWEPT_X = 0.45              # |x − centre| the tabletop's sweep covers (its scan lines run along y)
+
+
+def clutter_layout(seed: int, classes=BUILTIN_CLASSES, gap: float = 0.06, edge: int = 2) -> list[tuple]:
+    """A cluttered table: ``classes`` in a random order with random yaws, ``(name, x, y,
+    yaw °)`` (x, y: the footprint's centre), all within the x range the tabletop's sweep
+    covers (:data:`SWEPT_X`). The first ``edge`` objects stand against the table's front
+    or back edge (their footprint 5 mm from it); the others are packed in between, their
+    footprints (axis-aligned boxes of the turned object) at least ``gap`` apart from every
+    other — near enough that neighbours hide parts of each other from the scanner, far
+    enough for the segmentation's 3 cm clustering to keep them apart. Rejection sampling,
+    at most 2000 draws per object (then an error: the table is too small)."""
+    from .sim import load_scene
+
+    rng = np.random.default_rng(seed)
+    names = [classes[i] for i in rng.permutation(len(classes))]
+    hy, (cx, cy) = TABLE_HALF[1], TABLE_CENTRE
+    placed: list[tuple[str, float, float, float, float, float]] = []
+    for k, name in enumerate(names):
+        (_, v, _), = load_scene(f"builtin:{name}").objects()
+        for _ in range(2000):
+            yaw = float(rng.uniform(0.0, 360.0))
+            c, s_ = np.cos(np.radians(yaw)), np.sin(np.radians(yaw))
+            xy = v[:, :2] - v[:, :2].mean(0)
+            rot = np.column_stack([c * xy[:, 0] - s_ * xy[:, 1], s_ * xy[:, 0] + c * xy[:, 1]])
+            ex, ey = (rot.max(0) - rot.min(0)) / 2.0
+            x = float(rng.uniform(-SWEPT_X + ex, SWEPT_X - ex))
+            if k < edge:
+                y = (hy - ey - 0.005) * (1.0 if rng.random() < 0.5 else -1.0)
+            else:
+                # packed towards the middle: neighbours close on every side
+                y = float(rng.uniform(-0.7 * hy + ey, 0.7 * hy - ey)) if 0.7 * hy > ey else 0.0
+            if all(abs(x - px) >= ex + pex + gap or abs(y - py) >= ey + pey + gap
+                   for _, px, py, _, pex, pey in placed):
+                placed.append((name, x, y, yaw, ex, ey))
+                break
+        else:
+            raise InvalidInputError(f"clutter layout {seed}: no room for the {name}")
+    return [(n, cx + x, cy + y, yaw) for n, x, y, yaw, _, _ in placed]
+
+
+def clutter_scene(seed: int, workdir: str | os.PathLike, classes=BUILTIN_CLASSES) -> Path:
+    """:func:`clutter_layout` ``seed`` as a scene file (with the default table) in
+    ``workdir``; its path."""
+    p = Path(workdir) / f"clutter_{seed}.toml"
+    # (a scene file without [table] has none); the footprint's centre is where the scene
+    # puts the bounding box's centre
+    (cx, cy), (hx, hy) = TABLE_CENTRE, TABLE_HALF
+    table = f"[table]\nheight = 0.0\ncenter = [{cx}, {cy}]\nsize = [{2 * hx}, {2 * hy}]\n\n"
+    p.write_text(table + "".join(
+        f'[[object]]\nbuiltin = "{n}"\nposition = [{x:.6f}, {y:.6f}]\nrotation_zyz_deg = [{yaw:.4f}, 0, 0]\n\n'
+        for n, x, y, yaw in clutter_layout(seed, classes)))
+    return p
+
+
+def scan_clutter(seed: int, workdir: str | os.PathLike, classes=BUILTIN_CLASSES) -> list[tuple]:
+    """The objects of :func:`clutter_layout` ``seed``, scanned (one pass, LMS400 noise of
+    ``seed``), segmented among each other and closed as the pipeline closes them:
+    ``[(true name, V, F), ...]`` (the name of the scene object under each closing)."""
+    from .reconstruct import reconstruct_objects
+    from .segmentation import segment
+    from .sim import load_scene, simulate, sweep
+
+    p = clutter_scene(seed, workdir, classes)
+    # the tabletop's sweep: every cluttered table scanned as the tabletop is
+    res = simulate(load_scene(str(p)), sweep(load_scene("builtin:tabletop")), seed=seed)
+    seg = segment(res.cloud)
+    meshes = reconstruct_objects({f"object_{i:02d}": c for i, c in enumerate(seg.clusters)}, res.cloud, seg.leaf,
+                                 method="watertight", floor=0.0, min_component=0.02)
+    return [(res.object_under(m.vertices)[0], m.vertices, m.faces) for m in meshes.values() if len(m.faces)]
+
+
+def builtin_database(poses=TRAIN_POSES, classes=BUILTIN_CLASSES, clutter=TRAIN_CLUTTER) -> Database:
+    """The database of the built-in objects, each scanned alone at ``poses`` and among the
+    others on the cluttered tables ``clutter`` (:func:`clutter_layout` seeds)."""
     import tempfile
 
     db = Database()
@@ -146,4 +256,8 @@ def builtin_database(poses=TRAIN_POSES, classes=BUILTIN_CLASSES) -> Database:
             for yaw, seed, passes in poses:
                 v, f = scan_builtin(name, yaw, seed, passes, d)
                 db.add(name, v, f, f"builtin:{name} yaw {yaw} seed {seed} passes {passes}")
+        for seed in clutter:
+            for name, v, f in scan_clutter(seed, d, classes):
+                if name in classes:
+                    db.add(name, v, f, f"clutter {seed}")
     return db

@@ -19,7 +19,7 @@ from ._common import _fail, _guard, out
 def classify(
     input: Optional[Path] = typer.Argument(None, help="a closed mesh, or a directory of object_NN.ply"),
     db: Path = typer.Option(..., "--db", help="class database (JSON); made by --build-db"),
-    build_db: bool = typer.Option(False, "--build-db", help="build --db from the built-in objects (simulated noisy scans, 4 poses each) and exit"),
+    build_db: bool = typer.Option(False, "--build-db", help="build --db from the built-in objects (simulated noisy scans: 4 poses each alone, and two cluttered tables) and exit"),
     json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
 ) -> None:
     """Recognise objects: nearest example in a database of shape descriptors (geodesic-integral histogram, D2 shape distribution, size), with a score."""

@@ -88,9 +88,10 @@ def _object(r: Run) -> None:
         e = o.pick_error or ""
         why = e.split(": ", 1)[-1] if e.startswith("object ") else e
         picked = f"pick: failed ({why[:90]})"
-    areas = ", ".join(f"{1e4 * a:.0f}" for a in o.part_areas)
     out.print(f"  object {o.number:02d} ({o.scene_object}): class {o.label} ({o.score:.2f}), "
-              f"{o.parts} parts ({areas} cm²), {len(g)} grasps, {best}, {o.grasps['mass']:.3f} kg; {picked}", highlight=False)
+              f"{o.parts} parts, {len(g)} grasps, {best}, {o.grasps['mass']:.3f} kg; {picked}", highlight=False)
+    areas = ", ".join(f"{1e4 * a:.0f}" for a in o.part_areas)
+    out.print(f"    parts (cm², grasps per part in {r.workspace.grasps.name}): {areas}", highlight=False)
 
 
 def _done(r: Run) -> None:
