@@ -258,22 +258,41 @@ fn capsule(r: f64, h: f64, ring: usize, rows: usize) -> lamina::geom::TriMesh {
     revolve(&profile, ring)
 }
 
+/// μ's mean per slab of |z| (16 slabs over 12 cm) on a mesh along z.
+fn mu_profile(m: &lamina::geom::TriMesh) -> Vec<f64> {
+    let p = segment_parts(m, &PartOptions::default()).expect("parts");
+    let (mut sum, mut n) = (vec![0.0; 16], vec![0.0; 16]);
+    for (v, x) in m.vertices.iter().zip(&p.mu) {
+        let k = ((v[2].abs() / 0.12 * 16.0) as usize).min(15);
+        sum[k] += x;
+        n[k] += 1.0;
+    }
+    sum.iter().zip(&n).map(|(s, c)| s / c).collect()
+}
+
+#[test]
+fn mu_on_a_capsule_shrugs_off_noise() {
+    // every vertex moved by up to ±1 mm along each axis (a twentieth of the radius, the
+    // LMS400's noise at a metre several times over): μ(z) within 0.03 of the clean one
+    let clean = capsule(0.02, 0.1, 48, 60);
+    let mut rng = common::Rng(0x5eed);
+    let mut noisy = clean.clone();
+    for v in &mut noisy.vertices {
+        for c in v.iter_mut() {
+            *c += rng.uniform(-0.001, 0.001);
+        }
+    }
+    let (a, b) = (mu_profile(&clean), mu_profile(&noisy));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.03, "noise changed μ by {worst}: {a:?} / {b:?}");
+}
+
 #[test]
 fn mu_on_a_capsule_grows_from_the_middle_and_ignores_the_resolution() {
     // along the capsule μ grows monotonically with |z| (ring means over 16 slabs per
     // half), and a mesh with about seven times the faces gives the same μ(z) within 0.02
-    let profile_of = |m: &lamina::geom::TriMesh| -> Vec<f64> {
-        let p = segment_parts(m, &PartOptions::default()).expect("parts");
-        let (mut sum, mut n) = (vec![0.0; 16], vec![0.0; 16]);
-        for (v, x) in m.vertices.iter().zip(&p.mu) {
-            let k = ((v[2].abs() / 0.12 * 16.0) as usize).min(15);
-            sum[k] += x;
-            n[k] += 1.0;
-        }
-        sum.iter().zip(&n).map(|(s, c)| s / c).collect()
-    };
-    let coarse = profile_of(&capsule(0.02, 0.1, 24, 30));
-    let fine = profile_of(&capsule(0.02, 0.1, 64, 80));
+    let coarse = mu_profile(&capsule(0.02, 0.1, 24, 30));
+    let fine = mu_profile(&capsule(0.02, 0.1, 64, 80));
     for w in coarse.windows(2).chain(fine.windows(2)) {
         assert!(w[1] > w[0], "μ not growing along the capsule: {coarse:?} / {fine:?}");
     }
