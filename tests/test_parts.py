@@ -149,3 +149,29 @@ def test_parts_in_the_chain(cli, tmp_path):
     page = (tmp_path / "r.html").read_text()
     assert "<h2>Parts</h2>" in page and "object_00.ply: 2 parts" in page
     assert f"0: {1e4 * truth[0]:.1f} cm²" in page
+
+
+def test_geodesic_distances_from_python():
+    # a 20 × 20 flat grid, 1 m: from a corner the geodesic is the straight line (refined
+    # within 1 %; the march alone never shorter than the refinement); bad sources are
+    # lamina's errors
+    from lamina.parts import geodesic_distances
+
+    k = 20
+    xs = np.linspace(0.0, 1.0, k + 1)
+    v = np.array([[x, y, 0.0] for y in xs for x in xs])
+    f = []
+    for j in range(k):
+        for i in range(k):
+            a, b, c, d = j * (k + 1) + i, j * (k + 1) + i + 1, (j + 1) * (k + 1) + i + 1, (j + 1) * (k + 1) + i
+            f += [[a, b, c], [a, c, d]] if (i + j) % 2 else [[a, b, d], [b, c, d]]
+    f = np.array(f, dtype=np.uint32)
+    refined = geodesic_distances(v, f, 0)
+    march = geodesic_distances(v, f, 0, refine=False)
+    truth = np.linalg.norm(v - v[0], axis=1)
+    far = truth > 0.1
+    assert np.all(np.abs(refined[far] - truth[far]) <= 0.01 * truth[far])
+    assert np.all(march >= refined - 1e-12) and refined[0] == 0.0
+    for bad in (-1, len(v)):
+        with pytest.raises(ValueError):
+            geodesic_distances(v, f, bad)

@@ -412,6 +412,7 @@ class Parts(_Record):
     arcs: list[tuple[int, int]]
 
 def segment_parts(vertices: F64, faces: U32, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> Parts: ...
+def geodesic_distances(vertices: F64, faces: U32, source: int, refine: bool = True) -> F64: ...
 
 class Grasp(_Record):
     part: int

@@ -17,13 +17,22 @@ from . import _lamina
 from ._errors import InvalidInputError
 from .workspace import Workspace, staged
 
-__all__ = ["segment_parts", "part_areas", "write_labelled_ply", "read_labelled_ply", "write_parts", "part_labels"]
+__all__ = ["segment_parts", "geodesic_distances", "part_areas", "write_labelled_ply", "read_labelled_ply", "write_parts", "part_labels"]
 
 
 def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> _lamina.Parts:
     """A mesh's parts: μ per vertex, the part of each face, the Reeb graph (docs/parts.md)."""
     return _lamina.segment_parts(np.ascontiguousarray(vertices, dtype=np.float64),
                                  np.ascontiguousarray(faces, dtype=np.uint32), bases, levels, min_area)
+
+
+def geodesic_distances(vertices, faces, source: int, refine: bool = True) -> np.ndarray:
+    """Distances over the surface from vertex ``source`` (fast marching across the faces,
+    refined by default; docs/parts.md); ``inf`` off its component."""
+    if not 0 <= int(source) < 2**32:
+        raise InvalidInputError(f"geodesics: source vertex {source} out of range")
+    return _lamina.geodesic_distances(np.ascontiguousarray(vertices, dtype=np.float64),
+                                      np.ascontiguousarray(faces, dtype=np.uint32), int(source), refine)
 
 
 def part_areas(vertices, faces, face_part, parts: int | None = None) -> list[float]:

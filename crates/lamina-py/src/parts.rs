@@ -67,8 +67,25 @@ fn segment_parts(
     })
 }
 
+/// Geodesic distances over a mesh's surface from vertex `source` by fast marching across
+/// the faces, `refine`d or not (docs/parts.md); infinity off its component.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, source, refine=true))]
+fn geodesic_distances<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, u32>,
+    source: u32,
+    refine: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let m = mesh_from_py(&vertices, &faces)?;
+    let d = run(py, || p::geodesic_distances(&m, source, refine))?;
+    Ok(vec_to_py(py, d))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(segment_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(geodesic_distances, m)?)?;
     m.add_class::<ReebNode>()?;
     m.add_class::<Parts>()?;
     Ok(())
