@@ -193,10 +193,10 @@ def clutter_layout(seed: int, classes=BUILTIN_CLASSES, gap: float = 0.06, edge: 
     placed: list[tuple[str, float, float, float, float, float]] = []
     for k, name in enumerate(names):
         (_, v, _), = load_scene(f"builtin:{name}").objects()
+        xy = v[:, :2] - v[:, :2].mean(0)
         for _ in range(2000):
             yaw = float(rng.uniform(0.0, 360.0))
             c, s_ = np.cos(np.radians(yaw)), np.sin(np.radians(yaw))
-            xy = v[:, :2] - v[:, :2].mean(0)
             rot = np.column_stack([c * xy[:, 0] - s_ * xy[:, 1], s_ * xy[:, 0] + c * xy[:, 1]])
             ex, ey = (rot.max(0) - rot.min(0)) / 2.0
             x = float(rng.uniform(-SWEPT_X + ex, SWEPT_X - ex))

@@ -13,10 +13,12 @@
 //!
 //! Guarantees: the keys leave the heap in order (an update is never below the vertex
 //! being settled), so every value is at most the edge graph's Dijkstra distance (each
-//! edge update is taken too, and induction runs along Dijkstra's path); it is exact on a flat mesh wherever the front reaches a vertex through
-//! a triangle from one straight source (the virtual source is then the true one). Each
-//! vertex is settled once and each settling makes at most `deg + 2·faces` updates: one
-//! heap pass, O((V + F) log V); it cannot loop. It must not change the mesh.
+//! edge update is taken too, and induction runs along Dijkstra's path); it is exact on
+//! a flat mesh wherever the front reaches a vertex through a triangle from one straight
+//! source (the virtual source is then the true one). Each vertex is settled once and
+//! each settling makes at most `deg + 2·faces` updates: one heap pass, O((V + F) log V),
+//! then at most `passes` × V refinement updates; it cannot loop. It must not change the
+//! mesh.
 
 use super::mu::{Item, Surface};
 use std::collections::{BinaryHeap, VecDeque};

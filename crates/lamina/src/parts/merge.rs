@@ -21,7 +21,7 @@ pub(super) fn assign_parts(
     let nf = m.triangles.len();
     let arcs = super::persistence::arcs(s, mu, None);
     // a face's arc: the one most of its vertices are in (ties: the highest-μ vertex's)
-    let face_arc: Vec<u32> = m
+    let mut face_arc: Vec<u32> = m
         .triangles
         .iter()
         .map(|t| {
@@ -38,21 +38,9 @@ pub(super) fn assign_parts(
             }
         })
         .collect();
-    let mut face_arc = face_arc;
     let (n, widest) = super::necks::split_at_necks(m, mu, &mut face_arc, arcs.count.max(1));
-    let mut border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
+    let border = s.border_lengths(m, &face_arc);
     let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
-    for (&(a, b), faces) in &s.edge_faces {
-        let l = (p(a) - p(b)).norm();
-        for i in 0..faces.len() {
-            for j in i + 1..faces.len() {
-                let (x, y) = (face_arc[faces[i] as usize], face_arc[faces[j] as usize]);
-                if x != y {
-                    *border.entry((x.min(y), x.max(y))).or_default() += l;
-                }
-            }
-        }
-    }
     let widths = super::necks::border_widths(m, mu, s, &face_arc);
     let mut moments = vec![Moments::default(); n];
     for f in 0..nf {
@@ -68,10 +56,7 @@ pub(super) fn assign_parts(
         region_area[face_region[f] as usize] += area[f];
         region_comp[face_region[f] as usize] = comp[m.triangles[f][0] as usize];
     }
-    let mut comp_area: FxHashMap<u32, f64> = FxHashMap::default();
-    for f in 0..nf {
-        *comp_area.entry(comp[m.triangles[f][0] as usize]).or_default() += area[f];
-    }
+    let comp_area = s.component_areas(m);
     let mut region_border: FxHashMap<(u32, u32), f64> = FxHashMap::default();
     for (&(x, y), &l) in &border {
         let (a, b) = (joined[x as usize], joined[y as usize]);

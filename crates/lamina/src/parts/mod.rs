@@ -5,26 +5,30 @@
 //!
 //! 1. **μ(v) = Σ_b g(v, b) · area(b)**: geodesic distances g across the faces (fast
 //!    marching, `geodesic.rs`, without its refinement: the errors average over the
-//!    bases) from `bases` base vertices spread by farthest-point
-//!    sampling, each weighted by the area of the faces nearest to it; normalised per
-//!    connected component as Hilaga et al. do, (μ − min) / max, in [0, 1). μ is small in
-//!    the middle of a shape and large at the ends of its protrusions, nearly constant on
-//!    a sphere, and depends neither on the pose nor on the scale.
-//! 2. **Reeb graph** over `levels` equal bands of μ: a node is a connected set of faces
-//!    (through shared edges) whose centroid μ falls in one band; two nodes of adjacent
-//!    bands sharing an edge are joined. Nodes carry their band, μ range, area and centroid.
-//! 3. **Parts**: a node is *regular* when it has exactly one neighbour in the band below
-//!    and one in the band above; chains of regular nodes between critical nodes are the
-//!    graph's arcs, one part each; a critical node joins the adjacent part it shares the
-//!    longest boundary with (a lone node is its own part). Parts under `min_area` of the
-//!    component's area are merged into the neighbour they share the longest boundary with;
-//!    a whole component under `min_area` of the largest one (a stray bubble) is one part.
+//!    bases) from `bases` base vertices spread by farthest-point sampling, each weighted
+//!    by the area of the faces nearest to it; normalised per connected component as
+//!    Hilaga et al. do, (μ − min) / max, in [0, 1). μ is small in the middle of a shape
+//!    and large at the ends of its protrusions, nearly constant on a sphere, and depends
+//!    neither on the pose nor on the scale.
+//! 2. **The Reeb graph simplified by persistence** (`persistence.rs`): a sweep of μ's
+//!    superlevel sets cancels (maximum, saddle) pairs below a threshold taken from the
+//!    data; the arcs left are the first pieces.
+//! 3. **Necks** (`necks.rs`): each arc is cut at its deepest narrowing of μ's level sets.
+//! 4. **Parts** (`merge.rs`): pieces that are one primitive cut by the graph are joined
+//!    (an elongated piece continuing another, or a border that is no narrowing); parts
+//!    under `min_area` of their component's area are merged into the neighbour they
+//!    share the longest border with.
+//! 5. **The banded Reeb graph** (`reeb.rs`, Hilaga's multiresolution level, `levels`
+//!    bands): nodes are connected sets of faces of one band of μ, arcs join nodes that
+//!    share an edge; reported with each node's part.
 //!
 //! Bounded: per base vertex one Dijkstra (the farthest-point sampling) and one fast
-//! march (summing μ), O(bases · (E + F) log V); linear passes otherwise;
-//! merging stops when no part is below the threshold or one part is left.
+//! march (summing μ), O(bases · (E + F) log V); one sort and two union-find sweeps for
+//! the persistence; one pass per arc for the necks; each join removes a piece; merging
+//! stops when no part is below the threshold or one part is left.
 //!
-//! Files: `mu.rs` (the surface's graph, μ), `geodesic.rs` (fast marching), `reeb.rs` (the Reeb graph), `merge.rs` (parts).
+//! Files: `mu.rs` (the surface's graph, μ), `geodesic.rs` (fast marching),
+//! `persistence.rs`, `necks.rs`, `merge.rs` (parts), `reeb.rs` (the banded graph).
 
 mod geodesic;
 mod merge;

@@ -1,5 +1,6 @@
-//! μ, the geodesic integral of Hilaga et al. (2001), over a mesh's edge graph: the
-//! surface's graph (edges, face adjacency, areas, components) and μ on its vertices.
+//! μ, the geodesic integral of Hilaga et al. (2001): the surface's graph (edges, the
+//! faces around each vertex and edge, areas, components, the borders between labelled
+//! regions) and μ on its vertices.
 
 use super::geodesic::fast_marching;
 use super::*;
@@ -112,6 +113,40 @@ impl Surface {
     }
 }
 
+impl Surface {
+    /// The mesh edges between faces of two different labels (`label`: one per face):
+    /// ((lower label, higher label), (edge's vertices)), once per pair of faces there.
+    pub(super) fn borders<'a>(&'a self, label: &'a [u32]) -> impl Iterator<Item = ((u32, u32), (u32, u32))> + 'a {
+        self.edge_faces.iter().flat_map(move |(&e, faces)| {
+            (0..faces.len()).flat_map(move |i| {
+                (i + 1..faces.len()).filter_map(move |j| {
+                    let (x, y) = (label[faces[i] as usize], label[faces[j] as usize]);
+                    (x != y).then_some(((x.min(y), x.max(y)), e))
+                })
+            })
+        })
+    }
+
+    /// Per pair of labels, the length of the mesh edges between their faces.
+    pub(super) fn border_lengths(&self, m: &TriMesh, label: &[u32]) -> FxHashMap<(u32, u32), f64> {
+        let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
+        let mut out: FxHashMap<(u32, u32), f64> = FxHashMap::default();
+        for (key, (a, b)) in self.borders(label) {
+            *out.entry(key).or_default() += (p(a) - p(b)).norm();
+        }
+        out
+    }
+
+    /// Per connected component (its root), its area.
+    pub(super) fn component_areas(&self, m: &TriMesh) -> FxHashMap<u32, f64> {
+        let mut out: FxHashMap<u32, f64> = FxHashMap::default();
+        for (f, t) in m.triangles.iter().enumerate() {
+            *out.entry(self.comp[t[0] as usize]).or_default() += self.area[f];
+        }
+        out
+    }
+}
+
 #[derive(PartialEq)]
 pub(super) struct Item(pub(super) f64, pub(super) u32);
 impl Eq for Item {}
@@ -126,9 +161,10 @@ impl Ord for Item {
     }
 }
 
-/// For every vertex, the index (into `sources`) of its nearest source along the edges
-/// (`u32::MAX` where none reaches): one multi-source Dijkstra; ties go to the lower index.
-pub(super) fn nearest_source(adj: &Rows<(u32, f64)>, sources: &[u32]) -> Vec<u32> {
+/// Multi-source Dijkstra along the edges: for every vertex its distance to the nearest
+/// of `sources` and that source's index into `sources` (`u32::MAX` where none reaches;
+/// ties go to the lower index).
+pub(super) fn edge_dijkstra(adj: &Rows<(u32, f64)>, sources: &[u32]) -> (Vec<f64>, Vec<u32>) {
     let mut d = vec![f64::INFINITY; adj.len()];
     let mut label = vec![u32::MAX; adj.len()];
     let mut h = BinaryHeap::new();
@@ -152,31 +188,10 @@ pub(super) fn nearest_source(adj: &Rows<(u32, f64)>, sources: &[u32]) -> Vec<u32
             }
         }
     }
-    label
+    (d, label)
 }
 
-/// Distances from `src` along the edges (Dijkstra).
-fn edge_distances(adj: &Rows<(u32, f64)>, src: u32) -> Vec<f64> {
-    let mut d = vec![f64::INFINITY; adj.len()];
-    d[src as usize] = 0.0;
-    let mut h = BinaryHeap::new();
-    h.push(Item(0.0, src));
-    while let Some(Item(dv, v)) = h.pop() {
-        if dv > d[v as usize] {
-            continue;
-        }
-        for &(w, l) in &adj[v as usize] {
-            let nd = dv + l;
-            if nd < d[w as usize] {
-                d[w as usize] = nd;
-                h.push(Item(nd, w));
-            }
-        }
-    }
-    d
-}
-
-/// μ per vertex, normalised per component to [0, 1], from `n_bases` base vertices.
+/// μ per vertex, (μ − min) / max per component, from `n_bases` base vertices.
 pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec<f64> {
     let (nv, adj, area, used, comp) = (s.adj.len(), &s.adj, &s.area, &s.used, &s.comp);
     // bases: farthest-point sampling per component, seeded at the lowest used index;
@@ -184,11 +199,8 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
     // closing with hundreds of stray bubbles costs what one body does. Distances are not
     // kept per base (that was bases × vertices of memory): the sampling keeps the running
     // minimum, one multi-source pass assigns each vertex its nearest base, and μ is
-    // summed base by base in a second round of Dijkstra.
-    let mut comp_area: FxHashMap<u32, f64> = FxHashMap::default();
-    for (f, t) in m.triangles.iter().enumerate() {
-        *comp_area.entry(comp[t[0] as usize]).or_default() += area[f];
-    }
+    // summed base by base in a second round, of fast marches.
+    let comp_area = s.component_areas(m);
     let total_area: f64 = comp_area.values().sum();
     let mut bases: Vec<u32> = vec![];
     let mut dist = vec![f64::INFINITY; nv];
@@ -209,7 +221,7 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
         for _ in 0..budget {
             bases.push(next);
             // (along the edges: where the farthest point lies needs no better)
-            let d = edge_distances(adj, next);
+            let (d, _) = edge_dijkstra(adj, &[next]);
             for &v in verts {
                 dist[v as usize] = dist[v as usize].min(d[v as usize]);
             }
@@ -225,7 +237,7 @@ pub(super) fn geodesic_integral(m: &TriMesh, s: &Surface, n_bases: usize) -> Vec
         }
     }
     // each base's weight: the area of the faces whose first vertex is nearest to it
-    let nearest = nearest_source(adj, &bases);
+    let (_, nearest) = edge_dijkstra(adj, &bases);
     let mut weight = vec![0.0; bases.len()];
     for (f, t) in m.triangles.iter().enumerate() {
         let k = nearest[t[0] as usize];

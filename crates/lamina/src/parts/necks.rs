@@ -128,17 +128,8 @@ pub(super) fn border_widths(
 ) -> FxHashMap<(u32, u32), f64> {
     // the border's vertices per pair, and the faces around them
     let mut verts: FxHashMap<(u32, u32), Vec<u32>> = FxHashMap::default();
-    for (&(a, b), faces) in &s.edge_faces {
-        for i in 0..faces.len() {
-            for j in i + 1..faces.len() {
-                let (x, y) = (face_region[faces[i] as usize], face_region[faces[j] as usize]);
-                if x != y {
-                    let e = verts.entry((x.min(y), x.max(y))).or_default();
-                    e.push(a);
-                    e.push(b);
-                }
-            }
-        }
+    for (key, (a, b)) in s.borders(face_region) {
+        verts.entry(key).or_default().extend([a, b]);
     }
     let mut faces_of: Vec<Vec<u32>> = vec![vec![]; m.vertices.len()];
     for (f, t) in m.triangles.iter().enumerate() {

@@ -67,25 +67,20 @@ impl ReebGraph {
                 n.centroid = (c / n.area).into();
             }
         }
-        // arcs, with the shared boundary length
-        let mut shared: FxHashMap<(u32, u32), f64> = FxHashMap::default();
-        for (&(a, b), faces) in edge_faces {
-            let l = (p(a) - p(b)).norm();
-            for i in 0..faces.len() {
-                for j in i + 1..faces.len() {
-                    let (x, y) = (node_of[faces[i] as usize], node_of[faces[j] as usize]);
-                    if x != y {
-                        *shared.entry((x.min(y), x.max(y))).or_default() += l;
-                    }
+        // arcs: nodes sharing a border, the lower band first
+        let mut arcs: Vec<(u32, u32)> = s
+            .borders(&node_of)
+            .map(|((a, b), _)| {
+                let (ba, bb) = (nodes[a as usize].band, nodes[b as usize].band);
+                if ba <= bb {
+                    (a, b)
+                } else {
+                    (b, a)
                 }
-            }
-        }
-        let mut arcs = vec![];
-        for &(a, b) in shared.keys() {
-            let (ba, bb) = (nodes[a as usize].band, nodes[b as usize].band);
-            arcs.push(if ba <= bb { (a, b) } else { (b, a) });
-        }
+            })
+            .collect();
         arcs.sort_unstable();
+        arcs.dedup();
         ReebGraph {
             nodes,
             first_face,
