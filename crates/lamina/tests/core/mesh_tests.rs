@@ -427,3 +427,86 @@ fn passes_are_zippered_into_one_manifold_oriented_mesh() {
         assert!(t.edge_manifold && t.oriented, "{t:?} {st:?}");
     }
 }
+
+/// Readings on a grid of a face: `corner + i·step·u + j·step·v`, each seen from
+/// `point + view`.
+fn face_readings(corner: [f64; 3], u: [f64; 3], v: [f64; 3], n: usize, step: f64, view: [f64; 3]) -> Cloud {
+    let mut points = vec![];
+    let mut viewpoints = vec![];
+    for i in 0..=n {
+        for j in 0..=n {
+            let p: [f64; 3] = std::array::from_fn(|k| corner[k] + step * (i as f64 * u[k] + j as f64 * v[k]));
+            viewpoints.push(std::array::from_fn(|k| p[k] + view[k]));
+            points.push(p);
+        }
+    }
+    Cloud {
+        points,
+        viewpoints: Some(viewpoints),
+        ..Default::default()
+    }
+}
+
+fn joined(parts: &[Cloud]) -> Cloud {
+    Cloud {
+        points: parts.iter().flat_map(|c| c.points.clone()).collect(),
+        viewpoints: Some(parts.iter().flat_map(|c| c.viewpoints.clone().unwrap_or_default()).collect()),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn an_unseen_inside_sealed_by_the_floor_is_filled() {
+    use lamina::mesh::{watertight_mesh, WatertightParams};
+    // an 8 cm box standing on the floor, its five faces seen from above and outside (rays
+    // at 45° down onto the sides): its middle is more than the shadow's 3 cm from every
+    // face, unseen, and reaches the floor — open to nothing but the table under it
+    let (s, n) = (0.002, 40);
+    let faces = [
+        face_readings([-0.04, -0.04, 0.08], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], n, s, [0.0, 0.0, 0.5]),
+        face_readings([-0.04, -0.04, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], n, s, [-0.4, 0.0, 0.4]),
+        face_readings([0.04, -0.04, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.4, 0.0, 0.4]),
+        face_readings([-0.04, -0.04, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.0, -0.4, 0.4]),
+        face_readings([-0.04, 0.04, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.0, 0.4, 0.4]),
+    ];
+    let cloud = joined(&faces);
+    let m = watertight_mesh(
+        &cloud,
+        &WatertightParams {
+            floor: Some(0.0),
+            ..Default::default()
+        },
+    )
+    .expect("closed");
+    let t = topology(&m);
+    assert!(t.watertight && t.oriented, "{t:?}");
+    assert_eq!(t.components, 1, "one body, not a shell around a hollow: {t:?}");
+    // solid: 512 cm³ (521 measured; the closing that let the hollow out through the
+    // floor gave 456)
+    let vol = signed_volume(&m);
+    assert!((vol - 0.08f64.powi(3)).abs() < 0.05 * 0.08f64.powi(3), "volume {vol}");
+}
+
+#[test]
+fn a_shadow_cut_off_from_its_surface_is_not_kept() {
+    use lamina::mesh::{watertight_mesh_with_free, WatertightParams};
+    // a 4 cm plate at z = 10 cm seen from above: its band reaches 1 cm down, its shadow 3
+    // cm; rays from the side that pass 1.5 cm under it (a neighbour's readings, carving
+    // only) cut the shadow in two, and the lower slab has no seen surface: nothing is
+    // there. (A second plate, lower and aside, takes the grid below the shadow.)
+    let plate = face_readings([-0.02, -0.02, 0.1], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 40, 0.001, [0.0, 0.0, 0.5]);
+    let low = face_readings([0.1, -0.02, 0.04], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 40, 0.001, [0.0, 0.0, 0.5]);
+    let free = Cloud {
+        points: (0..=60).map(|j| [0.05, -0.03 + 0.001 * j as f64, 0.085]).collect(),
+        viewpoints: Some((0..=60).map(|j| [-0.5, -0.03 + 0.001 * j as f64, 0.085]).collect()),
+        ..Default::default()
+    };
+    let m = watertight_mesh_with_free(&joined(&[plate, low]), Some(&free), &WatertightParams::default())
+        .expect("closed");
+    let t = topology(&m);
+    assert!(t.watertight, "{t:?}");
+    assert_eq!(t.components, 2, "the two plates, nothing under the upper one: {t:?}");
+    let under = m.vertices.iter().filter(|v| v[0] < 0.04).map(|v| v[2]);
+    let zmin = under.fold(f64::INFINITY, f64::min);
+    assert!(zmin > 0.085, "nothing below the carved slab: lowest vertex at {zmin}");
+}
