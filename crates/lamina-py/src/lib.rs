@@ -4,6 +4,7 @@
 //! C-contiguous float64), calls the core with the GIL released and panics caught, and
 //! maps core errors to the `lamina` exception hierarchy. No algorithm lives here.
 
+mod active;
 mod calib;
 mod convert;
 mod errors;
@@ -28,6 +29,7 @@ use pyo3::prelude::*;
 fn _lamina(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     types::register(m)?;
+    active::register(m)?;
     calib::register(m)?;
     eval::register(m)?;
     frames::register(m)?;

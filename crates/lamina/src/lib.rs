@@ -16,6 +16,7 @@
 //! - [`motion`]: the arm (kinematics, IK), collisions, RRT-Connect and the five-phase pick plan;
 //! - [`live`]: scan-by-scan processing (cloud, graph, mesh, plane, objects kept up to date).
 
+pub mod active;
 pub mod calib;
 mod config;
 pub mod device;

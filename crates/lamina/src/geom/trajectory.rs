@@ -2,6 +2,11 @@
 
 use crate::error::{Error, Result};
 
+/// Linear speed at s = 100 (m/s): a segment's speed s moves at s % of it.
+pub const MAX_LINEAR_SPEED: f64 = 2.0;
+/// Angular speed at s = 100 (rad/s).
+pub const MAX_ANGULAR_SPEED: f64 = std::f64::consts::PI;
+
 /// Parameters of the motion between two consecutive poses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathSegment {

@@ -13,10 +13,7 @@ use crate::frames::pose_from_zyz;
 use crate::geom::Trajectory;
 use crate::scan::Scanner;
 
-/// Linear speed at s = 100 (m/s).
-pub const MAX_LINEAR_SPEED: f64 = 2.0;
-/// Angular speed at s = 100 (rad/s).
-pub const MAX_ANGULAR_SPEED: f64 = std::f64::consts::PI;
+pub use crate::geom::{MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED};
 /// Most acquisitions one trajectory may ask for.
 pub const MAX_ACQUISITIONS: u64 = 20_000_000;
 

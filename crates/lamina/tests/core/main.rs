@@ -4,6 +4,7 @@
 // sampling bounds near ±π are bounds, not π; PCD values are written as the file has them
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
 
+mod active_tests;
 mod calib_tests;
 mod common;
 mod device_tests;

@@ -450,7 +450,12 @@ fn face_readings(corner: [f64; 3], u: [f64; 3], v: [f64; 3], n: usize, step: f64
 fn joined(parts: &[Cloud]) -> Cloud {
     Cloud {
         points: parts.iter().flat_map(|c| c.points.clone()).collect(),
-        viewpoints: Some(parts.iter().flat_map(|c| c.viewpoints.clone().unwrap_or_default()).collect()),
+        viewpoints: Some(
+            parts
+                .iter()
+                .flat_map(|c| c.viewpoints.clone().unwrap_or_default())
+                .collect(),
+        ),
         ..Default::default()
     }
 }
@@ -463,11 +468,46 @@ fn an_unseen_inside_sealed_by_the_floor_is_filled() {
     // face, unseen, and reaches the floor — open to nothing but the table under it
     let (s, n) = (0.002, 40);
     let faces = [
-        face_readings([-0.04, -0.04, 0.08], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], n, s, [0.0, 0.0, 0.5]),
-        face_readings([-0.04, -0.04, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], n, s, [-0.4, 0.0, 0.4]),
-        face_readings([0.04, -0.04, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.4, 0.0, 0.4]),
-        face_readings([-0.04, -0.04, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.0, -0.4, 0.4]),
-        face_readings([-0.04, 0.04, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], n, s, [0.0, 0.4, 0.4]),
+        face_readings(
+            [-0.04, -0.04, 0.08],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            n,
+            s,
+            [0.0, 0.0, 0.5],
+        ),
+        face_readings(
+            [-0.04, -0.04, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            n,
+            s,
+            [-0.4, 0.0, 0.4],
+        ),
+        face_readings(
+            [0.04, -0.04, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            n,
+            s,
+            [0.4, 0.0, 0.4],
+        ),
+        face_readings(
+            [-0.04, -0.04, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            n,
+            s,
+            [0.0, -0.4, 0.4],
+        ),
+        face_readings(
+            [-0.04, 0.04, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            n,
+            s,
+            [0.0, 0.4, 0.4],
+        ),
     ];
     let cloud = joined(&faces);
     let m = watertight_mesh(
@@ -494,15 +534,29 @@ fn a_shadow_cut_off_from_its_surface_is_not_kept() {
     // cm; rays from the side that pass 1.5 cm under it (a neighbour's readings, carving
     // only) cut the shadow in two, and the lower slab has no seen surface: nothing is
     // there. (A second plate, lower and aside, takes the grid below the shadow.)
-    let plate = face_readings([-0.02, -0.02, 0.1], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 40, 0.001, [0.0, 0.0, 0.5]);
-    let low = face_readings([0.1, -0.02, 0.04], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 40, 0.001, [0.0, 0.0, 0.5]);
+    let plate = face_readings(
+        [-0.02, -0.02, 0.1],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        40,
+        0.001,
+        [0.0, 0.0, 0.5],
+    );
+    let low = face_readings(
+        [0.1, -0.02, 0.04],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        40,
+        0.001,
+        [0.0, 0.0, 0.5],
+    );
     let free = Cloud {
         points: (0..=60).map(|j| [0.05, -0.03 + 0.001 * j as f64, 0.085]).collect(),
         viewpoints: Some((0..=60).map(|j| [-0.5, -0.03 + 0.001 * j as f64, 0.085]).collect()),
         ..Default::default()
     };
-    let m = watertight_mesh_with_free(&joined(&[plate, low]), Some(&free), &WatertightParams::default())
-        .expect("closed");
+    let m =
+        watertight_mesh_with_free(&joined(&[plate, low]), Some(&free), &WatertightParams::default()).expect("closed");
     let t = topology(&m);
     assert!(t.watertight, "{t:?}");
     assert_eq!(t.components, 2, "the two plates, nothing under the upper one: {t:?}");

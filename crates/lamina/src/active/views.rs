@@ -1,0 +1,359 @@
+//! Candidate sweeps around each object, and whether the arm can execute them.
+//!
+//! A sweep moves the laser along a straight line at a fixed orientation: its line of sight
+//! (the laser's x, the fan's middle ray) points at an object from a view direction on a
+//! sphere around it (azimuth, elevation, stand-off), the fan (the laser's y) turned by a
+//! roll about the line of sight, and the motion along the scan plane's normal (the
+//! laser's z), long enough for the plane to pass over the whole object with a margin.
+//! A sweep is valid when, at every check step along it, the flange pose has an inverse
+//! kinematics solution within the joint limits that continues the previous one (no joint
+//! moves more than `max_joint_step` between steps: no flip of the wrist or elbow halfway),
+//! the arm is free of collisions with the table and the objects' boxes (the motion
+//! module's checks), the laser stays `laser_clearance` above the table, and the object's
+//! box lies within the scanner's range (nearest point ≥ the minimum, farthest corner ≤
+//! the maximum).
+//!
+//! Must not: simulate, read files, or score views (gain.rs).
+
+use crate::error::{Error, Result};
+use crate::frames::HandEye;
+use crate::geom::{pose_to_zyz, PathSegment, Pose, Trajectory, TriMesh};
+use crate::grasp::Gripper;
+use crate::motion::{joint_distance, Arm, Check, World};
+use crate::scan::Scanner;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// An object's region of interest: an axis-aligned box (metres, base frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Roi {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+}
+
+impl Roi {
+    pub fn centre(&self) -> Vector3<f64> {
+        Vector3::from(std::array::from_fn::<f64, 3, _>(|k| 0.5 * (self.lo[k] + self.hi[k])))
+    }
+
+    fn corners(&self) -> [Vector3<f64>; 8] {
+        std::array::from_fn(|i| {
+            Vector3::new(
+                if i & 1 == 0 { self.lo[0] } else { self.hi[0] },
+                if i & 2 == 0 { self.lo[1] } else { self.hi[1] },
+                if i & 4 == 0 { self.lo[2] } else { self.hi[2] },
+            )
+        })
+    }
+
+    /// The distance from `p` to the box (0 inside).
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        let d: [f64; 3] = std::array::from_fn(|k| (self.lo[k] - p[k]).max(p[k] - self.hi[k]).max(0.0));
+        Vector3::from(d).norm()
+    }
+
+    pub fn contains(&self, p: &[f64; 3]) -> bool {
+        (0..3).all(|k| p[k] >= self.lo[k] && p[k] <= self.hi[k])
+    }
+
+    /// The box as a closed triangle mesh (an obstacle for the collision checks).
+    pub fn mesh(&self) -> TriMesh {
+        let v: Vec<[f64; 3]> = self.corners().iter().map(|c| [c.x, c.y, c.z]).collect();
+        let t = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        TriMesh {
+            vertices: v,
+            triangles: t,
+        }
+    }
+}
+
+/// How candidates are sampled and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewParams {
+    /// Distances from the object's centre to the laser at the sweep's middle (m).
+    pub standoffs: Vec<f64>,
+    /// Elevations of the view direction above the horizontal (degrees, < 90).
+    pub elevations_deg: Vec<f64>,
+    /// Azimuths, evenly spread over 360°.
+    pub azimuths: usize,
+    /// Rolls of the fan about the line of sight (degrees; 0: the fan horizontal).
+    pub rolls_deg: Vec<f64>,
+    /// Extra length at each end of a sweep beyond the object's box (m).
+    pub margin: f64,
+    /// Scan spacing along the sweep (m of laser travel).
+    pub spacing: f64,
+    /// Speed s ∈ (0, 100] of the sweep (the `.path` convention: % of 2 m/s).
+    pub speed: f64,
+    /// Distance between two `.path` poses of a sweep (m).
+    pub waypoint_step: f64,
+    /// Distance between two checks of the arm along a sweep (m).
+    pub check_step: f64,
+    /// The largest joint change between two checks (rad).
+    pub max_joint_step: f64,
+    /// Clearance of the laser above the table (m).
+    pub laser_clearance: f64,
+    /// Clearance between the arm and the objects' boxes (m).
+    pub collision_margin: f64,
+}
+
+impl Default for ViewParams {
+    fn default() -> Self {
+        ViewParams {
+            standoffs: vec![0.8, 1.0, 1.25],
+            elevations_deg: vec![15.0, 30.0, 45.0, 60.0, 75.0],
+            azimuths: 16,
+            rolls_deg: vec![0.0, 90.0],
+            margin: 0.05,
+            spacing: 0.002,
+            speed: 5.0,
+            waypoint_step: 0.05,
+            check_step: 0.02,
+            max_joint_step: 0.35,
+            laser_clearance: 0.1,
+            collision_margin: 0.02,
+        }
+    }
+}
+
+/// A candidate sweep: the laser moves from `start` to `end` (same orientation).
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The object it looks at.
+    pub roi: usize,
+    /// Base ← laser at the start and the end.
+    pub start: Pose,
+    pub end: Pose,
+    /// The view: azimuth, elevation, roll (radians) and stand-off (m).
+    pub view: [f64; 4],
+    /// Joint positions at the checks along the sweep (the first is the start's).
+    pub joints: Vec<[f64; 6]>,
+}
+
+impl Sweep {
+    pub fn length(&self) -> f64 {
+        (self.end.translation.vector - self.start.translation.vector).norm()
+    }
+
+    /// The laser's pose a fraction `f` along the sweep.
+    pub fn laser_at(&self, f: f64) -> Pose {
+        let t = self.start.translation.vector + (self.end.translation.vector - self.start.translation.vector) * f;
+        Isometry3::from_parts(Translation3::from(t), self.start.rotation)
+    }
+
+    /// Seconds the sweep takes at `speed` (% of 2 m/s).
+    pub fn duration(&self, speed: f64) -> f64 {
+        self.length() / (speed / 100.0 * crate::geom::MAX_LINEAR_SPEED)
+    }
+
+    /// The sweep as a `.path` of flange poses for `hand_eye`, laser on throughout.
+    pub fn trajectory(&self, hand_eye: &HandEye, p: &ViewParams) -> Trajectory {
+        let laser_from_tool = laser_from_tool(hand_eye);
+        let segs = ((self.length() / p.waypoint_step).ceil() as usize).max(1);
+        let steps = (((self.length() / segs as f64) / p.spacing).round() as u32).max(1);
+        let mut t = Trajectory::default();
+        for w in 0..=segs {
+            let flange = self.laser_at(w as f64 / segs as f64) * laser_from_tool;
+            let z = pose_to_zyz(&flange);
+            t.poses_mm_deg.push([
+                z[0] * 1e3,
+                z[1] * 1e3,
+                z[2] * 1e3,
+                z[3].to_degrees(),
+                z[4].to_degrees(),
+                z[5].to_degrees(),
+            ]);
+            if w < segs {
+                t.segments.push(PathSegment {
+                    laser_on: true,
+                    steps,
+                    speed: p.speed,
+                });
+            }
+        }
+        t
+    }
+}
+
+/// Laser ← tool: the inverse of the hand-eye transform.
+pub fn laser_from_tool(hand_eye: &HandEye) -> Pose {
+    let m = hand_eye.matrix();
+    let r = Rotation3::from_matrix_unchecked(m.fixed_view::<3, 3>(0, 0).into_owned());
+    let tool_from_laser = Isometry3::from_parts(
+        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+        UnitQuaternion::from_rotation_matrix(&r),
+    );
+    tool_from_laser.inverse()
+}
+
+/// The laser's orientation for a view: x along the line of sight `-v`, y the fan (the
+/// horizontal across the line of sight, turned by `roll` about it), z their cross product.
+fn laser_rotation(v: &Vector3<f64>, roll: f64) -> Option<UnitQuaternion<f64>> {
+    let x = -v.normalize();
+    let a = Vector3::z().cross(&x).try_normalize(1e-9)?;
+    let b = x.cross(&a);
+    let y = a * roll.cos() + b * roll.sin();
+    let z = x.cross(&y);
+    Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[x, y, z]),
+    )))
+}
+
+/// What the checks of a sweep need.
+pub struct Rig<'a> {
+    pub arm: &'a Arm,
+    pub gripper: &'a Gripper,
+    pub hand_eye: &'a HandEye,
+    pub scanner: &'a Scanner,
+    pub table_z: Option<f64>,
+}
+
+/// Every candidate sweep around each of `rois` (unchecked), in a fixed order.
+pub fn candidates(rois: &[Roi], p: &ViewParams) -> Result<Vec<Sweep>> {
+    if p.azimuths == 0 || p.standoffs.is_empty() || p.elevations_deg.is_empty() || p.rolls_deg.is_empty() {
+        return Err(Error::invalid(
+            "views: at least one azimuth, elevation, stand-off and roll",
+        ));
+    }
+    let positive = [
+        p.margin + 1.0,
+        p.spacing,
+        p.speed,
+        p.waypoint_step,
+        p.check_step,
+        p.max_joint_step,
+    ];
+    if positive.iter().any(|x| !(x.is_finite() && *x > 0.0)) || p.speed > 100.0 {
+        return Err(Error::invalid(
+            "views: spacing, steps and joint step must be > 0, speed in (0, 100]",
+        ));
+    }
+    let mut out = Vec::new();
+    for (i, roi) in rois.iter().enumerate() {
+        let c = roi.centre();
+        for &d in &p.standoffs {
+            for &el in &p.elevations_deg {
+                for k in 0..p.azimuths {
+                    let az = std::f64::consts::TAU * k as f64 / p.azimuths as f64;
+                    let el = el.to_radians();
+                    let v = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+                    for &roll in &p.rolls_deg {
+                        let roll = roll.to_radians();
+                        let Some(rot) = laser_rotation(&v, roll) else {
+                            continue;
+                        };
+                        let mid = c + v * d;
+                        let z = rot * Vector3::z();
+                        // the scan plane passes over every corner of the box, plus the margin
+                        let s: Vec<f64> = roi.corners().iter().map(|q| (q - mid).dot(&z)).collect();
+                        let s0 = s.iter().copied().fold(f64::INFINITY, f64::min) - p.margin;
+                        let s1 = s.iter().copied().fold(f64::NEG_INFINITY, f64::max) + p.margin;
+                        let at = |s: f64| Isometry3::from_parts(Translation3::from(mid + z * s), rot);
+                        out.push(Sweep {
+                            roi: i,
+                            start: at(s0),
+                            end: at(s1),
+                            view: [az, el, roll, d],
+                            joints: vec![],
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Checks `sweep` (module header) starting from the joints `from`; on success fills its
+/// joints at every check step and returns true.
+pub fn check(sweep: &mut Sweep, rig: &Rig, world: &World, rois: &[Roi], from: &[f64; 6], p: &ViewParams) -> bool {
+    let laser_from_tool = laser_from_tool(rig.hand_eye);
+    let n = ((sweep.length() / p.check_step).ceil() as usize).max(1);
+    let roi = rois[sweep.roi];
+    let corners = roi.corners();
+    let check = Check {
+        touching: None,
+        ignore: None,
+        held: None,
+        held_above_table: false,
+        opening: rig.gripper.max_opening,
+    };
+    let mut joints = Vec::with_capacity(n + 1);
+    let mut prev = *from;
+    for i in 0..=n {
+        let laser = sweep.laser_at(i as f64 / n as f64);
+        let o = laser.translation.vector;
+        if rig.table_z.is_some_and(|z| o.z < z + p.laser_clearance) {
+            return false;
+        }
+        let far = corners.iter().map(|c| (c - o).norm()).fold(0.0, f64::max);
+        if roi.distance(&o) < rig.scanner.range_min || far > rig.scanner.range_max {
+            return false;
+        }
+        let flange = laser * laser_from_tool;
+        let Some(q) = rig.arm.ik(&flange, &prev).into_iter().next() else {
+            return false;
+        };
+        if i > 0 && joint_distance(&q, &prev) > p.max_joint_step {
+            return false;
+        }
+        if !world.free(rig.arm, rig.gripper, &q, &check) {
+            return false;
+        }
+        joints.push(q);
+        prev = q;
+    }
+    sweep.joints = joints;
+    true
+}
+
+/// The seconds the arm takes from joints `a` to `b` at its joint speeds (each joint at
+/// its largest speed, the slowest one setting the time).
+pub fn travel_time(arm: &Arm, a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (0..6)
+        .map(|j| (a[j] - b[j]).abs() / arm.max_speed[j])
+        .fold(0.0, f64::max)
+}
+
+/// What candidates are aimed at: each box, and with several, the box around them all (a
+/// sweep over the whole scene); a sweep's `roi` indexes this list.
+pub fn targets(rois: &[Roi]) -> Vec<Roi> {
+    let mut t = rois.to_vec();
+    if rois.len() > 1 {
+        let mut u = rois[0];
+        for r in rois {
+            for k in 0..3 {
+                u.lo[k] = u.lo[k].min(r.lo[k]);
+                u.hi[k] = u.hi[k].max(r.hi[k]);
+            }
+        }
+        t.push(u);
+    }
+    t
+}
+
+/// The valid candidates around [`targets`] of `rois`, checked from the joints `from`, with
+/// the world made of the table and the boxes (grown by the collision margin).
+pub fn valid_sweeps(rois: &[Roi], rig: &Rig, from: &[f64; 6], p: &ViewParams) -> Result<Vec<Sweep>> {
+    let boxes: Vec<TriMesh> = rois.iter().map(Roi::mesh).collect();
+    let world = World::new(&boxes, rig.table_z, p.collision_margin)?;
+    let aims = targets(rois);
+    let mut all = candidates(&aims, p)?;
+    use rayon::prelude::*;
+    let ok: Vec<bool> = all
+        .par_iter_mut()
+        .map(|s| check(s, rig, &world, &aims, from, p))
+        .collect();
+    Ok(all.into_iter().zip(ok).filter_map(|(s, k)| k.then_some(s)).collect())
+}

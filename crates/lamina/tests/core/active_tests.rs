@@ -1,0 +1,199 @@
+//! Active scanning: candidate sweeps checked pose by pose by forward kinematics alone,
+//! the gain of a sweep against a map whose seen and unseen sides are known by
+//! construction, and coverage's visibility against what a sweep from above can see.
+
+use lamina::active::*;
+use lamina::frames::HandEye;
+use lamina::grasp::Gripper;
+use lamina::motion::Arm;
+use lamina::scan::Scanner;
+use lamina::sim::shapes::cuboid;
+use nalgebra::Vector3;
+
+fn box_roi() -> Roi {
+    Roi {
+        lo: [-0.05, 0.85, 0.0],
+        hi: [0.05, 0.95, 0.1],
+    }
+}
+
+#[test]
+fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
+    let roi = box_roi();
+    let p = ViewParams::default();
+    let all = candidates(&[roi], &p).expect("candidates");
+    assert_eq!(all.len(), 3 * 5 * 16 * 2);
+    let c = roi.centre();
+    for s in &all {
+        // the line of sight at the sweep's middle passes through the box's centre, at the
+        // stand-off, and the motion is along the scan plane's normal
+        let mid = s.laser_at(0.5);
+        let x = mid.rotation * Vector3::x();
+        let to = c - mid.translation.vector;
+        assert!((to.normalize() - x).norm() < 1e-9, "{:?}", s.view);
+        assert!((to.norm() - s.view[3]).abs() < 1e-9);
+        let z = mid.rotation * Vector3::z();
+        let motion = (s.end.translation.vector - s.start.translation.vector).normalize();
+        assert!((motion - z).norm() < 1e-9);
+    }
+    let arm = Arm::smart_six();
+    let gripper = Gripper::default();
+    let he = HandEye::default();
+    let scanner = Scanner::default();
+    let rig = Rig {
+        arm: &arm,
+        gripper: &gripper,
+        hand_eye: &he,
+        scanner: &scanner,
+        table_z: Some(0.0),
+    };
+    let valid = valid_sweeps(&[roi], &rig, &arm.home(), &p).expect("valid");
+    assert!(
+        !valid.is_empty() && valid.len() < all.len(),
+        "{} of {}",
+        valid.len(),
+        all.len()
+    );
+    let laser_from_tool = laser_from_tool(&he);
+    for s in &valid {
+        let n = s.joints.len() - 1;
+        for (i, q) in s.joints.iter().enumerate() {
+            assert!(arm.within_limits(q));
+            // forward kinematics puts the laser where the sweep says
+            let laser = arm.flange(q) * laser_from_tool.inverse();
+            let want = s.laser_at(i as f64 / n as f64);
+            assert!((laser.translation.vector - want.translation.vector).norm() < 1e-6);
+            assert!(laser.rotation.angle_to(&want.rotation) < 1e-6);
+            // every link above the table, the box within the scanner's range
+            for (a, b, r) in arm.capsules(q) {
+                assert!(a.z.min(b.z) - r > 0.0, "a link under the table");
+            }
+            let o = laser.translation.vector;
+            assert!(roi.distance(&o) >= scanner.range_min);
+            assert!(o.z > 0.1);
+            if i > 0 {
+                let step = (0..6).map(|j| (q[j] - s.joints[i - 1][j]).abs()).fold(0.0, f64::max);
+                assert!(step <= p.max_joint_step);
+            }
+        }
+        // the `.path` it becomes: flange poses at its ends that put the laser at its ends
+        let t = s.trajectory(&he, &p);
+        assert!(t.segments.iter().all(|g| g.laser_on && g.steps >= 1));
+        let first = t.pose_si(0);
+        let f = lamina::frames::pose_from_zyz([first[0], first[1], first[2]], [first[3], first[4], first[5]]);
+        assert!(((f * laser_from_tool.inverse()).translation.vector - s.start.translation.vector).norm() < 1e-6);
+    }
+    // a box 3.2 m away is out of the arm's reach from every view (the laser at least 0.8 m
+    // nearer: 2.4 m from the base)
+    let far = Roi {
+        lo: [-0.05, 3.15, 0.0],
+        hi: [0.05, 3.25, 0.1],
+    };
+    assert!(valid_sweeps(&[far], &rig, &arm.home(), &p).expect("far").is_empty());
+}
+
+#[test]
+fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
+    // a 10 cm box whose top was seen from above (rays down onto z = 0.1 and, around it,
+    // onto the table): its sides are unknown below the top's rim
+    let mut m = VoxelMap::new(0.005, 0.3).expect("map");
+    let mut rays = vec![];
+    for i in -40..=40 {
+        for j in -40..=40 {
+            let (x, y) = (0.0025 * i as f64, 0.9 + 0.0025 * j as f64);
+            let on_top = x.abs() < 0.05 && (y - 0.9).abs() < 0.05;
+            rays.push(([x, y, 1.0], [x, y, if on_top { 0.1 } else { 0.0 }]));
+        }
+    }
+    m.integrate(rays);
+    let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
+    assert_eq!(boxes.len(), 1, "{boxes:?}");
+    let b = boxes[0];
+    assert!(
+        (b.lo[0] + 0.08).abs() < 0.006 && (b.hi[0] - 0.08).abs() < 0.006,
+        "{b:?}"
+    );
+    assert!((b.hi[2] - 0.13).abs() < 0.006 && b.lo[2] == 0.0, "{b:?}");
+    let p = ViewParams::default();
+    let sweeps = candidates(&boxes, &p).expect("candidates");
+    let scanner = Scanner::default();
+    let g = GainParams::default();
+    // the view straight-ish from above (elevation 75°) against a side view (15°)
+    let gain = |el: f64| {
+        sweeps
+            .iter()
+            .filter(|s| (s.view[1] - el.to_radians()).abs() < 1e-9)
+            .map(|s| sweep_gain(&m, &boxes, s, &scanner, &g).0)
+            .fold(0.0, f64::max)
+    };
+    let (top, side) = (gain(75.0), gain(15.0));
+    assert!(side > 5.0 * top.max(1.0), "side {side}, top {top}");
+    // what it was to reveal, once hidden, is not predicted again
+    let best = sweeps
+        .iter()
+        .max_by(|a, b| {
+            sweep_gain(&m, &boxes, a, &scanner, &g)
+                .0
+                .total_cmp(&sweep_gain(&m, &boxes, b, &scanner, &g).0)
+        })
+        .expect("a sweep");
+    let (before, keys) = sweep_gain(&m, &boxes, best, &scanner, &g);
+    assert!(before > 0.0 && !keys.is_empty());
+    assert!(keys.iter().all(|k| m.cell(*k) == Cell::Unknown));
+    assert_eq!(m.hide_unknown(&keys), keys.len());
+    let (after, again) = sweep_gain(&m, &boxes, best, &scanner, &g);
+    assert!(again.iter().all(|k| !keys.contains(k)));
+    assert!(after < before, "{after} ≥ {before}");
+}
+
+#[test]
+fn coverage_counts_what_a_sweep_from_above_can_see() {
+    // a 10 cm cube on the table and one sweep straight over it, fan across x: its top is
+    // visible (incidence ≈ 0–25°), its sides meet the rays beyond 80° or face away, its
+    // bottom rests on the table
+    let cube = cuboid([-0.05, 0.85, 0.0], [0.05, 0.95, 0.1]);
+    let rot = nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        nalgebra::Matrix3::from_columns(&[-Vector3::z(), Vector3::x(), -Vector3::y()]),
+    ));
+    let at = |y: f64| nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(0.0, y, 1.1), rot);
+    let sweep = Sweep {
+        roi: 0,
+        start: at(1.0),
+        end: at(0.8),
+        view: [0.0; 4],
+        joints: vec![],
+    };
+    let scanner = Scanner::default();
+    let s = visible_samples(
+        std::slice::from_ref(&cube),
+        Some(0.0),
+        &[sweep],
+        &scanner,
+        3000,
+        80.0,
+        7,
+    )
+    .expect("samples");
+    let top = s[0].iter().filter(|(p, _)| p[2] > 0.1 - 1e-9).count();
+    let visible: Vec<&[f64; 3]> = s[0].iter().filter(|(_, v)| *v).map(|(p, _)| p).collect();
+    assert_eq!(visible.len(), top, "exactly the top is visible");
+    assert!(visible.iter().all(|p| p[2] > 0.1 - 1e-9));
+    assert!(top > 400 && top < 600, "a sixth of 3000: {top}");
+    // covered: readings on a 1 cm grid over the top's left half, 3 mm above it
+    let readings: Vec<[f64; 3]> = (0..6)
+        .flat_map(|i| (0..11).map(move |j| [-0.05 + 0.01 * i as f64, 0.85 + 0.01 * j as f64, 0.103]))
+        .collect();
+    let c = coverage(&s, &readings, 0.0075);
+    assert_eq!(c.visible, vec![top]);
+    // by brute force
+    let brute = visible
+        .iter()
+        .filter(|p| {
+            readings
+                .iter()
+                .any(|r| (0..3).map(|k| (p[k] - r[k]).powi(2)).sum::<f64>() <= 0.0075f64.powi(2))
+        })
+        .count();
+    assert_eq!(c.covered, vec![brute]);
+    assert!(brute > top / 3 && brute < 2 * top / 3, "about half: {brute} of {top}");
+}

@@ -1,0 +1,266 @@
+"""Active scanning: scan, see what is missing, plan the sweep that sees most of it, scan
+again (issue 17; docs/active.md).
+
+The Rust core keeps the occupancy map (``VoxelMap``), samples and checks the candidate
+sweeps and scores them (``plan_sweeps``), and measures coverage against the truth
+(``coverage_samples``). This module runs the loop on the simulated rig: every strategy
+starts with the thesis sweep (one pass over the scene, which finds the objects); then
+
+- ``nbv``: the valid sweep with the most predicted gain per second of arm time;
+- ``fixed``: today's pattern — the passes of the 4-pass sweep in turn, then the 4 low
+  passes (half-length 0.9 m, aim ratio 0.15) — each executed as a sweep of its own;
+- ``random``: a valid sweep drawn uniformly (the same candidates as nbv).
+
+After each sweep the map integrates the new rays and, when the truth is known, the
+coverage of each object's visible-in-principle surface is measured.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import _lamina
+from ._errors import InvalidInputError
+from .cloud import Cloud
+from .log import ScanLog, Trajectory
+from .sim import Scene, simulate, sweep
+from .workspace import Workspace, staged, write_text_atomic
+
+__all__ = ["STRATEGIES", "SweepStep", "ActiveScan", "active_scan", "split_passes", "fixed_sweeps", "merge_logs",
+           "merge_trajectories"]
+
+STRATEGIES = ("nbv", "fixed", "random")
+#: Seconds added to every sweep (settling; the planner's `settle`).
+SETTLE = 1.0
+
+
+@dataclass
+class SweepStep:
+    """One executed sweep."""
+
+    index: int
+    kind: str
+    trajectory: Trajectory
+    log: ScanLog
+    #: Arm seconds: travel from where the arm was, the sweep, settling.
+    arm_seconds: float
+    #: Map cells observed for the first time by this sweep.
+    measured_cells: int
+    #: The planner's prediction (nbv and random): weighted gain and distinct cells.
+    predicted_gain: float | None = None
+    predicted_cells: int | None = None
+    #: Valid candidates / candidates sampled, seconds spent planning.
+    valid: int | None = None
+    candidates: int | None = None
+    plan_seconds: float | None = None
+    #: Per object: covered share of the visible-in-principle surface after this sweep.
+    coverage: list[float] | None = None
+    joints_end: list[float] = field(default_factory=list)
+    #: The box (lo, hi) the planned sweep was aimed at and checked against.
+    target: list[float] | None = None
+
+
+@dataclass
+class ActiveScan:
+    """What an active scan produced."""
+
+    scene: Scene
+    strategy: str
+    steps: list[SweepStep]
+    map: _lamina.VoxelMap
+    log: ScanLog
+    trajectory: Trajectory
+    cloud: Cloud
+    visible: list[int] | None = None
+
+    def summary(self) -> dict:
+        return {
+            "strategy": self.strategy,
+            "objects": [name for name, _, _ in self.scene.objects()],
+            "visible_samples": self.visible,
+            "sweeps": [{
+                "index": s.index, "kind": s.kind, "arm_seconds": s.arm_seconds,
+                "measured_cells": s.measured_cells, "predicted_gain": s.predicted_gain,
+                "predicted_cells": s.predicted_cells, "valid_candidates": s.valid, "candidates": s.candidates,
+                "plan_seconds": s.plan_seconds, "coverage": s.coverage, "scans": len(s.log), "target": s.target,
+                "file": f"sweeps/sweep_{s.index:02d}.carmen",
+            } for s in self.steps],
+            "map": {"voxel": self.map.voxel, "observed_cells": self.map.observed(),
+                    "memory_bytes": self.map.memory_bytes()},
+        }
+
+    def write(self, out_dir: str | os.PathLike) -> dict[str, Path]:
+        """The run's folder: ``scan.carmen`` (every sweep, merged), ``sweep.path`` (the
+        sweeps joined by laser-off moves), ``cloud.ply``/``cloud.obj``, the truth
+        (``ground_truth.ply``, ``truth/``), ``sweeps/sweep_NN.{carmen,path}``, the map's
+        occupied cells (``map.ply``) and ``summary.json``; all or nothing."""
+        ws = Workspace(out_dir)
+        with staged(ws.root) as stage:
+            at = Workspace(stage)
+            self.log.write(at.log)
+            self.cloud.write(at.cloud_obj)
+            self.cloud.write(at.cloud_ply)
+            self.trajectory.write(at.path)
+            v, f = self.scene.ground_truth()
+            _lamina.write_mesh(os.fspath(at.ground_truth), v, f)
+            at.truth.mkdir()
+            for k, (name, v, f) in enumerate(self.scene.objects()):
+                _lamina.write_mesh(os.fspath(at.truth_file(k, name)), v, f)
+            (stage / "sweeps").mkdir()
+            for s in self.steps:
+                s.log.write(stage / "sweeps" / f"sweep_{s.index:02d}.carmen")
+                s.trajectory.write(stage / "sweeps" / f"sweep_{s.index:02d}.path")
+            occ = self.map.occupied()
+            Cloud((occ.astype(np.float64) + 0.5) * self.map.voxel).write(stage / "map.ply")
+            write_text_atomic(stage / "summary.json", json.dumps(self.summary(), indent=1) + "\n")
+        return {"log": ws.log, "path": ws.path, "summary": ws.root / "summary.json"}
+
+
+def split_passes(t: Trajectory) -> list[Trajectory]:
+    """The laser-on runs of a trajectory (passes joined by laser-off moves), each its own."""
+    out, start = [], 0
+    segs = np.asarray(t.segments)
+    for i in range(len(segs) + 1):
+        if i == len(segs) or segs[i, 0] == 0:
+            if i > start:
+                out.append(Trajectory(np.asarray(t.poses_mm_deg)[start:i + 1].copy(), segs[start:i].copy()))
+            start = i + 1
+    return out
+
+
+def fixed_sweeps(scene: Scene, hand_eye=None, spacing: float = 0.002) -> list[Trajectory]:
+    """Today's fixed pattern as separate sweeps: the 4-pass sweep's passes, then the low
+    4-pass sweep's."""
+    high = split_passes(sweep(scene, hand_eye, passes=4, spacing=spacing))
+    low = split_passes(sweep(scene, hand_eye, passes=4, spacing=spacing, half_length=0.9, aim_ratio=0.15))
+    return high + low
+
+
+def _flange(pose_mm_deg) -> list[list[float]]:
+    p = np.asarray(pose_mm_deg, float)
+    m = np.eye(4)
+    m[:3, :3] = _lamina.zyz_to_matrix(*np.radians(p[3:6]))
+    m[:3, 3] = p[:3] * 1e-3
+    return m.tolist()
+
+
+def _joints_at(pose_mm_deg, reference) -> list[float] | None:
+    sols = _lamina.arm_ik(_flange(pose_mm_deg), list(reference))
+    return list(sols[0]) if sols else None
+
+
+def merge_logs(logs: list[ScanLog], offsets: list[float]) -> ScanLog:
+    """One log of all sweeps in order, stamps shifted by each sweep's start (seconds)."""
+    if not logs:
+        raise InvalidInputError("no sweep to merge")
+    stamps = [np.asarray(lg.stamps, float) - (lg.stamps[0] if len(lg) else 0.0) + t for lg, t in zip(logs, offsets)]
+    return ScanLog(np.vstack([lg.ranges for lg in logs]), np.vstack([lg.poses for lg in logs]), np.concatenate(stamps))
+
+
+def merge_trajectories(ts: list[Trajectory], speed: float = 20.0) -> Trajectory:
+    """The sweeps as one ``.path``, joined by laser-off moves."""
+    poses = np.vstack([t.poses_mm_deg for t in ts])
+    segs: list[np.ndarray] = []
+    for k, t in enumerate(ts):
+        if k:
+            segs.append(np.array([[0.0, 0.0, speed]]))
+        segs.append(np.asarray(t.segments, float))
+    return Trajectory(poses, np.vstack(segs))
+
+
+def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_coverage: float | None = None,
+                seed: int = 0, voxel: float = 0.005, band: float = 0.1, noise: bool = True,
+                measure: bool = True, min_gain: float = 1.0,
+                progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
+    """Scans ``scene`` with up to ``sweeps`` sweeps (the first the thesis sweep) chosen by
+    ``strategy``; stops early when every object's coverage reaches ``until_coverage``
+    (needs the truth: ``measure``) or, for nbv, when no valid sweep would reveal
+    ``min_gain``. Each sweep's noise is drawn from ``seed`` and its number."""
+    if strategy not in STRATEGIES:
+        raise InvalidInputError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    if sweeps < 1:
+        raise InvalidInputError(f"sweeps must be ≥ 1, got {sweeps}")
+    if until_coverage is not None and not (0.0 < until_coverage <= 1.0 and measure):
+        raise InvalidInputError("until_coverage must be in (0, 1] and needs measure=True")
+    table_z = scene.table_height
+    rng = np.random.default_rng(seed)
+    vmap = _lamina.VoxelMap(voxel, band)
+    samples = None
+    if measure:
+        samples = _lamina.coverage_samples([(v, f) for _, v, f in scene.objects()], table_z, seed=seed)
+    q = [float(x) for x in _lamina.arm_model().home]
+    steps: list[SweepStep] = []
+    readings: list[np.ndarray] = []
+    fixed = fixed_sweeps(scene)
+    offsets: list[float] = []
+    clock = 0.0
+    for k in range(sweeps):
+        pred: dict = {}
+        hide = None
+        if k == 0 or strategy == "fixed":
+            if k >= len(fixed):
+                break
+            traj = fixed[0] if k == 0 else fixed[k]
+            kind = "first" if k == 0 else "fixed"
+            q_start = _joints_at(traj.poses_mm_deg[0], q) or q
+            q_end = _joints_at(traj.poses_mm_deg[-1], q_start) or q_start
+            travel = _lamina.arm_travel_time(q, q_start)
+        else:
+            boxes = vmap.object_boxes(table_z)
+            if len(boxes) == 0:
+                break
+            plan = _lamina.plan_sweeps(vmap, boxes, q, table_z)
+            pred = {"valid": len(plan), "candidates": plan.candidates, "plan_seconds": plan.seconds}
+            if len(plan) == 0:
+                break
+            gain = np.asarray(plan.gain)
+            if strategy == "nbv":
+                i = int(np.argmax(gain / np.asarray(plan.arm_seconds)))
+                if gain[i] < min_gain:
+                    break
+            else:
+                i = int(rng.integers(len(plan)))
+            traj = Trajectory(*plan.trajectory(i))
+            hide = plan.predicted_cells(i)
+            q_start, q_end = (list(x) for x in plan.joints(i))
+            travel = _lamina.arm_travel_time(q, q_start)
+            kind = strategy
+            roi = int(plan.roi[i])
+            aim = boxes[roi] if roi < len(boxes) else np.r_[boxes[:, :3].min(0), boxes[:, 3:].max(0)]
+            pred.update(predicted_gain=float(gain[i]), predicted_cells=int(plan.cells[i]),
+                        target=[float(x) for x in aim])
+        res = simulate(scene, traj, seed=seed * 1000 + k, noise=noise)
+        before = vmap.observed()
+        c = res.cloud
+        vmap.integrate(np.ascontiguousarray(c.viewpoints), np.ascontiguousarray(c.points))
+        if hide is not None:  # what the sweep was to reveal and did not lies behind something
+            vmap.hide_unknown(hide)
+        readings.append(np.asarray(c.points))
+        cov = None
+        if samples is not None:
+            got = samples.measure(np.vstack(readings))
+            cov = [cv / vis if vis else 1.0 for vis, cv in got]
+        offsets.append(clock + travel)
+        secs = travel + traj.duration + SETTLE
+        clock += secs
+        step = SweepStep(index=k, kind=kind, trajectory=traj, log=res.log, arm_seconds=secs,
+                         measured_cells=vmap.observed() - before, coverage=cov, joints_end=list(q_end), **pred)
+        steps.append(step)
+        if progress is not None:
+            progress(step)
+        q = q_end
+        if until_coverage is not None and cov is not None and min(cov) >= until_coverage:
+            break
+    log = merge_logs([s.log for s in steps], offsets)
+    visible = None
+    if samples is not None:
+        visible = [vis for vis, _ in samples.measure(np.zeros((0, 3)))]
+    return ActiveScan(scene=scene, strategy=strategy, steps=steps, map=vmap, log=log,
+                      trajectory=merge_trajectories([s.trajectory for s in steps]), cloud=log.to_cloud(),
+                      visible=visible)

@@ -1,0 +1,129 @@
+"""Active scanning (issue 17): every executed sweep checked pose by pose by the arm's own
+forward kinematics; coverage recomputed by brute force; the run folder consistent with
+its sweeps and usable by the rest of the chain; bad input refused. (What the strategies
+are worth: bench/bench_active.py, docs/active.md.)"""
+
+import json
+
+import lamina
+import numpy as np
+import pytest
+from lamina import _lamina
+from lamina.active import active_scan, fixed_sweeps, split_passes
+from lamina.log import ScanLog, Trajectory
+
+
+@pytest.fixture(scope="module")
+def t_scan():
+    return active_scan(lamina.load_scene("builtin:t"), strategy="nbv", sweeps=3, seed=2)
+
+
+def _flange(pose_mm_deg):
+    m = np.eye(4)
+    m[:3, :3] = _lamina.zyz_to_matrix(*np.radians(pose_mm_deg[3:6]))
+    m[:3, 3] = np.asarray(pose_mm_deg[:3]) * 1e-3
+    return m
+
+
+def test_every_planned_sweep_is_executable_sample_by_sample(t_scan):
+    arm = _lamina.arm_model()
+    scanner = _lamina.Scanner()
+    planned = [s for s in t_scan.steps if s.kind == "nbv"]
+    assert len(planned) == 2
+    assert len(t_scan.map.object_boxes(0.0)) == 1
+    tool_from_laser = np.asarray(lamina.HandEye().matrix)
+    for s in planned:
+        lo, hi = np.asarray(s.target[:3]), np.asarray(s.target[3:])
+        # the executed log's poses: every one has an IK solution within the limits,
+        # continuing the previous one; the links stay above the table; the laser sees the
+        # object's box within the scanner's range
+        q = list(arm.home)
+        for k, pose in enumerate(np.asarray(s.log.poses)):
+            mm = np.r_[pose[:3] * 1e3, np.degrees(pose[3:])]
+            sols = _lamina.arm_ik(_flange(mm).tolist(), q)
+            assert sols, f"sweep {s.index} scan {k}: out of reach"
+            q2 = sols[0]
+            lim = np.asarray(arm.limits)
+            assert np.all(q2 >= lim[:, 0]) and np.all(q2 <= lim[:, 1])
+            if k:
+                assert np.max(np.abs(np.subtract(q2, q))) < 0.35
+            q = q2
+            frames = [np.asarray(f) for f in _lamina.arm_frames(list(q))]
+            assert np.allclose(frames[6], _flange(mm), atol=1e-6)
+            assert min(f[2, 3] for f in frames[1:]) > 0.05, "a joint near the table"
+            laser = frames[6] @ tool_from_laser
+            o = laser[:3, 3]
+            nearest = np.clip(o, lo, hi)
+            far = max(np.linalg.norm(np.array([x, y, z]) - o) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                      for z in (lo[2], hi[2]))
+            assert np.linalg.norm(nearest - o) >= scanner.range_min - 1e-6 and far <= scanner.range_max
+        assert s.predicted_cells > 0 and s.valid > 0 and s.valid <= s.candidates
+
+
+def test_coverage_is_the_share_of_visible_samples_near_a_reading(t_scan):
+    scene = t_scan.scene
+    samples = _lamina.coverage_samples([(v, f) for _, v, f in scene.objects()], scene.table_height, seed=2)
+    pts, vis = samples.object(0)
+    assert 0.5 * len(pts) < vis.sum() < len(pts)  # the bottom rests on the table
+    readings = np.asarray(t_scan.cloud.points)
+    near = np.zeros(len(pts), bool)
+    for a in range(0, len(readings), 4000):  # brute force, in chunks
+        d = np.linalg.norm(pts[:, None, :] - readings[None, a:a + 4000], axis=2).min(axis=1)
+        near |= d <= 0.005
+    want = (near & vis).sum() / vis.sum()
+    assert t_scan.steps[-1].coverage == pytest.approx([want], abs=1e-12)
+    covs = [s.coverage[0] for s in t_scan.steps]
+    assert covs == sorted(covs) and covs[-1] > covs[0] + 0.1
+
+
+def test_fixed_is_todays_passes_and_the_run_folder_holds_the_sweeps(tmp_path):
+    scene = lamina.load_scene("builtin:t")
+    r = active_scan(scene, strategy="fixed", sweeps=2, seed=3, measure=False)
+    passes = fixed_sweeps(scene)
+    assert len(passes) == 8
+    four = lamina.sim.sweep(scene, passes=4)
+    assert sum(len(p.poses_mm_deg) for p in split_passes(four)) == len(four.poses_mm_deg)
+    for s, p in zip(r.steps, passes):
+        assert np.array_equal(s.trajectory.poses_mm_deg, p.poses_mm_deg)
+        again = lamina.simulate(scene, p, seed=3000 + s.index)
+        assert np.array_equal(s.log.ranges, again.log.ranges)
+    files = r.write(tmp_path / "run")
+    merged = ScanLog.read(files["log"])
+    parts = [ScanLog.read(tmp_path / "run" / "sweeps" / f"sweep_{k:02d}.carmen") for k in range(2)]
+    assert np.array_equal(merged.ranges, np.vstack([p.ranges for p in parts]))
+    assert np.all(np.diff(merged.stamps) >= 0)
+    path = Trajectory.read(files["path"])
+    assert len(path.poses_mm_deg) == sum(len(s.trajectory.poses_mm_deg) for s in r.steps)
+    summary = json.loads(files["summary"].read_text())
+    assert [s["scans"] for s in summary["sweeps"]] == [len(p) for p in parts]
+    assert summary["map"]["observed_cells"] == r.map.observed()
+
+
+def test_lamina_scan_then_segment(cli, tmp_path):
+    p = cli("scan", "--scene", "builtin:jug", "--sweeps", "2", "--out", str(tmp_path / "run"))
+    assert p.returncode == 0, p.stderr
+    assert "sweep 1 (nbv)" in p.stdout and "coverage: jug" in p.stdout
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert [w["kind"] for w in s["sweeps"]] == ["first", "nbv"]
+    p = cli("segment", str(tmp_path / "run" / "scan.carmen"), "--out", str(tmp_path / "run" / "segment"))
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "run" / "segment" / "object_00.ply").exists()
+
+
+def test_bad_input_is_refused(cli, tmp_path):
+    scene = lamina.load_scene("builtin:t")
+    with pytest.raises(lamina.InvalidInputError, match="strategy"):
+        active_scan(scene, strategy="greedy")
+    with pytest.raises(lamina.InvalidInputError, match="sweeps"):
+        active_scan(scene, sweeps=0)
+    with pytest.raises(lamina.InvalidInputError, match="until_coverage"):
+        active_scan(scene, until_coverage=0.9, measure=False)
+    m = _lamina.VoxelMap()
+    with pytest.raises(lamina.InvalidInputError, match="origins"):
+        m.integrate(np.zeros((3, 3)), np.zeros((2, 3)))
+    with pytest.raises(lamina.InvalidInputError):
+        _lamina.VoxelMap(voxel=0.0)
+    with pytest.raises(lamina.InvalidInputError, match="boxes"):
+        _lamina.plan_sweeps(m, np.array([[0, 0, 0, -1, 1, 1.0]]), [0.0] * 6)
+    p = cli("scan", "--scene", "builtin:t", "--strategy", "greedy", "--out", str(tmp_path / "bad"))
+    assert p.returncode == 1 and len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()
