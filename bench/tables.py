@@ -267,6 +267,13 @@ def parts(res: dict) -> dict[str, str]:
             "parts.summary": bench_parts.summary(rows)}
 
 
+def active(res: dict) -> dict[str, str]:
+    import bench_active
+
+    rows = res["rows"]
+    return {"active": bench_active.table(rows), "active.summary": bench_active.summary(rows)}
+
+
 def pick(res: dict) -> dict[str, str]:
     names = {"reconstructed": "the reconstruction", "truth": "the true objects"}
     srows = []
@@ -352,7 +359,7 @@ def rig(res: dict) -> dict[str, str]:
 
 RENDER: dict[str, Callable[[dict], dict[str, str]]] = {
     "kernels": kernels, "foundation": foundation, "pipeline": pipeline, "knn": knn, "mesh": mesh, "calib": calib,
-    "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig,
+    "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig, "active": active,
 }
 
 

@@ -783,7 +783,7 @@ def plan_sweeps(
     hand_eye: HandEye | None = None, scanner: Scanner | None = None,
     standoffs: Sequence[float] = ..., elevations_deg: Sequence[float] = ..., azimuths: int = 16,
     rolls_deg: Sequence[float] = ..., speed: float = 5.0, spacing: float = 0.002, scan_step: float = 0.015,
-    ray_stride: int = 2, unknown_cap: int = 4,
+    ray_stride: int = 2, unknown_cap: int = 4, refine: int | None = 64,
 ) -> SweepPlan: ...
 
 class CoverageSamples:

@@ -176,12 +176,14 @@ def merge_trajectories(ts: list[Trajectory], speed: float = 20.0) -> Trajectory:
 
 def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_coverage: float | None = None,
                 seed: int = 0, voxel: float = 0.005, band: float = 0.1, noise: bool = True,
-                measure: bool = True, min_gain: float = 1.0,
+                measure: bool = True, min_gain: float = 1.0, join: int = 2, refine: int | None = 64,
                 progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
     """Scans ``scene`` with up to ``sweeps`` sweeps (the first the thesis sweep) chosen by
     ``strategy``; stops early when every object's coverage reaches ``until_coverage``
     (needs the truth: ``measure``) or, for nbv, when no valid sweep would reveal
-    ``min_gain``. Each sweep's noise is drawn from ``seed`` and its number."""
+    ``min_gain``. Each sweep's noise is drawn from ``seed`` and its number. ``join``: the
+    map cells within which occupied cells are one object; ``refine``: sweeps scored fully
+    after a coarse ranking (None: all)."""
     if strategy not in STRATEGIES:
         raise InvalidInputError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if sweeps < 1:
@@ -212,10 +214,10 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
             q_end = _joints_at(traj.poses_mm_deg[-1], q_start) or q_start
             travel = _lamina.arm_travel_time(q, q_start)
         else:
-            boxes = vmap.object_boxes(table_z)
+            boxes = vmap.object_boxes(table_z, join=join)
             if len(boxes) == 0:
                 break
-            plan = _lamina.plan_sweeps(vmap, boxes, q, table_z)
+            plan = _lamina.plan_sweeps(vmap, boxes, q, table_z, refine=refine)
             pred = {"valid": len(plan), "candidates": plan.candidates, "plan_seconds": plan.seconds}
             if len(plan) == 0:
                 break

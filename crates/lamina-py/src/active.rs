@@ -217,7 +217,7 @@ fn views(
 #[pyo3(signature = (map, boxes, joints, table_z=None, hand_eye=None, scanner=None,
                     standoffs=vec![0.8, 1.0, 1.25], elevations_deg=vec![15.0, 30.0, 45.0, 60.0, 75.0], azimuths=16,
                     rolls_deg=vec![0.0, 90.0], speed=5.0, spacing=0.002, scan_step=0.015, ray_stride=2,
-                    unknown_cap=4))]
+                    unknown_cap=4, refine=Some(64)))]
 #[allow(clippy::too_many_arguments)]
 fn plan_sweeps(
     py: Python<'_>,
@@ -236,6 +236,7 @@ fn plan_sweeps(
     scan_step: f64,
     ray_stride: usize,
     unknown_cap: usize,
+    refine: Option<usize>,
 ) -> PyResult<PySweepPlan> {
     let rois = boxes_from(&boxes)?;
     let he = hand_eye.map(|h| h.inner).unwrap_or_default();
@@ -248,6 +249,7 @@ fn plan_sweeps(
         scan_step,
         ray_stride,
         unknown_cap,
+        refine: refine.unwrap_or(usize::MAX),
         ..Default::default()
     };
     let m = &map.inner;

@@ -14,7 +14,8 @@
 //! - [`eval`]: a mesh against the truth (distances, F-scores) and its topology;
 //! - [`grasp`]: antipodal grasps for a parallel-jaw gripper, per part;
 //! - [`motion`]: the arm (kinematics, IK), collisions, RRT-Connect and the five-phase pick plan;
-//! - [`live`]: scan-by-scan processing (cloud, graph, mesh, plane, objects kept up to date).
+//! - [`live`]: scan-by-scan processing (cloud, graph, mesh, plane, objects kept up to date);
+//! - [`active`]: the occupancy map, candidate sweeps checked for the arm, their gain, coverage.
 
 pub mod active;
 pub mod calib;

@@ -37,6 +37,12 @@ pub struct GainParams {
     pub max_incidence_deg: f64,
     /// Seconds added to every sweep (the arm settling, the scanner starting).
     pub settle: f64,
+    /// A first pass scores every sweep coarsely (scans this far apart, one ray in
+    /// `coarse_ray_stride`); only the `refine` best by that rate are scored as above, the
+    /// others keep their coarse (lower: fewer rays reveal fewer cells) estimate.
+    pub coarse_scan_step: f64,
+    pub coarse_ray_stride: usize,
+    pub refine: usize,
 }
 
 impl Default for GainParams {
@@ -47,6 +53,9 @@ impl Default for GainParams {
             unknown_cap: 4,
             max_incidence_deg: 80.0,
             settle: 1.0,
+            coarse_scan_step: 0.03,
+            coarse_ray_stride: 3,
+            refine: 64,
         }
     }
 }
@@ -206,19 +215,30 @@ pub fn score_sweeps(
     p: &GainParams,
 ) -> Vec<(Score, Vec<Key>)> {
     use rayon::prelude::*;
-    sweeps
-        .par_iter()
-        .map(|s| {
-            let (gain, keys) = sweep_gain(map, rois, s, rig.scanner, p);
-            let travel = s.joints.first().map_or(0.0, |q| travel_time(rig.arm, from, q));
-            let score = Score {
-                gain,
-                cells: keys.len(),
-                seconds: travel + s.duration(views.speed) + p.settle,
-            };
-            (score, keys)
-        })
-        .collect()
+    let score = |s: &Sweep, q: &GainParams| {
+        let (gain, keys) = sweep_gain(map, rois, s, rig.scanner, q);
+        let travel = s.joints.first().map_or(0.0, |j| travel_time(rig.arm, from, j));
+        let score = Score {
+            gain,
+            cells: keys.len(),
+            seconds: travel + s.duration(views.speed) + p.settle,
+        };
+        (score, keys)
+    };
+    let coarse = GainParams {
+        scan_step: p.coarse_scan_step.max(p.scan_step),
+        ray_stride: p.coarse_ray_stride.max(p.ray_stride),
+        ..*p
+    };
+    let mut out: Vec<(Score, Vec<Key>)> = sweeps.par_iter().map(|s| score(s, &coarse)).collect();
+    let mut order: Vec<usize> = (0..out.len()).collect();
+    order.sort_by(|&a, &b| out[b].0.rate().total_cmp(&out[a].0.rate()).then(a.cmp(&b)));
+    order.truncate(p.refine);
+    let fine: Vec<(usize, (Score, Vec<Key>))> = order.par_iter().map(|&i| (i, score(&sweeps[i], p))).collect();
+    for (i, r) in fine {
+        out[i] = r;
+    }
+    out
 }
 
 /// The objects' boxes from the map: occupied cells more than two cells above the table
