@@ -17,17 +17,14 @@
 //! than averaged it; else outside if carved, inside if in a shadow, outside otherwise; and
 //! outside on the grid's border and below `floor`. Then three topological clean-ups, each
 //! a rule about what a scanner can see, not a size threshold:
-//! 1. **voids** — outside regions with no path to the border above the floor — are
-//!    filled: no ray can reach a sealed void (through the object or through the table);
-//! 2. **unbacked or unseen pieces** — connected pieces of the inside with no vertex deeper
-//!    than τ/2 (a shadow, a void, a deep average) and none on the floor, or with no vertex
-//!    where readings averaged — are emptied: a surface without a body behind it is noise
-//!    in front of the real surface, a body without a seen surface is a shadow cut off
-//!    from the surface that cast it;
+//! 1. **voids** — outside regions with no path to the border — are filled: no ray can
+//!    reach a sealed void;
+//! 2. **unbacked pieces** — connected pieces of the inside with no vertex deeper than τ/2
+//!    (a shadow, a void, a deep average) and none on the floor — are emptied: a surface
+//!    without a body behind it is noise in front of the real surface;
 //! 3. **unseen gaps** between pieces are bridged: the closing of the inside by a ball of
 //!    radius `close_gaps / 2`, at unseen vertices (no average, no carving, no shadow),
-//!    kept where a connected run of them joins two pieces (not a piece's own concavities);
-//!    the voids the bridges seal are filled again.
+//!    kept where a connected run of them joins two pieces (not a piece's own concavities).
 //!
 //! The surface is the zero set, by marching tetrahedra on the Freudenthal split of each
 //! cube (six tetrahedra around its main diagonal, the same in every cube).
@@ -174,11 +171,9 @@ pub fn watertight_mesh_with_free(cloud: &Cloud, free: Option<&Cloud>, p: &Watert
     let grid = Grid { lo, dims, h };
     let acc = accumulate(&rays, &grid, p);
     let mut f = field(&acc, &grid, p);
-    fill_voids(&mut f, &grid, p);
-    drop_unbacked(&mut f, &acc, &grid, p);
+    fill_voids(&mut f, &grid, p.truncation as f32);
+    drop_unbacked(&mut f, &grid, p);
     close_unseen(&mut f, &acc, &grid, p);
-    // the bridges can seal what was open: fill again
-    fill_voids(&mut f, &grid, p);
     let m = marching_tetrahedra(&f, dims, lo, h, &|x, y, z| grid.idx(x, y, z));
     Ok(if p.min_component > 0.0 {
         m.without_small_components(p.min_component, true)
@@ -610,15 +605,12 @@ impl Grid {
 }
 
 /// Turns outside every piece of the inside (connected, as the mesh will be) that nothing
-/// backs or that no reading saw: a piece needs a vertex deeper than τ/2 — in a shadow,
-/// filled as a void, or averaged that far behind a surface — or within a voxel of the
-/// floor, and a vertex where readings averaged (a seen surface). A seen surface has its
-/// body behind it; a piece without one is a surface without a body, a few noisy readings
-/// in front of the real surface (at 2.5 mm voxels, one to a few vertices). A piece with
-/// no seen surface is a shadow cut off from the surface that cast it (the rest carved
-/// away), or a sealed void of its own: nothing was seen there. A thin object lying on the
-/// floor is backed by it.
-fn drop_unbacked(f: &mut [f32], a: &Accumulated, g: &Grid, p: &WatertightParams) {
+/// backs: no vertex deeper than τ/2 — in a shadow, filled as a void, or averaged that far
+/// behind a surface — and none within a voxel of the floor. A seen surface has its body
+/// behind it; a piece without one is a surface without a body, a few noisy readings in
+/// front of the real surface (at 2.5 mm voxels, one to a few vertices). A thin object
+/// lying on the floor is backed by it.
+fn drop_unbacked(f: &mut [f32], g: &Grid, p: &WatertightParams) {
     let inside: Vec<bool> = f.iter().map(|&v| v < 0.0).collect();
     let pieces = g.label(&inside);
     let deep = -0.5 * p.truncation as f32;
@@ -630,42 +622,30 @@ fn drop_unbacked(f: &mut [f32], a: &Accumulated, g: &Grid, p: &WatertightParams)
         })
     };
     let mut backed = vec![false; pieces.count];
-    let mut seen = vec![false; pieces.count];
     for j in (0..f.len()).filter(|&j| inside[j]) {
-        let piece = pieces.of[j] as usize;
         if f[j] <= deep || on_floor(j) {
-            backed[piece] = true;
-        }
-        if a.w[j] > 0 && a.carved[j] <= a.w[j] {
-            seen[piece] = true;
+            backed[pieces.of[j] as usize] = true;
         }
     }
     let tauf = p.truncation as f32;
-    for j in (0..f.len()).filter(|&j| inside[j]) {
-        let piece = pieces.of[j] as usize;
-        if !(backed[piece] && seen[piece]) {
-            f[j] = tauf;
-        }
+    for j in (0..f.len()).filter(|&j| inside[j] && !backed[pieces.of[j] as usize]) {
+        f[j] = tauf;
     }
 }
 
 /// Fills the voids: outside regions with no path (through outside vertices, 6-connected)
-/// to the grid's border above the floor. No ray can reach a sealed void — it would have
-/// to cross the object, or the table it stands on (below `floor` is outside, but no
-/// passage: the unseen inside of a leg is not reached from under the table) — so a void
-/// is never seen: it comes from noise or from an unseen inside, never from free space.
-/// One breadth-first search from the border, O(vertices).
-fn fill_voids(f: &mut [f32], g: &Grid, p: &WatertightParams) {
+/// to the grid's border. No ray can reach a sealed void — it would have to cross the
+/// object — so a void is never seen: it comes from noise, never from the scene. One
+/// breadth-first search from the border, O(vertices).
+fn fill_voids(f: &mut [f32], g: &Grid, tau: f32) {
     let d = g.dims;
-    let layer = d[0] * d[1];
-    let below = |j: usize| p.floor.is_some_and(|fl| g.lo[2] + (j / layer) as f64 * g.h < fl);
     let mut reached = vec![false; f.len()];
     let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-    for j in (0..f.len()).filter(|&j| g.on_border(j) && !below(j)) {
+    for j in (0..f.len()).filter(|&j| g.on_border(j)) {
         reached[j] = true; // the border is outside (see `field`)
         queue.push_back(j);
     }
-    let stride = [1, d[0], layer];
+    let stride = [1, d[0], d[0] * d[1]];
     while let Some(j) = queue.pop_front() {
         let c = [j % d[0], j / d[0] % d[1], j / stride[2]];
         for k in 0..3 {
@@ -674,16 +654,15 @@ fn fill_voids(f: &mut [f32], g: &Grid, p: &WatertightParams) {
                     continue;
                 }
                 let n = if up { j + stride[k] } else { j - stride[k] };
-                if !reached[n] && f[n] > 0.0 && !below(n) {
+                if !reached[n] && f[n] > 0.0 {
                     reached[n] = true;
                     queue.push_back(n);
                 }
             }
         }
     }
-    let tau = p.truncation as f32;
-    for (j, (v, r)) in f.iter_mut().zip(&reached).enumerate() {
-        if *v > 0.0 && !r && !below(j) {
+    for (v, r) in f.iter_mut().zip(&reached) {
+        if *v > 0.0 && !r {
             *v = -tau;
         }
     }
