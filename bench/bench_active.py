@@ -1,6 +1,6 @@
-"""Active scanning benchmark (issue 17): nbv against today's fixed passes and random valid
-sweeps, with the same number of sweeps, on every built-in object alone and on the
-tabletop, LMS400 noise.
+"""Active scanning benchmark (issue 17): nbv (by gain per arm second, and by gain alone:
+"nbv-gain") against today's fixed passes and random valid sweeps, with the same number of
+sweeps, on every built-in object alone and on the tabletop, LMS400 noise.
 
 Per run and sweep: the coverage of each object's visible-in-principle surface (samples
 within 5 mm of a reading), the arm time so far, the planning time (one core: the whole
@@ -10,7 +10,7 @@ bench_mesh does) scored against the truth (Chamfer-L1, F@2 mm, F@5 mm), and Open
 screened Poisson (depth 8, trimmed at the 5 % density quantile) on the same readings
 when Open3D is installed (`make bench`).
 
-    .venv/bin/python bench/bench_active.py        # ~3 min; bench/out/active.json
+    .venv/bin/python bench/bench_active.py        # ~5 min; bench/out/active.json
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from lamina.evaluation import evaluate  # noqa: E402
 from lamina.reconstruct import smooth, watertight  # noqa: E402
 
 OBJECTS = ["doll", "jug", "horse", "table", "t"]
-STRATEGIES = ["nbv", "fixed", "random"]
+STRATEGIES = ["nbv", "nbv-gain", "fixed", "random"]  # nbv-gain: nbv choosing by gain alone
 SWEEPS = 6
 SAMPLES = 50_000
 
@@ -79,7 +79,8 @@ def _score(r: dict) -> dict:
 def run(scene_spec: str, strategy: str, seed: int = 1) -> dict:
     scene = lamina.load_scene(scene_spec)
     t0 = time.perf_counter()
-    r = active_scan(scene, strategy=strategy, sweeps=SWEEPS, seed=seed)
+    strat, objective = ("nbv", "gain") if strategy == "nbv-gain" else (strategy, "rate")
+    r = active_scan(scene, strategy=strat, sweeps=SWEEPS, seed=seed, objective=objective)
     secs = time.perf_counter() - t0
     arm = np.cumsum([s.arm_seconds for s in r.steps]).tolist()
     row = {"scene": scene_spec, "strategy": strategy, "objects": [n for n, _, _ in scene.objects()],
@@ -96,23 +97,27 @@ def run(scene_spec: str, strategy: str, seed: int = 1) -> dict:
 def summary(rows: list[dict]) -> str:
     by = {(r["scene"], r["strategy"]): r for r in rows}
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
-    ahead = total = 0
-    reach = []
-    for sc in scenes:
-        nbv, fixed = by.get((sc, "nbv")), by.get((sc, "fixed"))
-        if nbv is None or fixed is None:
-            continue
-        for k in range(1, min(len(nbv["coverage"]), len(fixed["coverage"]))):
-            total += 1
-            ahead += min(nbv["coverage"][k]) > min(fixed["coverage"][k])
-        reach.append(min(nbv["coverage"][-1]))
+    out = []
+    for strat in ("nbv", "nbv-gain"):
+        ahead = total = 0
+        reach = []
+        for sc in scenes:
+            nbv, fixed = by.get((sc, strat)), by.get((sc, "fixed"))
+            if nbv is None or fixed is None:
+                continue
+            for k in range(1, min(len(nbv["coverage"]), len(fixed["coverage"]))):
+                total += 1
+                ahead += min(nbv["coverage"][k]) > min(fixed["coverage"][k])
+            reach.append(min(nbv["coverage"][-1]))
+        met = sum(c >= 0.95 for c in reach)
+        out.append(f"{strat}: ahead of the fixed passes at {ahead} of {total} (scene, N ≥ 2) points; ≥ 95 % coverage "
+                   f"after {SWEEPS} sweeps on {met} of {len(reach)} scenes (worst object per scene: "
+                   f"{', '.join(f'{c:.3f}' for c in reach)})")
     plans = [p for r in rows for p in r["plan_seconds"] if p is not None]
     mem = max(r["memory_bytes"] for r in rows)
-    met = sum(c >= 0.95 for c in reach)
-    return (f"nbv ahead of the fixed passes at {ahead} of {total} (scene, N ≥ 2) points; ≥ 95 % coverage after "
-            f"{SWEEPS} sweeps on {met} of {len(reach)} scenes (worst object per scene: "
-            f"{', '.join(f'{c:.3f}' for c in reach)}); planning a sweep {max(plans):.3f} s at most on one core "
-            f"(median {np.median(plans):.3f} s); map memory {mem / 1e6:.2f} MB at most")
+    out.append(f"planning a sweep {max(plans):.3f} s at most on one core (median {np.median(plans):.3f} s); "
+               f"map memory {mem / 1e6:.2f} MB at most")
+    return "; ".join(out)
 
 
 def _fmt(s: dict | None) -> str:

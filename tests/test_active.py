@@ -116,6 +116,8 @@ def test_bad_input_is_refused(cli, tmp_path):
         active_scan(scene, strategy="greedy")
     with pytest.raises(lamina.InvalidInputError, match="sweeps"):
         active_scan(scene, sweeps=0)
+    with pytest.raises(lamina.InvalidInputError, match="objective"):
+        active_scan(scene, objective="speed")
     with pytest.raises(lamina.InvalidInputError, match="until_coverage"):
         active_scan(scene, until_coverage=0.9, measure=False)
     m = _lamina.VoxelMap()

@@ -6,7 +6,8 @@ sweeps and scores them (``plan_sweeps``), and measures coverage against the trut
 (``coverage_samples``). This module runs the loop on the simulated rig: every strategy
 starts with the thesis sweep (one pass over the scene, which finds the objects); then
 
-- ``nbv``: the valid sweep with the most predicted gain per second of arm time;
+- ``nbv``: the valid sweep with the most predicted gain per second of arm time (or, with
+  ``objective="gain"``, the most gain: fewest sweeps rather than least arm time);
 - ``fixed``: today's pattern — the passes of the 4-pass sweep in turn, then the 4 low
   passes (half-length 0.9 m, aim ratio 0.15) — each executed as a sweep of its own;
 - ``random``: a valid sweep drawn uniformly (the same candidates as nbv).
@@ -177,7 +178,7 @@ def merge_trajectories(ts: list[Trajectory], speed: float = 20.0) -> Trajectory:
 def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_coverage: float | None = None,
                 seed: int = 0, voxel: float = 0.005, band: float = 0.1, noise: bool = True,
                 measure: bool = True, min_gain: float = 1.0, join: int = 2, refine: int | None = 64,
-                progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
+                objective: str = "rate", progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
     """Scans ``scene`` with up to ``sweeps`` sweeps (the first the thesis sweep) chosen by
     ``strategy``; stops early when every object's coverage reaches ``until_coverage``
     (needs the truth: ``measure``) or, for nbv, when no valid sweep would reveal
@@ -186,6 +187,8 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
     after a coarse ranking (None: all)."""
     if strategy not in STRATEGIES:
         raise InvalidInputError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    if objective not in ("rate", "gain"):
+        raise InvalidInputError(f"objective must be rate (gain per arm second) or gain, got {objective!r}")
     if sweeps < 1:
         raise InvalidInputError(f"sweeps must be ≥ 1, got {sweeps}")
     if until_coverage is not None and not (0.0 < until_coverage <= 1.0 and measure):
@@ -223,7 +226,7 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
                 break
             gain = np.asarray(plan.gain)
             if strategy == "nbv":
-                i = int(np.argmax(gain / np.asarray(plan.arm_seconds)))
+                i = int(np.argmax(gain / np.asarray(plan.arm_seconds) if objective == "rate" else gain))
                 if gain[i] < min_gain:
                     break
             else:

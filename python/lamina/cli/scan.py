@@ -19,6 +19,7 @@ def scan(
     scene: str = typer.Option("builtin:tabletop", help="builtin:tabletop | builtin:NAME (doll, jug, horse, table, t) | scene.toml"),
     strategy: str = typer.Option("nbv", help="nbv (most unseen surface per arm second) | fixed (today's passes) | random (valid sweeps drawn uniformly)"),
     sweeps: int = typer.Option(6, min=1, help="sweeps at most (the first is the thesis sweep for every strategy)"),
+    objective: str = typer.Option("rate", help="nbv's choice: rate (most unseen surface per arm second) | gain (most unseen surface: fewest sweeps)"),
     until_coverage: Optional[float] = typer.Option(None, "--until-coverage", help="stop once every object's visible surface is covered this much (0–1; measured against the scene's truth)"),
     voxel: float = typer.Option(0.005, help="map cell size, metres"),
     noise: Noise = typer.Option(Noise.lms400, help="LMS400 noise model, or off for exact geometry"),
@@ -41,7 +42,7 @@ def scan(
                   f"{s.measured_cells} new cells{pred}{cov}", highlight=False)
 
     r = active_scan(load_scene(scene, detail), strategy=strategy, sweeps=sweeps, until_coverage=until_coverage,
-                    seed=seed, voxel=voxel, noise=noise == Noise.lms400, progress=show)
+                    seed=seed, voxel=voxel, noise=noise == Noise.lms400, objective=objective, progress=show)
     files = r.write(out_dir)
     names = [n for n, _, _ in r.scene.objects()]
     if r.steps and r.steps[-1].coverage is not None:
