@@ -30,7 +30,7 @@ from . import _lamina
 from ._errors import InvalidInputError
 from .cloud import Cloud
 from .log import ScanLog, Trajectory
-from .sim import Scene, simulate, sweep
+from .sim import Scene, simulate, sweep, write_acquisition
 from .workspace import Workspace, staged, write_text_atomic
 
 __all__ = ["STRATEGIES", "SweepStep", "ActiveScan", "active_scan", "split_passes", "fixed_sweeps", "merge_logs",
@@ -103,16 +103,7 @@ class ActiveScan:
         occupied cells (``map.ply``) and ``summary.json``; all or nothing."""
         ws = Workspace(out_dir)
         with staged(ws.root) as stage:
-            at = Workspace(stage)
-            self.log.write(at.log)
-            self.cloud.write(at.cloud_obj)
-            self.cloud.write(at.cloud_ply)
-            self.trajectory.write(at.path)
-            v, f = self.scene.ground_truth()
-            _lamina.write_mesh(os.fspath(at.ground_truth), v, f)
-            at.truth.mkdir()
-            for k, (name, v, f) in enumerate(self.scene.objects()):
-                _lamina.write_mesh(os.fspath(at.truth_file(k, name)), v, f)
+            write_acquisition(Workspace(stage), self.log, self.cloud, self.trajectory, self.scene)
             (stage / "sweeps").mkdir()
             for s in self.steps:
                 s.log.write(stage / "sweeps" / f"sweep_{s.index:02d}.carmen")

@@ -19,7 +19,7 @@ from .cloud import Cloud
 from .log import ScanLog, Trajectory
 from .workspace import Workspace, staged
 
-__all__ = ["Scene", "RayMesh", "load_scene", "sweep", "simulate", "SimResult", "last_ray_poses"]
+__all__ = ["Scene", "RayMesh", "load_scene", "sweep", "simulate", "SimResult", "last_ray_poses", "write_acquisition"]
 
 BUILTIN_SCENES = ("tabletop", "calibration", "doll", "jug", "horse", "table", "t")
 
@@ -66,17 +66,22 @@ class SimResult:
         files = {"log": ws.log, "cloud_obj": ws.cloud_obj, "cloud_ply": ws.cloud_ply, "path": ws.path,
                  "ground_truth": ws.ground_truth}
         with staged(ws.root) as stage:
-            at = Workspace(stage)
-            self.log.write(at.log)
-            self.cloud.write(at.cloud_obj)
-            self.cloud.write(at.cloud_ply)
-            self.trajectory.write(at.path)
-            v, f = self.scene.ground_truth()
-            _lamina.write_mesh(os.fspath(at.ground_truth), v, f)
-            at.truth.mkdir()
-            for k, (name, v, f) in enumerate(self.scene.objects()):
-                _lamina.write_mesh(os.fspath(at.truth_file(k, name)), v, f)
+            write_acquisition(Workspace(stage), self.log, self.cloud, self.trajectory, self.scene)
         return files
+
+
+def write_acquisition(at: Workspace, log: ScanLog, cloud: Cloud, trajectory: Trajectory, scene: Scene) -> None:
+    """A simulated acquisition's files in ``at`` (a stage): the log, the cloud (OBJ and
+    PLY), the trajectory, the scene's truth and each object's."""
+    log.write(at.log)
+    cloud.write(at.cloud_obj)
+    cloud.write(at.cloud_ply)
+    trajectory.write(at.path)
+    v, f = scene.ground_truth()
+    _lamina.write_mesh(os.fspath(at.ground_truth), v, f)
+    at.truth.mkdir()
+    for k, (name, v, f) in enumerate(scene.objects()):
+        _lamina.write_mesh(os.fspath(at.truth_file(k, name)), v, f)
 
 
 def simulate(
