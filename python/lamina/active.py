@@ -227,10 +227,8 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
             q_start, q_end = (list(x) for x in plan.joints(i))
             travel = _lamina.arm_travel_time(q, q_start)
             kind = strategy
-            roi = int(plan.roi[i])
-            aim = boxes[roi] if roi < len(boxes) else np.r_[boxes[:, :3].min(0), boxes[:, 3:].max(0)]
             pred.update(predicted_gain=float(gain[i]), predicted_cells=int(plan.cells[i]),
-                        target=[float(x) for x in aim])
+                        target=list(plan.target(i)))
         res = simulate(scene, traj, seed=seed * 1000 + k, noise=noise)
         before = vmap.observed()
         c = res.cloud
@@ -254,9 +252,7 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
         if until_coverage is not None and cov is not None and min(cov) >= until_coverage:
             break
     log = merge_logs([s.log for s in steps], offsets)
-    visible = None
-    if samples is not None:
-        visible = [vis for vis, _ in samples.measure(np.zeros((0, 3)))]
+    visible = None if samples is None else samples.visible
     return ActiveScan(scene=scene, strategy=strategy, steps=steps, map=vmap, log=log,
                       trajectory=merge_trajectories([s.trajectory for s in steps]), cloud=log.to_cloud(),
                       visible=visible)

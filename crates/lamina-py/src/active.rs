@@ -126,6 +126,8 @@ impl PyVoxelMap {
 #[pyclass(module = "lamina._lamina", name = "SweepPlan", frozen)]
 pub struct PySweepPlan {
     sweeps: Vec<a::Sweep>,
+    /// What the sweeps aim at (`a::targets` of the boxes).
+    aims: Vec<a::Roi>,
     scores: Vec<a::Score>,
     keys: Vec<Vec<a::Key>>,
     views: a::ViewParams,
@@ -168,6 +170,12 @@ impl PySweepPlan {
     #[getter]
     fn view<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows_to_py(py, self.sweeps.iter().map(|s| s.view).collect())
+    }
+    /// The box sweep `i` aims at and was checked against: lo, hi.
+    fn target(&self, i: usize) -> PyResult<[f64; 6]> {
+        let s = self.sweeps.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
+        let r = self.aims[s.roi];
+        Ok([r.lo[0], r.lo[1], r.lo[2], r.hi[0], r.hi[1], r.hi[2]])
     }
     /// Joints at the start and at the end of sweep `i`.
     fn joints(&self, i: usize) -> PyResult<([f64; 6], [f64; 6])> {
@@ -271,6 +279,7 @@ fn plan_sweeps(
     })?;
     let (scores, keys) = scores.into_iter().unzip();
     Ok(PySweepPlan {
+        aims: a::targets(&rois),
         sweeps,
         scores,
         keys,
@@ -295,6 +304,11 @@ pub struct PyCoverageSamples {
 impl PyCoverageSamples {
     fn __len__(&self) -> usize {
         self.samples.len()
+    }
+    /// Per object: the samples visible in principle.
+    #[getter]
+    fn visible(&self) -> Vec<usize> {
+        self.samples.iter().map(|s| s.iter().filter(|x| x.1).count()).collect()
     }
     /// Object `i`'s samples (n × 3) and their visibility (n booleans).
     fn object<'py>(

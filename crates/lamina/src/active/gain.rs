@@ -99,7 +99,7 @@ fn clip(o: &Vector3<f64>, u: &Vector3<f64>, lo: &[f64; 3], hi: &[f64; 3], t0: f6
 /// cells it would reveal (sorted).
 pub fn sweep_gain(map: &VoxelMap, rois: &[Roi], sweep: &Sweep, scanner: &Scanner, p: &GainParams) -> (f64, Vec<Key>) {
     let mut revealed: FxHashMap<Key, f64> = FxHashMap::default();
-    let Some(all) = union(rois) else {
+    let Some(all) = Roi::around(rois) else {
         return (0.0, vec![]);
     };
     let cos_max = p.max_incidence_deg.to_radians().cos();
@@ -188,19 +188,6 @@ fn surface_normal(map: &VoxelMap, k: Key) -> Option<Vector3<f64>> {
     } else {
         None
     }
-}
-
-/// The box around all of `rois`.
-fn union(rois: &[Roi]) -> Option<Roi> {
-    let first = rois.first()?;
-    let mut u = *first;
-    for r in rois {
-        for k in 0..3 {
-            u.lo[k] = u.lo[k].min(r.lo[k]);
-            u.hi[k] = u.hi[k].max(r.hi[k]);
-        }
-    }
-    Some(u)
 }
 
 /// Scores every sweep (in parallel): its gain and its arm time from the joints `from`,

@@ -173,16 +173,13 @@ impl VoxelMap {
             vo
         };
         let end = self.key(q);
-        let mut passed = Vec::new();
-        traverse(self.voxel, &start.into(), q, |k| {
+        let voxel = self.voxel;
+        traverse(voxel, &start.into(), q, |k| {
             if k != end {
-                passed.push(k);
+                self.update(k, PASS);
             }
             true
         });
-        for k in passed {
-            self.update(k, PASS);
-        }
         self.update(end, HIT);
     }
 
@@ -193,16 +190,12 @@ impl VoxelMap {
         }
     }
 
-    /// Every occupied cell.
+    /// Every occupied cell (unknown is `i16::MIN`: below even odds), sorted.
     pub fn occupied(&self) -> Vec<Key> {
-        self.cells_where(|v| v != UNKNOWN && v > 0)
-    }
-
-    fn cells_where(&self, keep: impl Fn(i16) -> bool) -> Vec<Key> {
         let mut out = Vec::new();
         for (b, c) in &self.bricks {
             for (i, &v) in c.odds.iter().enumerate() {
-                if keep(v) {
+                if v > 0 {
                     let i = i as i32;
                     out.push([b[0] * B + i % B, b[1] * B + i / B % B, b[2] * B + i / (B * B)]);
                 }

@@ -51,6 +51,18 @@ impl Roi {
         Vector3::from(d).norm()
     }
 
+    /// The box around all of `rois` (`None` when there is none).
+    pub fn around(rois: &[Roi]) -> Option<Roi> {
+        let mut u = *rois.first()?;
+        for r in rois {
+            for k in 0..3 {
+                u.lo[k] = u.lo[k].min(r.lo[k]);
+                u.hi[k] = u.hi[k].max(r.hi[k]);
+            }
+        }
+        Some(u)
+    }
+
     pub fn contains(&self, p: &[f64; 3]) -> bool {
         (0..3).all(|k| p[k] >= self.lo[k] && p[k] <= self.hi[k])
     }
@@ -331,14 +343,7 @@ pub fn travel_time(arm: &Arm, a: &[f64; 6], b: &[f64; 6]) -> f64 {
 pub fn targets(rois: &[Roi]) -> Vec<Roi> {
     let mut t = rois.to_vec();
     if rois.len() > 1 {
-        let mut u = rois[0];
-        for r in rois {
-            for k in 0..3 {
-                u.lo[k] = u.lo[k].min(r.lo[k]);
-                u.hi[k] = u.hi[k].max(r.hi[k]);
-            }
-        }
-        t.push(u);
+        t.extend(Roi::around(rois));
     }
     t
 }
