@@ -30,19 +30,24 @@ def test_every_planned_sweep_is_executable_sample_by_sample(t_scan):
     scanner = _lamina.Scanner()
     planned = [s for s in t_scan.steps if s.kind == "nbv"]
     assert len(planned) == 2
-    assert len(t_scan.map.object_boxes(0.0)) == 1
+    _, tv, _ = t_scan.scene.objects()[0]
+    for b in t_scan.map.object_boxes(0.0):  # around pieces of the T, never beyond it
+        assert np.all(b[:3] >= tv.min(axis=0) - 0.045) and np.all(b[3:] <= tv.max(axis=0) + 0.045)
     tool_from_laser = np.asarray(lamina.HandEye().matrix)
     for s in planned:
         lo, hi = np.asarray(s.target[:3]), np.asarray(s.target[3:])
         # the executed log's poses: every one has an IK solution within the limits,
-        # continuing the previous one; the links stay above the table; the laser sees the
-        # object's box within the scanner's range
-        q = list(arm.home)
+        # continuing the previous one (the first: the arm's joints where the sweep starts);
+        # the links stay above the table; the laser sees the object's box within the
+        # scanner's range
+        q = list(s.joints_start)
         for k, pose in enumerate(np.asarray(s.log.poses)):
             mm = np.r_[pose[:3] * 1e3, np.degrees(pose[3:])]
             sols = _lamina.arm_ik(_flange(mm).tolist(), q)
             assert sols, f"sweep {s.index} scan {k}: out of reach"
             q2 = sols[0]
+            if not k:
+                assert np.max(np.abs(np.subtract(q2, q))) < 1e-6, "the start is where the arm was sent"
             lim = np.asarray(arm.limits)
             assert np.all(q2 >= lim[:, 0]) and np.all(q2 <= lim[:, 1])
             if k:

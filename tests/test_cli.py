@@ -94,6 +94,11 @@ def test_demo(cli, tmp_path):
     # the first step: an acquisition from the emulated rig
     acq = json.loads((tmp_path / "d" / "acquire" / "summary.json").read_text())
     assert acq["scans"] > 500 and "acquired from an emulated LMS4000" in r.stdout
+    # the second: the small table scanned actively, its coverage growing sweep by sweep
+    act = json.loads((tmp_path / "d" / "active" / "summary.json").read_text())
+    assert [s["kind"] for s in act["sweeps"]] == ["first", "nbv", "nbv", "nbv"] and "active scan" in r.stdout
+    cov = [s["coverage"][0] for s in act["sweeps"]]
+    assert cov == sorted(cov) and cov[-1] > cov[0] + 0.2
     meshes = sorted((tmp_path / "d" / "meshes").glob("object_*.ply"))
     objects = sorted((tmp_path / "d" / "segment").glob("object_*.ply"))
     assert len(meshes) == len(objects) >= 4

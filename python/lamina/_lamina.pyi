@@ -749,7 +749,9 @@ I32 = npt.NDArray[np.int32]
 
 class VoxelMap:
     def __init__(self, voxel: float = 0.005, band: float = 0.1) -> None: ...
-    def integrate(self, origins: F64, points: F64) -> None: ...
+    def integrate(self, origins: F64, points: F64, step: float | None = None, reach: float = 0.004) -> None: ...
+    def state(self, keys: I32) -> npt.NDArray[np.uint8]: ...
+    def uncovered(self, keys: I32) -> F64: ...
     @property
     def voxel(self) -> float: ...
     def occupied(self) -> I32: ...
@@ -762,6 +764,7 @@ class VoxelMap:
 
 class SweepPlan:
     candidates: int
+    checked: int
     seconds: float
     def __len__(self) -> int: ...
     @property
@@ -782,9 +785,10 @@ class SweepPlan:
 def plan_sweeps(
     map: VoxelMap, boxes: F64, joints: Sequence[float], table_z: float | None = None,
     hand_eye: HandEye | None = None, scanner: Scanner | None = None,
-    standoffs: Sequence[float] = ..., elevations_deg: Sequence[float] = ..., azimuths: int = 16,
-    rolls_deg: Sequence[float] = ..., speed: float = 5.0, spacing: float = 0.002, scan_step: float = 0.015,
-    ray_stride: int = 2, unknown_cap: int = 4, refine: int | None = 64,
+    standoffs: Sequence[float] = ..., elevations_deg: Sequence[float] = ..., azimuths: int = 24,
+    rolls_deg: Sequence[float] = ..., speed: float = 5.0, spacing: float = 0.002, scan_step: float = 0.0075,
+    ray_stride: int = 1, unknown_cap: int = 4, refine: int | None = 32, checked: str = "best",
+    coarse_rays: int = 600_000,
 ) -> SweepPlan: ...
 
 class CoverageSamples:

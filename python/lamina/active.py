@@ -56,12 +56,15 @@ class SweepStep:
     #: The planner's prediction (nbv and random): weighted gain and distinct cells.
     predicted_gain: float | None = None
     predicted_cells: int | None = None
-    #: Valid candidates / candidates sampled, seconds spent planning.
+    #: Valid candidates found / candidates sampled / checked against the arm (nbv checks
+    #: only as many as its ranking needs), seconds spent planning.
     valid: int | None = None
     candidates: int | None = None
+    checked: int | None = None
     plan_seconds: float | None = None
     #: Per object: covered share of the visible-in-principle surface after this sweep.
     coverage: list[float] | None = None
+    joints_start: list[float] = field(default_factory=list)
     joints_end: list[float] = field(default_factory=list)
     #: The box (lo, hi) the planned sweep was aimed at and checked against.
     target: list[float] | None = None
@@ -89,6 +92,7 @@ class ActiveScan:
                 "index": s.index, "kind": s.kind, "arm_seconds": s.arm_seconds,
                 "measured_cells": s.measured_cells, "predicted_gain": s.predicted_gain,
                 "predicted_cells": s.predicted_cells, "valid_candidates": s.valid, "candidates": s.candidates,
+                "checked_candidates": s.checked,
                 "plan_seconds": s.plan_seconds, "coverage": s.coverage, "scans": len(s.log), "target": s.target,
                 "file": f"sweeps/sweep_{s.index:02d}.carmen",
             } for s in self.steps],
@@ -168,7 +172,7 @@ def merge_trajectories(ts: list[Trajectory], speed: float = 20.0) -> Trajectory:
 
 def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_coverage: float | None = None,
                 seed: int = 0, voxel: float = 0.005, band: float = 0.1, noise: bool = True,
-                measure: bool = True, min_gain: float = 1.0, join: int = 2, refine: int | None = 64,
+                measure: bool = True, min_gain: float = 1.0, join: int = 2, refine: int | None = 32,
                 objective: str = "rate", progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
     """Scans ``scene`` with up to ``sweeps`` sweeps (the first the thesis sweep) chosen by
     ``strategy``; stops early when every object's coverage reaches ``until_coverage``
@@ -211,8 +215,11 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
             boxes = vmap.object_boxes(table_z, join=join)
             if len(boxes) == 0:
                 break
-            plan = _lamina.plan_sweeps(vmap, boxes, q, table_z, refine=refine)
-            pred = {"valid": len(plan), "candidates": plan.candidates, "plan_seconds": plan.seconds}
+            # nbv checks only the candidates its coarse ranking needs; random draws from all
+            plan = _lamina.plan_sweeps(vmap, boxes, q, table_z, refine=refine,
+                                       checked="best" if strategy == "nbv" else "all")
+            pred = {"valid": len(plan), "candidates": plan.candidates, "checked": plan.checked,
+                    "plan_seconds": plan.seconds}
             if len(plan) == 0:
                 break
             gain = np.asarray(plan.gain)
@@ -244,7 +251,8 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
         secs = travel + traj.duration + SETTLE
         clock += secs
         step = SweepStep(index=k, kind=kind, trajectory=traj, log=res.log, arm_seconds=secs,
-                         measured_cells=vmap.observed() - before, coverage=cov, joints_end=list(q_end), **pred)
+                         measured_cells=vmap.observed() - before, coverage=cov, joints_start=list(q_start),
+                         joints_end=list(q_end), **pred)
         steps.append(step)
         if progress is not None:
             progress(step)

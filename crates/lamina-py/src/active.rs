@@ -48,13 +48,22 @@ impl PyVoxelMap {
         })
     }
 
-    /// Integrates rays: their origins and returns (n × 3 each).
+    /// Integrates one raster of readings (a sweep): the rays' origins and returns (n × 3
+    /// each), `step` radians apart in the fan (the LMS400's 0.5° by default), and records
+    /// the share of the surface it covers within `reach` of a reading.
+    #[pyo3(signature = (origins, points, step=None, reach=0.004))]
     fn integrate(
         &mut self,
         py: Python<'_>,
         origins: PyReadonlyArray2<'_, f64>,
         points: PyReadonlyArray2<'_, f64>,
+        step: Option<f64>,
+        reach: f64,
     ) -> PyResult<()> {
+        let step = step.unwrap_or_else(|| lamina::scan::Scanner::default().step);
+        if !(step.is_finite() && step > 0.0 && reach.is_finite() && reach >= 0.0) {
+            return Err(invalid("integrate: step must be > 0 (radians) and reach ≥ 0 (metres)"));
+        }
         let o = rows::<3>(&origins, "origins")?;
         let p = rows::<3>(&points, "points")?;
         if o.len() != p.len() {
@@ -62,7 +71,8 @@ impl PyVoxelMap {
         }
         let m = &mut self.inner;
         run(py, || {
-            m.integrate(o.iter().copied().zip(p.iter().copied()));
+            let rays: Vec<([f64; 3], [f64; 3])> = o.iter().copied().zip(p.iter().copied()).collect();
+            m.integrate_raster(&rays, step, reach);
             Ok(())
         })
     }
@@ -89,6 +99,53 @@ impl PyVoxelMap {
 
     fn memory_bytes(&self) -> usize {
         self.inner.memory_bytes()
+    }
+
+    /// What each cell (`keys`, k × 3) is known to be: 0 unknown, 1 free, 2 occupied; plus 4
+    /// if a ray ever ended in it, plus 8 if it is hidden.
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+        keys: numpy::PyReadonlyArray2<'_, i32>,
+    ) -> PyResult<Bound<'py, PyArray1<u8>>> {
+        let a = keys.as_array();
+        if a.shape()[1] != 3 {
+            return Err(invalid("keys must be k × 3"));
+        }
+        let m = &self.inner;
+        let s: Vec<u8> = a
+            .rows()
+            .into_iter()
+            .map(|r| {
+                let k = [r[0], r[1], r[2]];
+                let c = match m.cell(k) {
+                    a::Cell::Unknown => 0,
+                    a::Cell::Free => 1,
+                    a::Cell::Occupied => 2,
+                };
+                c + 4 * u8::from(m.ever_hit(k)) + 8 * u8::from(m.hidden(k))
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, s))
+    }
+
+    /// The share of each cell's surface (`keys`, k × 3) still farther than the coverage
+    /// radius from every reading (1 where nothing was read).
+    fn uncovered<'py>(
+        &self,
+        py: Python<'py>,
+        keys: numpy::PyReadonlyArray2<'_, i32>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let a = keys.as_array();
+        if a.shape()[1] != 3 {
+            return Err(invalid("keys must be k × 3"));
+        }
+        let u: Vec<f64> = a
+            .rows()
+            .into_iter()
+            .map(|r| self.inner.uncovered([r[0], r[1], r[2]]))
+            .collect();
+        Ok(PyArray1::from_vec(py, u))
     }
 
     /// Marks hidden those of `keys` (k × 3) still unknown (a sweep was to reveal them and
@@ -125,16 +182,15 @@ impl PyVoxelMap {
 /// Valid candidate sweeps with their scores; `trajectory(i)` gives sweep i's `.path`.
 #[pyclass(module = "lamina._lamina", name = "SweepPlan", frozen)]
 pub struct PySweepPlan {
-    sweeps: Vec<a::Sweep>,
-    /// What the sweeps aim at (`a::targets` of the boxes).
-    aims: Vec<a::Roi>,
-    scores: Vec<a::Score>,
-    keys: Vec<Vec<a::Key>>,
+    plan: a::Plan,
     views: a::ViewParams,
     hand_eye: lamina::frames::HandEye,
     /// Candidates sampled (valid or not).
     #[pyo3(get)]
     candidates: usize,
+    /// Candidates checked against the arm (all of them with `checked="all"`).
+    #[pyo3(get)]
+    checked: usize,
     /// Seconds spent checking and scoring.
     #[pyo3(get)]
     seconds: f64,
@@ -143,43 +199,51 @@ pub struct PySweepPlan {
 #[pymethods]
 impl PySweepPlan {
     fn __len__(&self) -> usize {
-        self.sweeps.len()
+        self.plan.sweeps.len()
     }
     /// Predicted gain (weighted unknown cells) per sweep.
     #[getter]
     fn gain<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.scores.iter().map(|s| s.gain).collect())
+        vec_to_py(py, self.plan.scores.iter().map(|s| s.gain).collect())
     }
     /// Distinct unknown cells per sweep.
     #[getter]
     fn cells<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        vec_to_py(py, self.scores.iter().map(|s| s.cells as u64).collect())
+        vec_to_py(py, self.plan.scores.iter().map(|s| s.cells as u64).collect())
     }
     /// Arm seconds per sweep (travel from the present joints, the sweep, settling).
     #[getter]
     fn arm_seconds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.scores.iter().map(|s| s.seconds).collect())
+        vec_to_py(py, self.plan.scores.iter().map(|s| s.seconds).collect())
     }
     /// The box each sweep looks at (an index into the boxes; the number of boxes: the box
     /// around them all).
     #[getter]
     fn roi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        vec_to_py(py, self.sweeps.iter().map(|s| s.roi as u64).collect())
+        vec_to_py(py, self.plan.sweeps.iter().map(|s| s.roi as u64).collect())
     }
     /// Azimuth, elevation, roll (rad) and stand-off (m) of each sweep's view.
     #[getter]
     fn view<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows_to_py(py, self.sweeps.iter().map(|s| s.view).collect())
+        rows_to_py(py, self.plan.sweeps.iter().map(|s| s.view).collect())
     }
     /// The box sweep `i` aims at and was checked against: lo, hi.
     fn target(&self, i: usize) -> PyResult<[f64; 6]> {
-        let s = self.sweeps.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
-        let r = self.aims[s.roi];
+        let s = self
+            .plan
+            .sweeps
+            .get(i)
+            .ok_or_else(|| invalid(format!("no sweep {i}")))?;
+        let r = self.plan.aims[s.roi];
         Ok([r.lo[0], r.lo[1], r.lo[2], r.hi[0], r.hi[1], r.hi[2]])
     }
     /// Joints at the start and at the end of sweep `i`.
     fn joints(&self, i: usize) -> PyResult<([f64; 6], [f64; 6])> {
-        let s = self.sweeps.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
+        let s = self
+            .plan
+            .sweeps
+            .get(i)
+            .ok_or_else(|| invalid(format!("no sweep {i}")))?;
         match (s.joints.first(), s.joints.last()) {
             (Some(a), Some(b)) => Ok((*a, *b)),
             _ => Err(invalid(format!("sweep {i} has no joints"))),
@@ -187,7 +251,7 @@ impl PySweepPlan {
     }
     /// The cells sweep `i` was predicted to reveal (k × 3 keys).
     fn predicted_cells<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<i32>>> {
-        let k = self.keys.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
+        let k = self.plan.keys.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
         key_rows(py, k.clone())
     }
     /// Sweep `i` as a `.path` (poses P × 6 mm/deg, segments (P−1) × 3).
@@ -196,7 +260,11 @@ impl PySweepPlan {
         py: Python<'py>,
         i: usize,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-        let s = self.sweeps.get(i).ok_or_else(|| invalid(format!("no sweep {i}")))?;
+        let s = self
+            .plan
+            .sweeps
+            .get(i)
+            .ok_or_else(|| invalid(format!("no sweep {i}")))?;
         traj_to_py(py, s.trajectory(&self.hand_eye, &self.views))
     }
 }
@@ -223,9 +291,9 @@ fn views(
 /// Every valid candidate sweep around `boxes` from the arm's `joints`, scored against `map`.
 #[pyfunction]
 #[pyo3(signature = (map, boxes, joints, table_z=None, hand_eye=None, scanner=None,
-                    standoffs=vec![0.8, 1.0, 1.25], elevations_deg=vec![15.0, 30.0, 45.0, 60.0, 75.0], azimuths=16,
-                    rolls_deg=vec![0.0, 90.0], speed=5.0, spacing=0.002, scan_step=0.015, ray_stride=2,
-                    unknown_cap=4, refine=Some(64)))]
+                    standoffs=vec![0.71, 0.8, 0.95], elevations_deg=vec![15.0, 30.0, 45.0, 60.0, 75.0], azimuths=24,
+                    rolls_deg=vec![0.0, 90.0], speed=5.0, spacing=0.002, scan_step=0.0075, ray_stride=1,
+                    unknown_cap=4, refine=Some(32), checked="best", coarse_rays=600_000))]
 #[allow(clippy::too_many_arguments)]
 fn plan_sweeps(
     py: Python<'_>,
@@ -245,7 +313,14 @@ fn plan_sweeps(
     ray_stride: usize,
     unknown_cap: usize,
     refine: Option<usize>,
+    checked: &str,
+    coarse_rays: usize,
 ) -> PyResult<PySweepPlan> {
+    let checked = match checked {
+        "best" => a::Checked::Best,
+        "all" => a::Checked::All,
+        o => return Err(invalid(format!("checked must be best or all, got {o:?}"))),
+    };
     let rois = boxes_from(&boxes)?;
     let he = hand_eye.map(|h| h.inner).unwrap_or_default();
     let sc = scanner.map(|s| s.inner).unwrap_or_default();
@@ -258,10 +333,11 @@ fn plan_sweeps(
         ray_stride,
         unknown_cap,
         refine: refine.unwrap_or(usize::MAX),
+        coarse_rays,
         ..Default::default()
     };
     let m = &map.inner;
-    let (sweeps, scores, n, secs) = run(py, || {
+    let (plan, secs) = run(py, || {
         let t = std::time::Instant::now();
         let arm = Arm::smart_six();
         let gripper = Gripper::default();
@@ -272,20 +348,15 @@ fn plan_sweeps(
             scanner: &sc,
             table_z,
         };
-        let n = a::candidates(&a::targets(&rois), &vp)?.len();
-        let sweeps = a::valid_sweeps(&rois, &rig, &joints, &vp)?;
-        let scored = a::score_sweeps(m, &rois, &sweeps, &rig, &joints, &vp, &gp);
-        Ok((sweeps, scored, n, t.elapsed().as_secs_f64()))
+        let plan = a::plan(m, &rois, &rig, &joints, &vp, &gp, checked)?;
+        Ok((plan, t.elapsed().as_secs_f64()))
     })?;
-    let (scores, keys) = scores.into_iter().unzip();
     Ok(PySweepPlan {
-        aims: a::targets(&rois),
-        sweeps,
-        scores,
-        keys,
+        candidates: plan.candidates,
+        checked: plan.checked,
+        plan,
         views: vp,
         hand_eye: he,
-        candidates: n,
         seconds: secs,
     })
 }

@@ -21,10 +21,11 @@ def demo(
     seed: int = typer.Option(0, help="noise seed"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
 ) -> None:
-    """Acquire the jug from an emulated LMS4000 and UR arm (real protocols, jitter), then simulate the built-in tabletop (five objects on a table) with LMS400 noise and run the chain: segment, mesh, close, classify, parts, grasps, pick."""
+    """Acquire the jug from an emulated LMS4000 and UR arm (real protocols, jitter), scan the small table actively (`lamina scan`: three sweeps planned from what is unseen), then simulate the built-in tabletop (five objects on a table) with LMS400 noise and run the chain: segment, mesh, close, classify, parts, grasps, pick."""
     from ..pipeline import run
 
     demo_acquire(Path(out_dir))
+    demo_active(Path(out_dir), seed)
     prog = _progress()
     task = prog.add_task("scanning", total=None)
     prog.start()
@@ -99,6 +100,23 @@ def _done(r: Run) -> None:
     out.print(f"closed meshes in {ws.closed}, grasps for the {r.gripper} in {ws.grasps}, "
               f"classes from {ws.classes}, picks (trajectory.csv, report.json) in {ws.pick} "
               f"({r.seconds['use']:.1f} s)", highlight=False)
+
+
+def demo_active(out_dir: Path, seed: int = 0) -> None:
+    """The demo's second step: the small table scanned actively (`lamina scan`'s loop) —
+    the thesis sweep, then three sweeps planned from the occupancy map — each sweep's
+    coverage of the table's visible surface printed beside the thesis sweep's; written to
+    ``active/`` in `lamina scan`'s layout."""
+    from ..active import active_scan
+    from ..sim import load_scene
+
+    r = active_scan(load_scene("builtin:table"), strategy="nbv", sweeps=4, seed=seed, objective="gain")
+    r.write(out_dir / "active")
+    cov = " → ".join(f"{s.coverage[0]:.2f}" for s in r.steps if s.coverage)
+    arm = sum(s.arm_seconds for s in r.steps)
+    out.print(f"[bold]active scan[/] of the small table (thesis sweep, then sweeps planned from what is unseen): "
+              f"coverage of its visible surface {cov} after {len(r.steps)} sweeps, {arm:.0f} s of arm time; "
+              f"written to {out_dir / 'active'}", highlight=False)
 
 
 def demo_acquire(out_dir: Path) -> None:

@@ -2,23 +2,25 @@
 //!
 //! The sweep's scan fan is cast into the map at every `scan_step` of its path, one ray in
 //! `ray_stride`, each ray walked cell by cell from the scanner's minimum to its maximum
-//! range (within the objects' boxes): it stops at the first occupied cell, or one a ray
-//! ever ended in (what is seen hides what is behind it), at a hidden cell (one an earlier
-//! sweep was to reveal and did not: it lies behind something), or after `unknown_cap`
-//! unknown cells inside a box (an unseen
-//! surface stops the real ray somewhere there; counting deeper would count the object's
-//! inside), passing free cells. Each unknown cell counts once per sweep (the gain is the
-//! number of distinct cells it would reveal), weighted by the range — (r_min / r)², as
-//! the scanner's noise grows with it — and by the incidence, cos θ (the readings' spacing
-//! on the surface grows as 1 / cos θ), nothing beyond `max_incidence_deg`. The surface's
-//! normal at an unknown cell comes from the known cells around it (from the occupied
-//! toward the free ones); where nothing is known around it, from a convex prior (facing
-//! away from the box's centre). The cost is the arm's time: the
-//! joint move from where it is to the sweep's start, the sweep itself, and `settle`.
+//! range (within the objects' boxes), passing free cells. What it meets inside a box
+//! counts, each cell once per sweep at its largest weight: the share of the cell's surface
+//! still uncovered (the map's) times the share this sweep's raster would cover there
+//! (`raster_share`: the lines of readings r·Δθ / cos θ apart; none beyond
+//! `max_incidence_deg`). At an occupied cell, or one a ray ever ended in — the seen
+//! surface — the ray stops (what is seen hides what is behind it), counting what the sweep
+//! adds to that surface's cover; unknown cells count and the ray goes on, up to
+//! `unknown_cap` of them (an unseen surface stops the real ray somewhere there; counting
+//! deeper would count the object's inside); a hidden cell (one an earlier sweep was to
+//! reveal and did not: it lies behind something) stops it. The surface's normal at a cell
+//! comes from the known cells around it (from the occupied toward the free ones); where
+//! nothing is known around it, from a convex prior (facing away from the box's centre).
+//! The cost is the arm's time: the joint move from where it is to the sweep's start, the
+//! sweep itself, and `settle`.
 //!
 //! Must not: move the arm or change the map.
 
-use super::map::{traverse, Cell, Key, VoxelMap};
+use super::map::{raster_share, traverse, Cell, Key, VoxelMap};
+
 use super::views::{travel_time, Rig, Roi, Sweep, ViewParams};
 use crate::scan::Scanner;
 use nalgebra::Vector3;
@@ -43,19 +45,32 @@ pub struct GainParams {
     pub coarse_scan_step: f64,
     pub coarse_ray_stride: usize,
     pub refine: usize,
+    /// The coarse pass casts at most about this many rays in all (its scans drawn farther
+    /// apart when the sweeps are many): the planning time stays bounded.
+    pub coarse_rays: usize,
+    /// The full scoring casts at most about this many rays in all (as `coarse_rays`).
+    pub fine_rays: usize,
+    /// Rank by gain per second (true) or by gain alone, for the refinement.
+    pub by_rate: bool,
+    /// Half the width of the strip a line of readings covers (m; module header).
+    pub reach: f64,
 }
 
 impl Default for GainParams {
     fn default() -> Self {
         GainParams {
-            scan_step: 0.015,
-            ray_stride: 2,
+            scan_step: 0.0075,
+            ray_stride: 1,
             unknown_cap: 4,
             max_incidence_deg: 80.0,
             settle: 1.0,
             coarse_scan_step: 0.03,
             coarse_ray_stride: 3,
-            refine: 64,
+            refine: 32,
+            reach: 0.004,
+            coarse_rays: 600_000,
+            fine_rays: 400_000,
+            by_rate: true,
         }
     }
 }
@@ -99,6 +114,10 @@ fn clip(o: &Vector3<f64>, u: &Vector3<f64>, lo: &[f64; 3], hi: &[f64; 3], t0: f6
 /// cells it would reveal (sorted).
 pub fn sweep_gain(map: &VoxelMap, rois: &[Roi], sweep: &Sweep, scanner: &Scanner, p: &GainParams) -> (f64, Vec<Key>) {
     let mut revealed: FxHashMap<Key, f64> = FxHashMap::default();
+    let mut known: FxHashMap<Key, f64> = FxHashMap::default();
+    // the map's normal at a cell, found once per sweep (many rays meet the same cells)
+    let mut normals: FxHashMap<Key, Option<Vector3<f64>>> = FxHashMap::default();
+    let mut crossed: Vec<usize> = Vec::with_capacity(rois.len());
     let Some(all) = Roi::around(rois) else {
         return (0.0, vec![]);
     };
@@ -118,80 +137,128 @@ pub fn sweep_gain(map: &VoxelMap, rois: &[Roi], sweep: &Sweep, scanner: &Scanner
             };
             let (a, b) = (o + u * t0, o + u * t1);
             let mut counted = 0usize;
-            traverse(h, &a.into(), &b.into(), |key| match map.cell(key) {
-                Cell::Occupied => false,
-                Cell::Free => !map.ever_hit(key),
-                Cell::Unknown if map.hidden(key) => false,
-                Cell::Unknown => {
-                    let c = map.centre(key);
-                    let Some(i) = rois.iter().position(|r| r.contains(&c)) else {
-                        return true;
-                    };
-                    let cv = Vector3::from(c);
-                    let r = (cv - o).norm().max(scanner.range_min);
-                    let n =
-                        surface_normal(map, key).unwrap_or_else(|| (cv - centres[i]).try_normalize(1e-9).unwrap_or(-u));
-                    let cos = -u.dot(&n);
-                    let w = if cos >= cos_max {
-                        cos * (scanner.range_min / r).powi(2)
-                    } else {
-                        0.0
-                    };
-                    let e = revealed.entry(key).or_insert(0.0);
-                    *e = e.max(w);
-                    counted += 1;
-                    counted < p.unknown_cap
+            // the weight of cell `key` met by this ray: its uncovered share times the share
+            // of it this sweep's raster would cover, none beyond the incidence limit
+            let mut weight = |key: Key, i: usize, uncovered: f64| {
+                let cv = Vector3::from(map.centre(key));
+                let r = (cv - o).norm().max(scanner.range_min);
+                let n = *normals.entry(key).or_insert_with(|| map.normal(key));
+                let n = n.unwrap_or_else(|| (cv - centres[i]).try_normalize(1e-9).unwrap_or(-u));
+                let cos = -u.dot(&n);
+                if cos < cos_max {
+                    return 0.0;
+                }
+                uncovered * raster_share(r, cos, scanner.step, p.reach)
+            };
+            // the boxes this ray crosses: only they can hold the cells it meets
+            crossed.clear();
+            crossed.extend((0..rois.len()).filter(|&i| clip(&o, &u, &rois[i].lo, &rois[i].hi, t0, t1).is_some()));
+            if crossed.is_empty() {
+                continue;
+            }
+            let roi_of = |key: Key| {
+                let c = map.centre(key);
+                crossed.iter().copied().find(|&i| rois[i].contains(&c))
+            };
+            traverse(h, &a.into(), &b.into(), |key| {
+                let info = map.info(key);
+                match info.cell {
+                    Cell::Free if !info.ever_hit => true,
+                    Cell::Occupied | Cell::Free => {
+                        // the seen surface: what this sweep would add to its readings' cover
+                        if let Some(i) = roi_of(key) {
+                            let w = weight(key, i, info.uncovered);
+                            let e = known.entry(key).or_insert(0.0);
+                            *e = e.max(w);
+                        }
+                        false
+                    }
+                    Cell::Unknown if info.hidden => false,
+                    Cell::Unknown => {
+                        let Some(i) = roi_of(key) else {
+                            return true;
+                        };
+                        let w = weight(key, i, info.uncovered);
+                        let e = revealed.entry(key).or_insert(0.0);
+                        *e = e.max(w);
+                        counted += 1;
+                        counted < p.unknown_cap
+                    }
                 }
             });
         }
     }
-    let gain = revealed.values().sum();
+    let gain = revealed.values().sum::<f64>() + known.values().sum::<f64>();
     let mut keys: Vec<Key> = revealed.into_keys().collect();
     keys.sort_unstable();
     (gain, keys)
 }
 
-/// The surface's normal at an unknown cell from what is known around it: from the
-/// occupied (or once hit) cells of its 3 × 3 × 3 neighbourhood toward the free ones;
-/// `None` when nothing around it is known on both sides.
-fn surface_normal(map: &VoxelMap, k: Key) -> Option<Vector3<f64>> {
-    let mut n = Vector3::zeros();
-    let (mut solid, mut free) = (false, false);
-    for dx in -1i32..=1 {
-        for dy in -1i32..=1 {
-            for dz in -1i32..=1 {
-                if dx == 0 && dy == 0 && dz == 0 {
-                    continue;
-                }
-                let m = [k[0] + dx, k[1] + dy, k[2] + dz];
-                let d = Vector3::new(dx as f64, dy as f64, dz as f64).normalize();
-                match map.cell(m) {
-                    Cell::Occupied => {
-                        n -= d;
-                        solid = true;
-                    }
-                    Cell::Free if map.ever_hit(m) => {
-                        n -= d;
-                        solid = true;
-                    }
-                    Cell::Free => {
-                        n += d;
-                        free = true;
-                    }
-                    Cell::Unknown => {}
-                }
-            }
-        }
-    }
-    if solid && free {
-        n.try_normalize(1e-9)
-    } else {
-        None
+/// `p` with scans `scan_step` apart and one ray in `ray_stride` — the scans drawn farther
+/// apart when scoring `sweeps` so would cast more than `max_rays` rays in all (the
+/// planning time stays bounded however many and long the sweeps are).
+fn budgeted(
+    p: &GainParams,
+    sweeps: &[&Sweep],
+    scanner: &Scanner,
+    scan_step: f64,
+    ray_stride: usize,
+    max_rays: usize,
+) -> GainParams {
+    let ray_stride = ray_stride.max(1);
+    let fan = scanner.rays().div_ceil(ray_stride) as f64;
+    let rays: f64 = sweeps
+        .iter()
+        .map(|s| (s.length() / scan_step).ceil() + 1.0)
+        .sum::<f64>()
+        * fan;
+    let scale = (rays / max_rays.max(1) as f64).max(1.0);
+    GainParams {
+        scan_step: scan_step * scale,
+        ray_stride,
+        ..*p
     }
 }
 
+/// The coarse pass's parameters for `sweeps`: scans `coarse_scan_step` apart, one ray in
+/// `coarse_ray_stride`, within `coarse_rays`.
+pub fn coarse_params(p: &GainParams, sweeps: &[&Sweep], scanner: &Scanner) -> GainParams {
+    let (step, stride) = (
+        p.coarse_scan_step.max(p.scan_step),
+        p.coarse_ray_stride.max(p.ray_stride),
+    );
+    budgeted(p, sweeps, scanner, step, stride, p.coarse_rays)
+}
+
+/// The full scoring's parameters for `sweeps`: scans `scan_step` apart, one ray in
+/// `ray_stride`, within `fine_rays`.
+pub fn fine_params(p: &GainParams, sweeps: &[&Sweep], scanner: &Scanner) -> GainParams {
+    budgeted(p, sweeps, scanner, p.scan_step, p.ray_stride, p.fine_rays)
+}
+
+/// One sweep's score with the parameters `q` (its gain from `sweep_gain`, its arm time
+/// from the joints `from`), and the cells it would reveal.
+pub fn score_sweep(
+    map: &VoxelMap,
+    rois: &[Roi],
+    s: &Sweep,
+    rig: &Rig,
+    from: &[f64; 6],
+    views: &ViewParams,
+    q: &GainParams,
+) -> (Score, Vec<Key>) {
+    let (gain, keys) = sweep_gain(map, rois, s, rig.scanner, q);
+    let travel = s.joints.first().map_or(0.0, |j| travel_time(rig.arm, from, j));
+    let score = Score {
+        gain,
+        cells: keys.len(),
+        seconds: travel + s.duration(views.speed) + q.settle,
+    };
+    (score, keys)
+}
+
 /// Scores every sweep (in parallel): its gain and its arm time from the joints `from`,
-/// with the cells each would reveal.
+/// with the cells each would reveal — coarsely, then the `refine` best fully.
 pub fn score_sweeps(
     map: &VoxelMap,
     rois: &[Roi],
@@ -202,27 +269,21 @@ pub fn score_sweeps(
     p: &GainParams,
 ) -> Vec<(Score, Vec<Key>)> {
     use rayon::prelude::*;
-    let score = |s: &Sweep, q: &GainParams| {
-        let (gain, keys) = sweep_gain(map, rois, s, rig.scanner, q);
-        let travel = s.joints.first().map_or(0.0, |j| travel_time(rig.arm, from, j));
-        let score = Score {
-            gain,
-            cells: keys.len(),
-            seconds: travel + s.duration(views.speed) + p.settle,
-        };
-        (score, keys)
-    };
-    let coarse = GainParams {
-        scan_step: p.coarse_scan_step.max(p.scan_step),
-        ray_stride: p.coarse_ray_stride.max(p.ray_stride),
-        ..*p
-    };
-    let mut out: Vec<(Score, Vec<Key>)> = sweeps.par_iter().map(|s| score(s, &coarse)).collect();
+    let coarse = coarse_params(p, &sweeps.iter().collect::<Vec<_>>(), rig.scanner);
+    let key = |s: &Score| if p.by_rate { s.rate() } else { s.gain };
+    let mut out: Vec<(Score, Vec<Key>)> = sweeps
+        .par_iter()
+        .map(|s| score_sweep(map, rois, s, rig, from, views, &coarse))
+        .collect();
     let mut order: Vec<usize> = (0..out.len()).collect();
-    order.sort_by(|&a, &b| out[b].0.rate().total_cmp(&out[a].0.rate()).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| key(&out[b].0).total_cmp(&key(&out[a].0)).then(a.cmp(&b)));
     order.truncate(p.refine);
-    let fine: Vec<(usize, (Score, Vec<Key>))> = order.par_iter().map(|&i| (i, score(&sweeps[i], p))).collect();
-    for (i, r) in fine {
+    let fine = fine_params(p, &order.iter().map(|&i| &sweeps[i]).collect::<Vec<_>>(), rig.scanner);
+    let scored: Vec<(usize, (Score, Vec<Key>))> = order
+        .par_iter()
+        .map(|&i| (i, score_sweep(map, rois, &sweeps[i], rig, from, views, &fine)))
+        .collect();
+    for (i, r) in scored {
         out[i] = r;
     }
     out

@@ -9,7 +9,12 @@
 //! whether any ray ever ended in it (a surface was there, even if later rays grazing past
 //! turned its odds to free), and whether it is *hidden*: unknown cells a sweep was
 //! predicted to reveal and did not (the inside of an object, or behind what the map has
-//! not resolved) — the planner neither counts nor looks through them again. Cells are
+//! not resolved) — the planner neither counts nor looks through them again. Each cell
+//! also keeps how much of the surface through it is still *uncovered* — farther than the
+//! coverage radius from every reading: a raster of readings (one sweep) covers the share
+//! `raster_share` of a surface it meets (its lines of readings are r·Δθ / cos θ apart on
+//! it), and rasters from different sweeps fall independently, so the uncovered share is
+//! the product of (1 − share) over the sweeps that read it. Cells are
 //! kept in bricks of 8³ in a hash map, so memory follows the surface seen (× the band's
 //! depth), not the workspace's volume.
 //!
@@ -39,12 +44,26 @@ pub enum Cell {
 /// Integer cell coordinates.
 pub type Key = [i32; 3];
 
-/// One brick: log-odds per cell, and a bit per cell for "ever hit" and "hidden".
+/// All a cell holds, read with one lookup.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Info {
+    pub cell: Cell,
+    /// A ray ever ended in it.
+    pub ever_hit: bool,
+    /// Unknown and hidden.
+    pub hidden: bool,
+    /// The share of its surface still uncovered.
+    pub uncovered: f64,
+}
+
+/// One brick: log-odds per cell, a bit per cell for "ever hit" and "hidden", and the
+/// uncovered share of each cell's surface in 255ths.
 #[derive(Debug, Clone)]
 struct Brick {
     odds: [i16; CELLS],
     hit: [u64; CELLS / 64],
     hidden: [u64; CELLS / 64],
+    uncovered: [u8; CELLS],
 }
 
 impl Brick {
@@ -53,8 +72,21 @@ impl Brick {
             odds: [UNKNOWN; CELLS],
             hit: [0; CELLS / 64],
             hidden: [0; CELLS / 64],
+            uncovered: [u8::MAX; CELLS],
         }
     }
+}
+
+/// The share of a surface that one raster of readings covers — within `reach` (m) of a
+/// reading — when its rays, `step` radians apart, meet the surface at range `r` with
+/// incidence cos θ: its lines of readings lie r·step / cos θ apart on the surface (the
+/// scans along a sweep are much closer), each covering a strip 2·`reach` wide. `reach` is
+/// the coverage radius less what the range noise takes.
+pub fn raster_share(r: f64, cos: f64, step: f64, reach: f64) -> f64 {
+    if !(r > 0.0 && step > 0.0) {
+        return 0.0;
+    }
+    (2.0 * reach * cos.max(0.0) / (r * step)).clamp(0.0, 1.0)
 }
 
 fn bit(bits: &[u64; CELLS / 64], i: usize) -> bool {
@@ -120,6 +152,110 @@ impl VoxelMap {
         self.bricks
             .get(&b)
             .is_some_and(|c| c.odds[i] == UNKNOWN && bit(&c.hidden, i))
+    }
+
+    /// What cell `k` holds (as [`cell`](Self::cell), [`ever_hit`](Self::ever_hit),
+    /// [`hidden`](Self::hidden) and [`uncovered`](Self::uncovered) say, in one lookup).
+    pub fn info(&self, k: Key) -> Info {
+        let (b, i) = split(k);
+        match self.bricks.get(&b) {
+            None => Info {
+                cell: Cell::Unknown,
+                ever_hit: false,
+                hidden: false,
+                uncovered: 1.0,
+            },
+            Some(c) => {
+                let v = c.odds[i];
+                let cell = match v {
+                    UNKNOWN => Cell::Unknown,
+                    v if v > 0 => Cell::Occupied,
+                    _ => Cell::Free,
+                };
+                Info {
+                    cell,
+                    ever_hit: bit(&c.hit, i),
+                    hidden: cell == Cell::Unknown && bit(&c.hidden, i),
+                    uncovered: f64::from(c.uncovered[i]) / f64::from(u8::MAX),
+                }
+            }
+        }
+    }
+
+    /// The share of cell `k`'s surface still uncovered (1 where nothing was read).
+    pub fn uncovered(&self, k: Key) -> f64 {
+        let (b, i) = split(k);
+        self.bricks
+            .get(&b)
+            .map_or(1.0, |c| f64::from(c.uncovered[i]) / f64::from(u8::MAX))
+    }
+
+    /// The surface's normal at cell `k` from what is known around it: from the occupied
+    /// (or once hit) cells of its 3 × 3 × 3 neighbourhood toward the free ones; `None`
+    /// when nothing around it is known on both sides.
+    pub fn normal(&self, k: Key) -> Option<Vector3<f64>> {
+        let mut n = Vector3::zeros();
+        let (mut solid, mut free) = (false, false);
+        for d in block27(k) {
+            if d == k {
+                continue;
+            }
+            let dv = Vector3::new((d[0] - k[0]) as f64, (d[1] - k[1]) as f64, (d[2] - k[2]) as f64).normalize();
+            match self.cell(d) {
+                Cell::Occupied => {
+                    n -= dv;
+                    solid = true;
+                }
+                Cell::Free if self.ever_hit(d) => {
+                    n -= dv;
+                    solid = true;
+                }
+                Cell::Free => {
+                    n += dv;
+                    free = true;
+                }
+                Cell::Unknown => {}
+            }
+        }
+        if solid && free {
+            n.try_normalize(1e-9)
+        } else {
+            None
+        }
+    }
+
+    /// Integrates one raster of readings — the rays `(origin, return)` of one sweep, `step`
+    /// radians apart in their fan — and records the share of the surface it covers
+    /// (module header): each reading's share from its range and its incidence on the
+    /// surface's normal at its cell (once the whole raster is in; cos θ = ½ where no normal
+    /// is known), the largest of the raster's shares in a cell kept for it, then each
+    /// cell's uncovered share multiplied by (1 − that share). (Spreading a reading's share
+    /// to the cells around it made every cell near a reading look covered, the gaps
+    /// between a grazing sweep's lines included.)
+    pub fn integrate_raster(&mut self, rays: &[([f64; 3], [f64; 3])], step: f64, reach: f64) {
+        self.integrate(rays.iter().copied());
+        let mut share: FxHashMap<Key, f64> = FxHashMap::default();
+        for (o, q) in rays {
+            if !o.iter().chain(q).all(|x| x.is_finite()) {
+                continue;
+            }
+            let u = Vector3::from(*q) - Vector3::from(*o);
+            let r = u.norm();
+            if r <= 0.0 {
+                continue;
+            }
+            let k = self.key(q);
+            let cos = self.normal(k).map_or(0.5, |n| (u.dot(&n) / r).abs());
+            let f = raster_share(r, cos, step, reach);
+            let e = share.entry(k).or_insert(0.0);
+            *e = e.max(f);
+        }
+        for (k, f) in share {
+            let (b, i) = split(k);
+            if let Some(c) = self.bricks.get_mut(&b) {
+                c.uncovered[i] = (f64::from(c.uncovered[i]) * (1.0 - f)).round() as u8;
+            }
+        }
     }
 
     /// Marks hidden those of `keys` still unknown; returns how many.
@@ -239,6 +375,11 @@ impl VoxelMap {
     pub fn bricks(&self) -> usize {
         self.bricks.len()
     }
+}
+
+/// `k` and its 26 neighbours.
+pub fn block27(k: Key) -> impl Iterator<Item = Key> {
+    (0..27).map(move |i: i32| [k[0] + i % 3 - 1, k[1] + i / 3 % 3 - 1, k[2] + i / 9 - 1])
 }
 
 /// The six face neighbours of `k`.
@@ -401,5 +542,31 @@ mod tests {
         assert!(f
             .iter()
             .all(|k| k[2] == -1 && (k[0] == 0 || k[0] == 9 || k[1] == 0 || k[1] == 9)));
+    }
+
+    #[test]
+    fn a_raster_covers_its_share_and_rasters_multiply_what_is_left() {
+        // by hand: lines r·step apart, each covering 2·reach; face-on at 0.8 m with the
+        // LMS400's 0.5° the lines are 7 mm apart, closer than 8 mm: all covered
+        let step = 0.5f64.to_radians();
+        assert_eq!(raster_share(0.8, 1.0, step, 0.004), 1.0);
+        assert!((raster_share(0.8, 0.5, step, 0.004) - 0.008 * 0.5 / (0.8 * step)).abs() < 1e-12);
+        assert_eq!(raster_share(0.8, -0.3, step, 0.004), 0.0);
+        // a floor patch read from 1 m straight above with lines 0.02 rad apart: share 0.4;
+        // its cells' normal (+z: free above, the patch beside, unknown below) is along
+        // the rays; two such rasters leave 0.6² uncovered; a cell not read keeps 1
+        let mut m = VoxelMap::new(0.01, 0.05).expect("map");
+        let rays: Vec<([f64; 3], [f64; 3])> = (0..10)
+            .flat_map(|i| (0..10).map(move |j| (0.005 + 0.01 * i as f64, 0.005 + 0.01 * j as f64)))
+            .map(|(x, y)| ([x, y, 1.005], [x, y, 0.005]))
+            .collect();
+        m.integrate_raster(&rays, 0.02, 0.004);
+        let k = m.key(&[0.045, 0.045, 0.005]);
+        let n = m.normal(k).expect("a normal");
+        assert!((n - Vector3::z()).norm() < 1e-9, "{n:?}");
+        assert!((m.uncovered(k) - 0.6).abs() < 0.5 / 255.0, "{}", m.uncovered(k));
+        m.integrate_raster(&rays, 0.02, 0.004);
+        assert!((m.uncovered(k) - 0.36).abs() < 1.5 / 255.0, "{}", m.uncovered(k));
+        assert_eq!(m.uncovered(m.key(&[0.5, 0.5, 0.005])), 1.0);
     }
 }

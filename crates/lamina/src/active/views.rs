@@ -2,7 +2,7 @@
 //!
 //! A sweep moves the laser along a straight line at a fixed orientation: its line of sight
 //! (the laser's x, the fan's middle ray) points at an object from a view direction on a
-//! sphere around it (azimuth, elevation, stand-off), the fan (the laser's y) turned by a
+//! sphere around it (azimuth, elevation, stand-off from its box), the fan (the laser's y) turned by a
 //! roll about the line of sight, and the motion along the scan plane's normal (the
 //! laser's z), long enough for the plane to pass over the whole object with a margin.
 //! A sweep is valid when, at every check step along it, the flange pose has an inverse
@@ -94,7 +94,8 @@ impl Roi {
 /// How candidates are sampled and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewParams {
-    /// Distances from the object's centre to the laser at the sweep's middle (m).
+    /// Distances from the laser at the sweep's middle to the nearest point of the object's
+    /// box (m; the scanner sees nothing nearer than its minimum range, 0.7 m for the LMS400).
     pub standoffs: Vec<f64>,
     /// Elevations of the view direction above the horizontal (degrees, < 90).
     pub elevations_deg: Vec<f64>,
@@ -118,14 +119,16 @@ pub struct ViewParams {
     pub laser_clearance: f64,
     /// Clearance between the arm and the objects' boxes (m).
     pub collision_margin: f64,
+    /// IK solutions of a sweep's first pose tried, nearest to the arm's joints first.
+    pub ik_branches: usize,
 }
 
 impl Default for ViewParams {
     fn default() -> Self {
         ViewParams {
-            standoffs: vec![0.8, 1.0, 1.25],
+            standoffs: vec![0.71, 0.8, 0.95],
             elevations_deg: vec![15.0, 30.0, 45.0, 60.0, 75.0],
-            azimuths: 16,
+            azimuths: 24,
             rolls_deg: vec![0.0, 90.0],
             margin: 0.05,
             spacing: 0.002,
@@ -135,6 +138,7 @@ impl Default for ViewParams {
             max_joint_step: 0.35,
             laser_clearance: 0.1,
             collision_margin: 0.02,
+            ik_branches: 2,
         }
     }
 }
@@ -265,7 +269,9 @@ pub fn candidates(rois: &[Roi], p: &ViewParams) -> Result<Vec<Sweep>> {
                         let Some(rot) = laser_rotation(&v, roll) else {
                             continue;
                         };
-                        let mid = c + v * d;
+                        // the stand-off is from the box's nearest point (its support along v)
+                        let h: f64 = (0..3).map(|k| v[k].abs() * 0.5 * (roi.hi[k] - roi.lo[k])).sum();
+                        let mid = c + v * (d + h);
                         let z = rot * Vector3::z();
                         // the scan plane passes over every corner of the box, plus the margin
                         let s: Vec<f64> = roi.corners().iter().map(|q| (q - mid).dot(&z)).collect();
@@ -287,13 +293,37 @@ pub fn candidates(rois: &[Roi], p: &ViewParams) -> Result<Vec<Sweep>> {
     Ok(out)
 }
 
-/// Checks `sweep` (module header) starting from the joints `from`; on success fills its
-/// joints at every check step and returns true.
-pub fn check(sweep: &mut Sweep, rig: &Rig, world: &World, rois: &[Roi], from: &[f64; 6], p: &ViewParams) -> bool {
+/// The flange poses at every check step of `sweep` if the laser stays clear of the table
+/// and sees its box within the scanner's range all along (what does not depend on the
+/// joints; module header), else `None`.
+pub fn flanges(sweep: &Sweep, rig: &Rig, rois: &[Roi], p: &ViewParams) -> Option<Vec<Pose>> {
     let laser_from_tool = laser_from_tool(rig.hand_eye);
     let n = ((sweep.length() / p.check_step).ceil() as usize).max(1);
     let roi = rois[sweep.roi];
     let corners = roi.corners();
+    let mut out = Vec::with_capacity(n + 1);
+    for i in 0..=n {
+        let laser = sweep.laser_at(i as f64 / n as f64);
+        let o = laser.translation.vector;
+        if rig.table_z.is_some_and(|z| o.z < z + p.laser_clearance) {
+            return None;
+        }
+        let far = corners.iter().map(|c| (c - o).norm()).fold(0.0, f64::max);
+        if roi.distance(&o) < rig.scanner.range_min || far > rig.scanner.range_max {
+            return None;
+        }
+        out.push(laser * laser_from_tool);
+    }
+    Some(out)
+}
+
+/// The joints along `flanges` (a sweep's, from [`flanges`]) if the arm can follow them
+/// from the joints `from` (module header). The arm may reach the first pose in any of its
+/// IK solutions (the joint move there is its own): the `ik_branches` nearest to `from`
+/// are tried in turn, and the first from which every step follows is kept (on the
+/// tabletop the second branch adds 3 % valid sweeps, all eight 3.5 % for twice the
+/// checking time).
+pub fn follow(flanges: &[Pose], rig: &Rig, world: &World, from: &[f64; 6], p: &ViewParams) -> Option<Vec<[f64; 6]>> {
     let check = Check {
         touching: None,
         ignore: None,
@@ -301,31 +331,37 @@ pub fn check(sweep: &mut Sweep, rig: &Rig, world: &World, rois: &[Roi], from: &[
         held_above_table: false,
         opening: rig.gripper.max_opening,
     };
-    let mut joints = Vec::with_capacity(n + 1);
-    let mut prev = *from;
-    for i in 0..=n {
-        let laser = sweep.laser_at(i as f64 / n as f64);
-        let o = laser.translation.vector;
-        if rig.table_z.is_some_and(|z| o.z < z + p.laser_clearance) {
-            return false;
+    let walk = |q0: [f64; 6]| -> Option<Vec<[f64; 6]>> {
+        if !world.free(rig.arm, rig.gripper, &q0, &check) {
+            return None;
         }
-        let far = corners.iter().map(|c| (c - o).norm()).fold(0.0, f64::max);
-        if roi.distance(&o) < rig.scanner.range_min || far > rig.scanner.range_max {
-            return false;
+        let mut joints = Vec::with_capacity(flanges.len());
+        joints.push(q0);
+        let mut prev = q0;
+        for flange in &flanges[1..] {
+            let q = rig.arm.ik(flange, &prev).into_iter().next()?;
+            if joint_distance(&q, &prev) > p.max_joint_step || !world.free(rig.arm, rig.gripper, &q, &check) {
+                return None;
+            }
+            joints.push(q);
+            prev = q;
         }
-        let flange = laser * laser_from_tool;
-        let Some(q) = rig.arm.ik(&flange, &prev).into_iter().next() else {
-            return false;
-        };
-        if i > 0 && joint_distance(&q, &prev) > p.max_joint_step {
-            return false;
-        }
-        if !world.free(rig.arm, rig.gripper, &q, &check) {
-            return false;
-        }
-        joints.push(q);
-        prev = q;
-    }
+        Some(joints)
+    };
+    let first = flanges.first()?;
+    rig.arm
+        .ik(first, from)
+        .into_iter()
+        .take(p.ik_branches.max(1))
+        .find_map(walk)
+}
+
+/// Checks `sweep` (module header) starting from the joints `from`; on success fills its
+/// joints at every check step and returns true.
+pub fn check(sweep: &mut Sweep, rig: &Rig, world: &World, rois: &[Roi], from: &[f64; 6], p: &ViewParams) -> bool {
+    let Some(joints) = flanges(sweep, rig, rois, p).and_then(|f| follow(&f, rig, world, from, p)) else {
+        return false;
+    };
     sweep.joints = joints;
     true
 }
@@ -348,11 +384,16 @@ pub fn targets(rois: &[Roi]) -> Vec<Roi> {
     t
 }
 
+/// The table and the boxes (grown by the collision margin), as the arm's checks see them.
+pub fn world(rois: &[Roi], rig: &Rig, p: &ViewParams) -> Result<World> {
+    let boxes: Vec<TriMesh> = rois.iter().map(Roi::mesh).collect();
+    World::new(&boxes, rig.table_z, p.collision_margin)
+}
+
 /// The valid candidates around [`targets`] of `rois`, checked from the joints `from`, with
 /// the world made of the table and the boxes (grown by the collision margin).
 pub fn valid_sweeps(rois: &[Roi], rig: &Rig, from: &[f64; 6], p: &ViewParams) -> Result<Vec<Sweep>> {
-    let boxes: Vec<TriMesh> = rois.iter().map(Roi::mesh).collect();
-    let world = World::new(&boxes, rig.table_z, p.collision_margin)?;
+    let world = world(rois, rig, p)?;
     let aims = targets(rois);
     let mut all = candidates(&aims, p)?;
     use rayon::prelude::*;

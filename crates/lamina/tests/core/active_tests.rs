@@ -22,16 +22,20 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
     let roi = box_roi();
     let p = ViewParams::default();
     let all = candidates(&[roi], &p).expect("candidates");
-    assert_eq!(all.len(), 3 * 5 * 16 * 2);
+    assert_eq!(all.len(), 3 * 5 * 24 * 2);
     let c = roi.centre();
     for s in &all {
-        // the line of sight at the sweep's middle passes through the box's centre, at the
-        // stand-off, and the motion is along the scan plane's normal
+        // the line of sight at the sweep's middle passes through the box's centre, the
+        // stand-off beyond the box's support plane along it (so no nearer to the box than
+        // the stand-off, and exactly that when the view is along an axis), and the motion
+        // is along the scan plane's normal
         let mid = s.laser_at(0.5);
         let x = mid.rotation * Vector3::x();
         let to = c - mid.translation.vector;
         assert!((to.normalize() - x).norm() < 1e-9, "{:?}", s.view);
-        assert!((to.norm() - s.view[3]).abs() < 1e-9);
+        let h: f64 = (0..3).map(|k| x[k].abs() * 0.5 * (roi.hi[k] - roi.lo[k])).sum();
+        assert!((to.norm() - s.view[3] - h).abs() < 1e-9);
+        assert!(roi.distance(&mid.translation.vector) >= s.view[3] - 1e-9);
         let z = mid.rotation * Vector3::z();
         let motion = (s.end.translation.vector - s.start.translation.vector).normalize();
         assert!((motion - z).norm() < 1e-9);
@@ -95,7 +99,8 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
 #[test]
 fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
     // a 10 cm box whose top was seen from above (rays down onto z = 0.1 and, around it,
-    // onto the table): its sides are unknown below the top's rim
+    // onto the table, 2.5 mm apart: one raster covering all it meets): its sides are
+    // unknown below the top's rim
     let mut m = VoxelMap::new(0.005, 0.3).expect("map");
     let mut rays = vec![];
     for i in -40..=40 {
@@ -105,7 +110,7 @@ fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
             rays.push(([x, y, 1.0], [x, y, if on_top { 0.1 } else { 0.0 }]));
         }
     }
-    m.integrate(rays);
+    m.integrate_raster(&rays, 0.5f64.to_radians(), 0.004);
     let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
     assert_eq!(boxes.len(), 1, "{boxes:?}");
     let b = boxes[0];
@@ -196,4 +201,59 @@ fn coverage_counts_what_a_sweep_from_above_can_see() {
         .count();
     assert_eq!(c.covered, vec![brute]);
     assert!(brute > top / 3 && brute < 2 * top / 3, "about half: {brute} of {top}");
+}
+
+#[test]
+fn checking_only_what_the_ranking_needs_chooses_as_checking_all_does() {
+    // the 10 cm box seen from above (as in the gain test): planning by checking every
+    // candidate and by checking only as many as the coarse ranking needs gives the same
+    // best sweep, with the same fine score, after far fewer checks
+    let mut m = VoxelMap::new(0.005, 0.3).expect("map");
+    let mut rays = vec![];
+    for i in -40..=40 {
+        for j in -40..=40 {
+            let (x, y) = (0.0025 * i as f64, 0.9 + 0.0025 * j as f64);
+            let on_top = x.abs() < 0.05 && (y - 0.9).abs() < 0.05;
+            rays.push(([x, y, 1.0], [x, y, if on_top { 0.1 } else { 0.0 }]));
+        }
+    }
+    m.integrate_raster(&rays, 0.5f64.to_radians(), 0.004);
+    let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
+    let arm = Arm::smart_six();
+    let gripper = Gripper::default();
+    let he = HandEye::default();
+    let scanner = Scanner::default();
+    let rig = Rig {
+        arm: &arm,
+        gripper: &gripper,
+        hand_eye: &he,
+        scanner: &scanner,
+        table_z: Some(0.0),
+    };
+    let (views, gain) = (ViewParams::default(), GainParams::default());
+    let best = |p: &Plan| {
+        let i = (0..p.sweeps.len())
+            .max_by(|&a, &b| p.scores[a].rate().total_cmp(&p.scores[b].rate()))
+            .expect("a sweep");
+        (p.sweeps[i].view, p.scores[i].gain)
+    };
+    let all = plan(&m, &boxes, &rig, &arm.home(), &views, &gain, Checked::All).expect("plan");
+    let lazy = plan(&m, &boxes, &rig, &arm.home(), &views, &gain, Checked::Best).expect("plan");
+    assert_eq!(all.checked, all.candidates);
+    assert!(
+        lazy.sweeps.len() <= gain.refine && lazy.checked < all.candidates / 4,
+        "{}",
+        lazy.checked
+    );
+    // every sweep it returns is valid: the full check agrees
+    let world = world(&lazy.aims, &rig, &views).expect("world");
+    for s in &lazy.sweeps {
+        let mut again = s.clone();
+        assert!(check(&mut again, &rig, &world, &lazy.aims, &arm.home(), &views));
+        assert_eq!(again.joints, s.joints);
+    }
+    let (va, ga) = best(&all);
+    let (vl, gl) = best(&lazy);
+    assert_eq!(va, vl);
+    assert!((ga - gl).abs() < 1e-9, "{ga} vs {gl}");
 }
