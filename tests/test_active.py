@@ -115,6 +115,23 @@ def test_lamina_scan_then_segment(cli, tmp_path):
     assert (tmp_path / "run" / "segment" / "object_00.ply").exists()
 
 
+def test_the_map_says_what_each_cell_holds_and_how_much_of_it_is_covered():
+    # a floor patch read from 1 m straight above, rays 1 cm apart: one raster; by hand,
+    # its lines lie 1 m · 0.02 rad apart, each covering 2 × 4 mm: 40 % covered, 60 % left
+    m = _lamina.VoxelMap(voxel=0.01, band=0.05)
+    xy = (np.stack(np.meshgrid(np.arange(10), np.arange(10)), -1).reshape(-1, 2) + 0.5) * 0.01
+    pts = np.c_[xy, np.full(len(xy), 0.005)]
+    m.integrate(pts + [0, 0, 1.0], pts, step=0.02, reach=0.004)
+    keys = np.array([[4, 4, 0], [4, 4, 2], [4, 4, 10], [50, 50, 0]], np.int32)
+    assert m.state(keys).tolist() == [2 + 4, 1, 0, 0]  # hit, passed, beyond the band, never reached
+    u = m.uncovered(keys)
+    assert u[0] == pytest.approx(0.6, abs=0.5 / 255) and u[3] == 1.0
+    with pytest.raises(lamina.InvalidInputError, match="k × 3"):
+        m.state(np.zeros((2, 2), np.int32))
+    with pytest.raises(lamina.InvalidInputError, match="step"):
+        m.integrate(pts, pts + 1, step=0.0)
+
+
 def test_bad_input_is_refused(cli, tmp_path):
     scene = lamina.load_scene("builtin:t")
     with pytest.raises(lamina.InvalidInputError, match="strategy"):

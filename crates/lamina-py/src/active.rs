@@ -38,6 +38,15 @@ fn boxes_from(b: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<a::Roi>> {
         .collect()
 }
 
+/// Cell keys from a k × 3 integer array.
+fn keys_from(keys: &numpy::PyReadonlyArray2<'_, i32>) -> PyResult<Vec<a::Key>> {
+    let a = keys.as_array();
+    if a.shape()[1] != 3 {
+        return Err(invalid("keys must be k × 3"));
+    }
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
 #[pymethods]
 impl PyVoxelMap {
     #[new]
@@ -108,16 +117,10 @@ impl PyVoxelMap {
         py: Python<'py>,
         keys: numpy::PyReadonlyArray2<'_, i32>,
     ) -> PyResult<Bound<'py, PyArray1<u8>>> {
-        let a = keys.as_array();
-        if a.shape()[1] != 3 {
-            return Err(invalid("keys must be k × 3"));
-        }
         let m = &self.inner;
-        let s: Vec<u8> = a
-            .rows()
+        let s: Vec<u8> = keys_from(&keys)?
             .into_iter()
-            .map(|r| {
-                let k = [r[0], r[1], r[2]];
+            .map(|k| {
                 let c = match m.cell(k) {
                     a::Cell::Unknown => 0,
                     a::Cell::Free => 1,
@@ -136,27 +139,14 @@ impl PyVoxelMap {
         py: Python<'py>,
         keys: numpy::PyReadonlyArray2<'_, i32>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let a = keys.as_array();
-        if a.shape()[1] != 3 {
-            return Err(invalid("keys must be k × 3"));
-        }
-        let u: Vec<f64> = a
-            .rows()
-            .into_iter()
-            .map(|r| self.inner.uncovered([r[0], r[1], r[2]]))
-            .collect();
+        let u: Vec<f64> = keys_from(&keys)?.into_iter().map(|k| self.inner.uncovered(k)).collect();
         Ok(PyArray1::from_vec(py, u))
     }
 
     /// Marks hidden those of `keys` (k × 3) still unknown (a sweep was to reveal them and
     /// did not); returns how many.
     fn hide_unknown(&mut self, keys: numpy::PyReadonlyArray2<'_, i32>) -> PyResult<usize> {
-        let a = keys.as_array();
-        if a.shape()[1] != 3 {
-            return Err(invalid("keys must be k × 3"));
-        }
-        let k: Vec<a::Key> = a.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
-        Ok(self.inner.hide_unknown(&k))
+        Ok(self.inner.hide_unknown(&keys_from(&keys)?))
     }
 
     /// The objects' boxes from the occupied cells (k × 6: lo, hi).

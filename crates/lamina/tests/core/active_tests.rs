@@ -96,11 +96,10 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
     assert!(valid_sweeps(&[far], &rig, &arm.home(), &p).expect("far").is_empty());
 }
 
-#[test]
-fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
-    // a 10 cm box whose top was seen from above (rays down onto z = 0.1 and, around it,
-    // onto the table, 2.5 mm apart: one raster covering all it meets): its sides are
-    // unknown below the top's rim
+/// A 10 cm box whose top was seen from above (rays down onto z = 0.1 and, around it, onto
+/// the table, 2.5 mm apart: one raster covering all it meets): its sides are unknown below
+/// the top's rim.
+fn box_seen_from_above() -> VoxelMap {
     let mut m = VoxelMap::new(0.005, 0.3).expect("map");
     let mut rays = vec![];
     for i in -40..=40 {
@@ -111,6 +110,12 @@ fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
         }
     }
     m.integrate_raster(&rays, 0.5f64.to_radians(), 0.004);
+    m
+}
+
+#[test]
+fn a_sweep_over_the_seen_top_predicts_less_than_one_at_the_unseen_side() {
+    let mut m = box_seen_from_above();
     let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
     assert_eq!(boxes.len(), 1, "{boxes:?}");
     let b = boxes[0];
@@ -205,19 +210,10 @@ fn coverage_counts_what_a_sweep_from_above_can_see() {
 
 #[test]
 fn checking_only_what_the_ranking_needs_chooses_as_checking_all_does() {
-    // the 10 cm box seen from above (as in the gain test): planning by checking every
+    // the 10 cm box seen from above: planning by checking every
     // candidate and by checking only as many as the coarse ranking needs gives the same
     // best sweep, with the same fine score, after far fewer checks
-    let mut m = VoxelMap::new(0.005, 0.3).expect("map");
-    let mut rays = vec![];
-    for i in -40..=40 {
-        for j in -40..=40 {
-            let (x, y) = (0.0025 * i as f64, 0.9 + 0.0025 * j as f64);
-            let on_top = x.abs() < 0.05 && (y - 0.9).abs() < 0.05;
-            rays.push(([x, y, 1.0], [x, y, if on_top { 0.1 } else { 0.0 }]));
-        }
-    }
-    m.integrate_raster(&rays, 0.5f64.to_radians(), 0.004);
+    let m = box_seen_from_above();
     let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
     let arm = Arm::smart_six();
     let gripper = Gripper::default();
