@@ -10,6 +10,28 @@ use lamina::scan::Scanner;
 use lamina::sim::shapes::cuboid;
 use nalgebra::Vector3;
 
+/// The thesis rig's parts (the Smart SiX, the PG 70, the thesis hand-eye, the LMS400),
+/// a table at z = 0.
+#[derive(Default)]
+struct RigParts {
+    arm: Arm,
+    gripper: Gripper,
+    hand_eye: HandEye,
+    scanner: Scanner,
+}
+
+impl RigParts {
+    fn rig(&self) -> Rig<'_> {
+        Rig {
+            arm: &self.arm,
+            gripper: &self.gripper,
+            hand_eye: &self.hand_eye,
+            scanner: &self.scanner,
+            table_z: Some(0.0),
+        }
+    }
+}
+
 fn box_roi() -> Roi {
     Roi {
         lo: [-0.05, 0.85, 0.0],
@@ -40,17 +62,8 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
         let motion = (s.end.translation.vector - s.start.translation.vector).normalize();
         assert!((motion - z).norm() < 1e-9);
     }
-    let arm = Arm::smart_six();
-    let gripper = Gripper::default();
-    let he = HandEye::default();
-    let scanner = Scanner::default();
-    let rig = Rig {
-        arm: &arm,
-        gripper: &gripper,
-        hand_eye: &he,
-        scanner: &scanner,
-        table_z: Some(0.0),
-    };
+    let parts = RigParts::default();
+    let (arm, scanner, rig) = (&parts.arm, &parts.scanner, parts.rig());
     let valid = valid_sweeps(&[roi], &rig, &arm.home(), &p).expect("valid");
     assert!(
         !valid.is_empty() && valid.len() < all.len(),
@@ -58,7 +71,7 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
         valid.len(),
         all.len()
     );
-    let laser_from_tool = laser_from_tool(&he);
+    let laser_from_tool = laser_from_tool(&parts.hand_eye);
     for s in &valid {
         let n = s.joints.len() - 1;
         for (i, q) in s.joints.iter().enumerate() {
@@ -81,7 +94,7 @@ fn candidates_look_at_their_box_and_valid_ones_are_executable_pose_by_pose() {
             }
         }
         // the `.path` it becomes: flange poses at its ends that put the laser at its ends
-        let t = s.trajectory(&he, &p);
+        let t = s.trajectory(&parts.hand_eye, &p);
         assert!(t.segments.iter().all(|g| g.laser_on && g.steps >= 1));
         let first = t.pose_si(0);
         let f = lamina::frames::pose_from_zyz([first[0], first[1], first[2]], [first[3], first[4], first[5]]);
@@ -215,17 +228,8 @@ fn checking_only_what_the_ranking_needs_chooses_as_checking_all_does() {
     // best sweep, with the same fine score, after far fewer checks
     let m = box_seen_from_above();
     let boxes = object_boxes(&m, Some(0.0), 2, 5, 0.03);
-    let arm = Arm::smart_six();
-    let gripper = Gripper::default();
-    let he = HandEye::default();
-    let scanner = Scanner::default();
-    let rig = Rig {
-        arm: &arm,
-        gripper: &gripper,
-        hand_eye: &he,
-        scanner: &scanner,
-        table_z: Some(0.0),
-    };
+    let parts = RigParts::default();
+    let (arm, rig) = (&parts.arm, parts.rig());
     let (views, gain) = (ViewParams::default(), GainParams::default());
     let best = |p: &Plan| {
         let i = (0..p.sweeps.len())
