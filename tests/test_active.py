@@ -151,3 +151,31 @@ def test_bad_input_is_refused(cli, tmp_path):
         _lamina.plan_sweeps(m, np.array([[0, 0, 0, -1, 1, 1.0]]), [0.0] * 6)
     p = cli("scan", "--scene", "builtin:t", "--strategy", "greedy", "--out", str(tmp_path / "bad"))
     assert p.returncode == 1 and len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()
+
+
+def test_the_loop_runs_on_an_emulated_rig_over_the_devices_protocols(tmp_path):
+    # each sweep driven on the emulated UR (URScript over its script port, RTDE poses) while
+    # the emulated LMS400 streams (CoLa); the planned sweep sees what the first did not
+    from lamina.active import rig_executor
+    from lamina.rig.emulate import EmulatedRig, fast_sweep
+
+    scene = lamina.load_scene("builtin:t")
+    ran = []
+
+    def execute(traj, k):
+        with EmulatedRig(scene, traj, "lms400", noise=False, urscript_port=0) as rig:
+            arm = f"rtde://127.0.0.1:{rig.rtde_port}?script_port={rig.urscript_port}"
+            out = rig_executor(f"lms400://127.0.0.1:{rig.scanner_port}", arm, tmp_path / "raw", connect_timeout=5.0)
+            got = out(traj, k)
+            ran.append((rig.program_errors, rig.n_scans))
+        return got
+
+    first = fast_sweep(scene, None, speed=0.5, rate_hz=500.0)
+    r = active_scan(scene, strategy="nbv", sweeps=2, seed=1, objective="gain", first=first, execute=execute)
+    assert [s.kind for s in r.steps] == ["first", "nbv"]
+    assert all(errors == [] for errors, _ in ran)
+    # every scan the emulator sent was logged, and each sweep's folder holds its capture
+    assert [len(s.log) for s in r.steps] == [n for _, n in ran]
+    assert (tmp_path / "raw" / "sweep_01" / "raw").is_dir()
+    cov = [s.coverage[0] for s in r.steps]
+    assert cov[1] > cov[0] + 0.1, cov

@@ -33,8 +33,8 @@ from .log import ScanLog, Trajectory
 from .sim import Scene, simulate, sweep, write_acquisition
 from .workspace import Workspace, staged, write_text_atomic
 
-__all__ = ["STRATEGIES", "SweepStep", "ActiveScan", "active_scan", "split_passes", "fixed_sweeps", "merge_logs",
-           "merge_trajectories"]
+__all__ = ["STRATEGIES", "SweepStep", "ActiveScan", "active_scan", "rig_executor", "split_passes", "fixed_sweeps",
+           "merge_logs", "merge_trajectories"]
 
 STRATEGIES = ("nbv", "fixed", "random")
 #: Seconds added to every sweep (settling; the planner's `settle`).
@@ -170,16 +170,40 @@ def merge_trajectories(ts: list[Trajectory], speed: float = 20.0) -> Trajectory:
     return Trajectory(poses, np.vstack(segs))
 
 
+#: Runs one sweep: (its trajectory, its number) → the scans it logged and their cloud
+#: (with the rays' viewpoints).
+Execute = Callable[[Trajectory, int], "tuple[ScanLog, Cloud]"]
+
+
+def rig_executor(scanner: str, arm: str, out_dir: str | os.PathLike, hand_eye=None,
+                 connect_timeout: float = 10.0) -> Execute:
+    """Runs each sweep on a real (or emulated) rig: lamina drives the UR arm along the
+    sweep's ``.path`` (URScript on its script port) while the scanner streams, through
+    the acquisition of ``lamina.rig.acquire`` (``drive=``); each sweep's raw capture and
+    files go to ``out_dir/sweep_NN``."""
+    from .rig.acquire import acquire
+
+    def run(traj: Trajectory, k: int) -> "tuple[ScanLog, Cloud]":
+        a, _ = acquire(scanner, arm, Path(out_dir) / f"sweep_{k:02d}", hand_eye=hand_eye, drive=traj,
+                       connect_timeout=connect_timeout)
+        return a.log, a.cloud
+
+    return run
+
+
 def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_coverage: float | None = None,
                 seed: int = 0, voxel: float = 0.005, band: float = 0.1, noise: bool = True,
                 measure: bool = True, min_gain: float = 1.0, join: int = 2, refine: int | None = 32,
-                objective: str = "rate", progress: Callable[[SweepStep], None] | None = None) -> ActiveScan:
+                objective: str = "rate", progress: Callable[[SweepStep], None] | None = None,
+                first: Trajectory | None = None, execute: Execute | None = None) -> ActiveScan:
     """Scans ``scene`` with up to ``sweeps`` sweeps (the first the thesis sweep) chosen by
     ``strategy``; stops early when every object's coverage reaches ``until_coverage``
     (needs the truth: ``measure``) or, for nbv, when no valid sweep would reveal
     ``min_gain``. Each sweep's noise is drawn from ``seed`` and its number. ``join``: the
     map cells within which occupied cells are one object; ``refine``: sweeps scored fully
-    after a coarse ranking (None: all)."""
+    after a coarse ranking (None: all). ``first``: the first sweep (default: the thesis
+    sweep). ``execute``: runs a sweep (default: the simulated rig, `lamina.simulate` with
+    the LMS400 model; :func:`rig_executor` for a real one)."""
     if strategy not in STRATEGIES:
         raise InvalidInputError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if objective not in ("rate", "gain"):
@@ -206,7 +230,7 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
         if k == 0 or strategy == "fixed":
             if k >= len(fixed):
                 break
-            traj = fixed[0] if k == 0 else fixed[k]
+            traj = (first or fixed[0]) if k == 0 else fixed[k]
             kind = "first" if k == 0 else "fixed"
             q_start = _joints_at(traj.poses_mm_deg[0], q) or q
             q_end = _joints_at(traj.poses_mm_deg[-1], q_start) or q_start
@@ -236,9 +260,14 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
             kind = strategy
             pred.update(predicted_gain=float(gain[i]), predicted_cells=int(plan.cells[i]),
                         target=list(plan.target(i)))
-        res = simulate(scene, traj, seed=seed * 1000 + k, noise=noise)
+        if execute is None:
+            res = simulate(scene, traj, seed=seed * 1000 + k, noise=noise)
+            log, c = res.log, res.cloud
+        else:
+            log, c = execute(traj, k)
+        if c.viewpoints is None:
+            raise InvalidInputError(f"sweep {k}: the cloud has no viewpoints (the map needs each ray's origin)")
         before = vmap.observed()
-        c = res.cloud
         vmap.integrate(np.ascontiguousarray(c.viewpoints), np.ascontiguousarray(c.points))
         if hide is not None:  # what the sweep was to reveal and did not lies behind something
             vmap.hide_unknown(hide)
@@ -250,7 +279,7 @@ def active_scan(scene: Scene, strategy: str = "nbv", sweeps: int = 6, until_cove
         offsets.append(clock + travel)
         secs = travel + traj.duration + SETTLE
         clock += secs
-        step = SweepStep(index=k, kind=kind, trajectory=traj, log=res.log, arm_seconds=secs,
+        step = SweepStep(index=k, kind=kind, trajectory=traj, log=log, arm_seconds=secs,
                          measured_cells=vmap.observed() - before, coverage=cov, joints_start=list(q_start),
                          joints_end=list(q_end), **pred)
         steps.append(step)
