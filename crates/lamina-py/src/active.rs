@@ -121,12 +121,13 @@ impl PyVoxelMap {
         let s: Vec<u8> = keys_from(&keys)?
             .into_iter()
             .map(|k| {
-                let c = match m.cell(k) {
+                let i = m.info(k);
+                let c = match i.cell {
                     a::Cell::Unknown => 0,
                     a::Cell::Free => 1,
                     a::Cell::Occupied => 2,
                 };
-                c + 4 * u8::from(m.ever_hit(k)) + 8 * u8::from(m.hidden(k))
+                c + 4 * u8::from(i.ever_hit) + 8 * u8::from(i.hidden)
             })
             .collect();
         Ok(PyArray1::from_vec(py, s))

@@ -75,6 +75,17 @@ impl Default for GainParams {
     }
 }
 
+impl GainParams {
+    /// What the refinement ranks sweeps by: gain per second, or gain alone.
+    pub fn rank(&self, s: &Score) -> f64 {
+        if self.by_rate {
+            s.rate()
+        } else {
+            s.gain
+        }
+    }
+}
+
 /// A sweep's predicted gain and cost.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Score {
@@ -197,9 +208,9 @@ pub fn sweep_gain(map: &VoxelMap, rois: &[Roi], sweep: &Sweep, scanner: &Scanner
 /// `p` with scans `scan_step` apart and one ray in `ray_stride` — the scans drawn farther
 /// apart when scoring `sweeps` so would cast more than `max_rays` rays in all (the
 /// planning time stays bounded however many and long the sweeps are).
-fn budgeted(
+fn budgeted<'a>(
     p: &GainParams,
-    sweeps: &[&Sweep],
+    sweeps: impl IntoIterator<Item = &'a Sweep>,
     scanner: &Scanner,
     scan_step: f64,
     ray_stride: usize,
@@ -208,7 +219,7 @@ fn budgeted(
     let ray_stride = ray_stride.max(1);
     let fan = scanner.rays().div_ceil(ray_stride) as f64;
     let rays: f64 = sweeps
-        .iter()
+        .into_iter()
         .map(|s| (s.length() / scan_step).ceil() + 1.0)
         .sum::<f64>()
         * fan;
@@ -222,7 +233,7 @@ fn budgeted(
 
 /// The coarse pass's parameters for `sweeps`: scans `coarse_scan_step` apart, one ray in
 /// `coarse_ray_stride`, within `coarse_rays`.
-pub fn coarse_params(p: &GainParams, sweeps: &[&Sweep], scanner: &Scanner) -> GainParams {
+pub fn coarse_params<'a>(p: &GainParams, sweeps: impl IntoIterator<Item = &'a Sweep>, scanner: &Scanner) -> GainParams {
     let (step, stride) = (
         p.coarse_scan_step.max(p.scan_step),
         p.coarse_ray_stride.max(p.ray_stride),
@@ -232,7 +243,7 @@ pub fn coarse_params(p: &GainParams, sweeps: &[&Sweep], scanner: &Scanner) -> Ga
 
 /// The full scoring's parameters for `sweeps`: scans `scan_step` apart, one ray in
 /// `ray_stride`, within `fine_rays`.
-pub fn fine_params(p: &GainParams, sweeps: &[&Sweep], scanner: &Scanner) -> GainParams {
+pub fn fine_params<'a>(p: &GainParams, sweeps: impl IntoIterator<Item = &'a Sweep>, scanner: &Scanner) -> GainParams {
     budgeted(p, sweeps, scanner, p.scan_step, p.ray_stride, p.fine_rays)
 }
 
@@ -269,16 +280,15 @@ pub fn score_sweeps(
     p: &GainParams,
 ) -> Vec<(Score, Vec<Key>)> {
     use rayon::prelude::*;
-    let coarse = coarse_params(p, &sweeps.iter().collect::<Vec<_>>(), rig.scanner);
-    let key = |s: &Score| if p.by_rate { s.rate() } else { s.gain };
+    let coarse = coarse_params(p, sweeps, rig.scanner);
     let mut out: Vec<(Score, Vec<Key>)> = sweeps
         .par_iter()
         .map(|s| score_sweep(map, rois, s, rig, from, views, &coarse))
         .collect();
     let mut order: Vec<usize> = (0..out.len()).collect();
-    order.sort_by(|&a, &b| key(&out[b].0).total_cmp(&key(&out[a].0)).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| p.rank(&out[b].0).total_cmp(&p.rank(&out[a].0)).then(a.cmp(&b)));
     order.truncate(p.refine);
-    let fine = fine_params(p, &order.iter().map(|&i| &sweeps[i]).collect::<Vec<_>>(), rig.scanner);
+    let fine = fine_params(p, order.iter().map(|&i| &sweeps[i]), rig.scanner);
     let scored: Vec<(usize, (Score, Vec<Key>))> = order
         .par_iter()
         .map(|&i| (i, score_sweep(map, rois, &sweeps[i], rig, from, views, &fine)))

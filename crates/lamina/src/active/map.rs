@@ -89,6 +89,20 @@ pub fn raster_share(r: f64, cos: f64, step: f64, reach: f64) -> f64 {
     (2.0 * reach * cos.max(0.0) / (r * step)).clamp(0.0, 1.0)
 }
 
+/// What a cell's log-odds say (module header).
+fn class(odds: i16) -> Cell {
+    match odds {
+        UNKNOWN => Cell::Unknown,
+        v if v > 0 => Cell::Occupied,
+        _ => Cell::Free,
+    }
+}
+
+/// An uncovered share kept in 255ths.
+fn share_of(u: u8) -> f64 {
+    f64::from(u) / f64::from(u8::MAX)
+}
+
 fn bit(bits: &[u64; CELLS / 64], i: usize) -> bool {
     bits[i / 64] >> (i % 64) & 1 == 1
 }
@@ -166,17 +180,12 @@ impl VoxelMap {
                 uncovered: 1.0,
             },
             Some(c) => {
-                let v = c.odds[i];
-                let cell = match v {
-                    UNKNOWN => Cell::Unknown,
-                    v if v > 0 => Cell::Occupied,
-                    _ => Cell::Free,
-                };
+                let cell = class(c.odds[i]);
                 Info {
                     cell,
                     ever_hit: bit(&c.hit, i),
                     hidden: cell == Cell::Unknown && bit(&c.hidden, i),
-                    uncovered: f64::from(c.uncovered[i]) / f64::from(u8::MAX),
+                    uncovered: share_of(c.uncovered[i]),
                 }
             }
         }
@@ -185,9 +194,7 @@ impl VoxelMap {
     /// The share of cell `k`'s surface still uncovered (1 where nothing was read).
     pub fn uncovered(&self, k: Key) -> f64 {
         let (b, i) = split(k);
-        self.bricks
-            .get(&b)
-            .map_or(1.0, |c| f64::from(c.uncovered[i]) / f64::from(u8::MAX))
+        self.bricks.get(&b).map_or(1.0, |c| share_of(c.uncovered[i]))
     }
 
     /// The surface's normal at cell `k` from what is known around it: from the occupied
@@ -201,12 +208,13 @@ impl VoxelMap {
                 continue;
             }
             let dv = Vector3::new((d[0] - k[0]) as f64, (d[1] - k[1]) as f64, (d[2] - k[2]) as f64).normalize();
-            match self.cell(d) {
+            let info = self.info(d);
+            match info.cell {
                 Cell::Occupied => {
                     n -= dv;
                     solid = true;
                 }
-                Cell::Free if self.ever_hit(d) => {
+                Cell::Free if info.ever_hit => {
                     n -= dv;
                     solid = true;
                 }
@@ -235,6 +243,8 @@ impl VoxelMap {
     pub fn integrate_raster(&mut self, rays: &[([f64; 3], [f64; 3])], step: f64, reach: f64) {
         self.integrate(rays.iter().copied());
         let mut share: FxHashMap<Key, f64> = FxHashMap::default();
+        // a cell's normal, found once for all its readings
+        let mut normals: FxHashMap<Key, Option<Vector3<f64>>> = FxHashMap::default();
         for (o, q) in rays {
             if !o.iter().chain(q).all(|x| x.is_finite()) {
                 continue;
@@ -245,7 +255,8 @@ impl VoxelMap {
                 continue;
             }
             let k = self.key(q);
-            let cos = self.normal(k).map_or(0.5, |n| (u.dot(&n) / r).abs());
+            let n = *normals.entry(k).or_insert_with(|| self.normal(k));
+            let cos = n.map_or(0.5, |n| (u.dot(&n) / r).abs());
             let f = raster_share(r, cos, step, reach);
             let e = share.entry(k).or_insert(0.0);
             *e = e.max(f);
@@ -278,11 +289,7 @@ impl VoxelMap {
     /// What cell `k` is known to be: occupied above even odds, free below, unknown if
     /// never observed (even odds after observations count as free: something passed).
     pub fn cell(&self, k: Key) -> Cell {
-        match self.raw(k) {
-            UNKNOWN => Cell::Unknown,
-            v if v > 0 => Cell::Occupied,
-            _ => Cell::Free,
-        }
+        class(self.raw(k))
     }
 
     fn update(&mut self, k: Key, delta: i16) {
@@ -378,7 +385,7 @@ impl VoxelMap {
 }
 
 /// `k` and its 26 neighbours.
-pub fn block27(k: Key) -> impl Iterator<Item = Key> {
+fn block27(k: Key) -> impl Iterator<Item = Key> {
     (0..27).map(move |i: i32| [k[0] + i % 3 - 1, k[1] + i / 3 % 3 - 1, k[2] + i / 9 - 1])
 }
 

@@ -14,9 +14,7 @@
 
 use super::gain::{coarse_params, fine_params, score_sweep, score_sweeps, sweep_gain, GainParams, Score};
 use super::map::{Key, VoxelMap};
-use super::views::{
-    candidates, flanges, follow, targets, travel_time, valid_sweeps, world, Rig, Roi, Sweep, ViewParams,
-};
+use super::views::{candidates, flanges, follow, keep_valid, targets, travel_time, world, Rig, Roi, Sweep, ViewParams};
 use crate::error::Result;
 use rayon::prelude::*;
 
@@ -57,7 +55,7 @@ pub fn plan(
     let all = candidates(&aims, views)?;
     let n = all.len();
     if checked == Checked::All {
-        let sweeps = valid_sweeps(rois, rig, from, views)?;
+        let sweeps = keep_valid(all, &aims, rig, &world(rois, rig, views)?, from, views);
         let (scores, keys) = score_sweeps(map, rois, &sweeps, rig, from, views, gain)
             .into_iter()
             .unzip();
@@ -81,21 +79,15 @@ pub fn plan(
             Some((s, f, t))
         })
         .collect();
-    let sweeps: Vec<&Sweep> = pre.iter().map(|(s, _, _)| s).collect();
-    let coarse = coarse_params(gain, &sweeps, rig.scanner);
+    let coarse = coarse_params(gain, pre.iter().map(|(s, _, _)| s), rig.scanner);
     let rough: Vec<f64> = pre
         .par_iter()
         .map(|(s, _, t)| {
-            let score = Score {
+            gain.rank(&Score {
                 gain: sweep_gain(map, rois, s, rig.scanner, &coarse).0,
                 cells: 0,
                 seconds: t + s.duration(views.speed) + gain.settle,
-            };
-            if gain.by_rate {
-                score.rate()
-            } else {
-                score.gain
-            }
+            })
         })
         .collect();
     let mut order: Vec<usize> = (0..pre.len()).collect();
@@ -122,7 +114,7 @@ pub fn plan(
             ..pre[i].0.clone()
         })
         .collect();
-    let fine = fine_params(gain, &sweeps.iter().collect::<Vec<_>>(), rig.scanner);
+    let fine = fine_params(gain, &sweeps, rig.scanner);
     let (scores, keys) = sweeps
         .par_iter()
         .map(|s| score_sweep(map, rois, s, rig, from, views, &fine))

@@ -393,13 +393,23 @@ pub fn world(rois: &[Roi], rig: &Rig, p: &ViewParams) -> Result<World> {
 /// The valid candidates around [`targets`] of `rois`, checked from the joints `from`, with
 /// the world made of the table and the boxes (grown by the collision margin).
 pub fn valid_sweeps(rois: &[Roi], rig: &Rig, from: &[f64; 6], p: &ViewParams) -> Result<Vec<Sweep>> {
-    let world = world(rois, rig, p)?;
     let aims = targets(rois);
-    let mut all = candidates(&aims, p)?;
+    let world = world(rois, rig, p)?;
+    Ok(keep_valid(candidates(&aims, p)?, &aims, rig, &world, from, p))
+}
+
+/// The sweeps of `all` (made around `aims`) that [`check`] passes from the joints `from`,
+/// their joints filled, in order.
+pub fn keep_valid(
+    all: Vec<Sweep>,
+    aims: &[Roi],
+    rig: &Rig,
+    world: &World,
+    from: &[f64; 6],
+    p: &ViewParams,
+) -> Vec<Sweep> {
     use rayon::prelude::*;
-    let ok: Vec<bool> = all
-        .par_iter_mut()
-        .map(|s| check(s, rig, &world, &aims, from, p))
-        .collect();
-    Ok(all.into_iter().zip(ok).filter_map(|(s, k)| k.then_some(s)).collect())
+    all.into_par_iter()
+        .filter_map(|mut s| check(&mut s, rig, world, aims, from, p).then_some(s))
+        .collect()
 }
