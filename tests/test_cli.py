@@ -30,7 +30,8 @@ def test_path_to_carmen_to_cloud_equals_simulate(simulated, cli, tmp_path):
     out, _ = simulated
     ply = lamina.Cloud.read(out / "cloud.ply")
     obj = lamina.Cloud.read(out / "cloud.obj")
-    np.testing.assert_array_equal(obj.points, ply.points)  # same order
+    # same order; the OBJ's text is exact, the PLY's float32 (the default precision)
+    np.testing.assert_array_equal(obj.points.astype(np.float32).astype(np.float64), ply.points)
     r = cli("transform", str(out / "scan.carmen"), "--out", str(tmp_path / "t.ply"))
     assert r.returncode == 0, r.stderr
     t = lamina.Cloud.read(tmp_path / "t.ply")

@@ -23,9 +23,18 @@ def sample_cloud(n=500, seed=0):
 )
 def test_cloud_round_trips(tmp_path, name, encoding):
     c = sample_cloud()
-    c.write(tmp_path / name, encoding=encoding)
+    # double: every bit; float (the default): each value the float32 nearest it
+    c.write(tmp_path / name, encoding=encoding, precision="double")
     back = lamina.Cloud.read(tmp_path / name)
     for k in ("points", "normals", "viewpoints", "scan", "ray"):
+        np.testing.assert_array_equal(getattr(back, k), getattr(c, k), err_msg=k)
+    c.write(tmp_path / name, encoding=encoding)
+    back = lamina.Cloud.read(tmp_path / name)
+    for k in ("points", "normals", "viewpoints"):
+        want = getattr(c, k).astype(np.float32).astype(np.float64)
+        assert not np.array_equal(want, getattr(c, k))
+        np.testing.assert_array_equal(getattr(back, k), want, err_msg=k)
+    for k in ("scan", "ray"):
         np.testing.assert_array_equal(getattr(back, k), getattr(c, k), err_msg=k)
 
 

@@ -3,11 +3,35 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _lamina
+
+PRECISIONS = ("float", "double")
+_PRECISION: ContextVar[str] = ContextVar("lamina_cloud_precision", default="float")
+
+
+@contextmanager
+def write_precision(precision: str) -> Iterator[None]:
+    """Within the block, ``Cloud.write`` without a ``precision`` writes at this one
+    (``float`` or ``double``): how the CLI's ``--precision`` reaches every file a command
+    writes.
+
+    >>> with write_precision("double"):
+    ...     pass
+    """
+    if precision not in PRECISIONS:
+        raise _lamina.InvalidInputError(f"precision '{precision}' is not float or double")
+    token = _PRECISION.set(precision)
+    try:
+        yield
+    finally:
+        _PRECISION.reset(token)
 
 
 @dataclass
@@ -24,6 +48,9 @@ class Cloud:
         Index of the point's scan, and of its ray within the scan.
     intensity : ndarray ``n`` float64 or None
         The reading's remission as the scanner reports it (PLY/PCD field ``intensity``).
+    curvature : ndarray ``n`` float64 or None
+        Surface variation λ₀ / (λ₀ + λ₁ + λ₂) where the normal was estimated (PCL's
+        ``curvature``).
 
     Examples
     --------
@@ -39,6 +66,7 @@ class Cloud:
     scan: np.ndarray | None = None
     ray: np.ndarray | None = field(default=None)
     intensity: np.ndarray | None = None
+    curvature: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
@@ -47,7 +75,7 @@ class Cloud:
     def _from_core(cls, c: _lamina.Cloud) -> "Cloud":
         """The core's cloud as this class (the arrays are shared, not copied)."""
         return cls(points=c.points, normals=c.normals, viewpoints=c.viewpoints, scan=c.scan, ray=c.ray,
-                   intensity=c.intensity)
+                   intensity=c.intensity, curvature=c.curvature)
 
     def _core(self) -> _lamina.Cloud:
         """The cloud as the core takes it: float64 / uint32 arrays, each checked there, once,
@@ -70,20 +98,24 @@ class Cloud:
         assert points is not None  # a Cloud always has points
         return _lamina.Cloud(points, rows(self.normals, "normals"),
                              rows(self.viewpoints, "viewpoints"), flat(self.scan, np.uint32), flat(self.ray, np.uint32),
-                             flat(self.intensity, np.float64))
+                             flat(self.intensity, np.float64), flat(self.curvature, np.float64))
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> "Cloud":
         """Reads ``.ply``, ``.pcd`` or ``.obj`` (``v`` lines)."""
         return cls._from_core(_lamina.read_cloud(os.fspath(path)))
 
-    def write(self, path: str | os.PathLike, encoding: str = "binary") -> None:
-        """Writes by extension (``.ply``, ``.pcd``, ``.obj``), atomically.
+    def write(self, path: str | os.PathLike, encoding: str = "binary", precision: str | None = None) -> None:
+        """Writes by extension (``.ply``, ``.pcd``, ``.obj``), atomically, with the field
+        names PCL and Open3D read (docs/formats.md).
 
         ``encoding``: PLY ``ascii`` | ``binary`` | ``binary_big_endian``; PCD ``ascii`` |
-        ``binary`` | ``binary_compressed``; ignored for OBJ.
+        ``binary`` | ``binary_compressed``; ignored for OBJ. ``precision``: ``float``
+        (float32, PCL's own width and the only one PCL before 1.14.1 loads) or ``double``
+        (every bit of the float64 values); default: ``float``, or the enclosing
+        ``write_precision`` block's.
         """
-        _lamina.write_cloud(os.fspath(path), self._core(), encoding)
+        _lamina.write_cloud(os.fspath(path), self._core(), encoding, precision or _PRECISION.get())
 
     def select(self, mask_or_index) -> "Cloud":
         """The sub-cloud of a boolean mask or an index array (attributes follow)."""
@@ -92,7 +124,7 @@ class Cloud:
             return None if a is None else a[mask_or_index]
 
         return Cloud(pick(self.points), pick(self.normals), pick(self.viewpoints), pick(self.scan), pick(self.ray),
-                     pick(self.intensity))
+                     pick(self.intensity), pick(self.curvature))
 
 
 def read_pcd(path: str | os.PathLike) -> tuple[Cloud, _lamina.PcdHeader]:

@@ -49,12 +49,14 @@ __all__ = [
 ]
 
 
-def voxel_grid(cloud: Cloud | np.ndarray, leaf: list[float], mode: str = "centroid", min_points_per_voxel: int = 0,
+def voxel_grid(cloud: Cloud | np.ndarray, leaf: float | list[float], mode: str = "centroid", min_points_per_voxel: int = 0,
                filter_axis: str | None = None, filter_limits: tuple[float, float] | None = None,
                filter_negative: bool = False) -> Cloud:
     """PCL's VoxelGrid on a cloud (or an n × 3 array of points): one point per occupied
     voxel of size ``leaf`` (one number or three), the centroid or the voxel centre
-    (``mode``); normals and viewpoints averaged when the cloud has them."""
+    (``mode``); normals, viewpoints, curvature and intensity averaged when the cloud
+    has them."""
     c = cloud if isinstance(cloud, Cloud) else Cloud(np.asarray(cloud))
+    leaf = [float(x) for x in np.broadcast_to(np.asarray(leaf, dtype=np.float64), (3,))]
     return Cloud._from_core(_lamina.voxel_grid(c._core(), leaf, mode, min_points_per_voxel, filter_axis, filter_limits,
                                                filter_negative))

@@ -141,11 +141,23 @@ fn read_pcd(py: Python<'_>, path: PathBuf) -> PyResult<(Py<PyCloud>, PcdHeader)>
 }
 
 /// Writes a point cloud by extension; `encoding`: for PLY ascii | binary (little-endian)
-/// | binary_big_endian, for PCD ascii | binary | binary_compressed.
+/// | binary_big_endian, for PCD ascii | binary | binary_compressed; `precision`: float
+/// (float32, what PCL loads) | double.
 #[pyfunction]
-#[pyo3(signature = (path, cloud, encoding="binary"))]
-fn write_cloud(py: Python<'_>, path: PathBuf, cloud: &Bound<'_, PyCloud>, encoding: &str) -> PyResult<()> {
+#[pyo3(signature = (path, cloud, encoding="binary", precision="float"))]
+fn write_cloud(
+    py: Python<'_>,
+    path: PathBuf,
+    cloud: &Bound<'_, PyCloud>,
+    encoding: &str,
+    precision: &str,
+) -> PyResult<()> {
     let cloud = cloud.get().to_core(py)?;
+    let prec = match precision {
+        "float" | "single" | "float32" => lio::Precision::Single,
+        "double" | "float64" => lio::Precision::Double,
+        o => return Err(invalid(format!("precision '{o}' is not float or double"))),
+    };
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
@@ -162,7 +174,7 @@ fn write_cloud(py: Python<'_>, path: PathBuf, cloud: &Bound<'_, PyCloud>, encodi
                     )))
                 }
             };
-            run(py, || lio::write_ply_cloud(&path, &cloud, enc))
+            run(py, || lio::write_ply_cloud(&path, &cloud, enc, prec))
         }
         ("pcd", e) => {
             let enc = match e {
@@ -175,7 +187,7 @@ fn write_cloud(py: Python<'_>, path: PathBuf, cloud: &Bound<'_, PyCloud>, encodi
                     )))
                 }
             };
-            run(py, || lio::write_pcd(&path, &cloud, enc))
+            run(py, || lio::write_pcd(&path, &cloud, enc, prec))
         }
         _ => run(py, || lio::write_cloud(&path, &cloud)),
     }

@@ -72,12 +72,13 @@ pub struct PyCloud {
     pub scan: Option<Py<PyArray1<u32>>>,
     pub ray: Option<Py<PyArray1<u32>>>,
     pub intensity: Option<Py<PyArray1<f64>>>,
+    pub curvature: Option<Py<PyArray1<f64>>>,
 }
 
 #[pymethods]
 impl PyCloud {
     #[new]
-    #[pyo3(signature = (points, normals=None, viewpoints=None, scan=None, ray=None, intensity=None))]
+    #[pyo3(signature = (points, normals=None, viewpoints=None, scan=None, ray=None, intensity=None, curvature=None))]
     fn new(
         points: Bound<'_, PyArray2<f64>>,
         normals: Option<Bound<'_, PyArray2<f64>>>,
@@ -85,6 +86,7 @@ impl PyCloud {
         scan: Option<Bound<'_, PyArray1<u32>>>,
         ray: Option<Bound<'_, PyArray1<u32>>>,
         intensity: Option<Bound<'_, PyArray1<f64>>>,
+        curvature: Option<Bound<'_, PyArray1<f64>>>,
     ) -> PyResult<Self> {
         let n = points.shape()[0];
         let rows3 = |a: &Bound<'_, PyArray2<f64>>, what: &str| {
@@ -107,6 +109,7 @@ impl PyCloud {
         one(scan.as_ref().map(|a| a.len()), "scan")?;
         one(ray.as_ref().map(|a| a.len()), "ray")?;
         one(intensity.as_ref().map(|a| a.len()), "intensity")?;
+        one(curvature.as_ref().map(|a| a.len()), "curvature")?;
         Ok(PyCloud {
             points: points.unbind(),
             normals: normals.map(Bound::unbind),
@@ -114,6 +117,7 @@ impl PyCloud {
             scan: scan.map(Bound::unbind),
             ray: ray.map(Bound::unbind),
             intensity: intensity.map(Bound::unbind),
+            curvature: curvature.map(Bound::unbind),
         })
     }
 
@@ -128,6 +132,7 @@ impl PyCloud {
             ("scan", self.scan.is_some()),
             ("ray", self.ray.is_some()),
             ("intensity", self.intensity.is_some()),
+            ("curvature", self.curvature.is_some()),
         ]
         .into_iter()
         .filter_map(|(k, h)| h.then_some(k))
@@ -143,16 +148,15 @@ impl PyCloud {
             Ok(rows::<3>(&a.bind(py).readonly(), what)?.into_owned())
         };
         let u = |a: &Py<PyArray1<u32>>| flat1(&a.bind(py).readonly()).into_owned();
+        let f = |a: &Py<PyArray1<f64>>| flat1(&a.bind(py).readonly()).into_owned();
         Ok(Cloud {
             points: r3(&self.points, "points")?,
             normals: self.normals.as_ref().map(|a| r3(a, "normals")).transpose()?,
             viewpoints: self.viewpoints.as_ref().map(|a| r3(a, "viewpoints")).transpose()?,
             scan: self.scan.as_ref().map(u),
             ray: self.ray.as_ref().map(u),
-            intensity: self
-                .intensity
-                .as_ref()
-                .map(|a| flat1(&a.bind(py).readonly()).into_owned()),
+            intensity: self.intensity.as_ref().map(f),
+            curvature: self.curvature.as_ref().map(f),
         })
     }
 
@@ -166,6 +170,7 @@ impl PyCloud {
             scan: c.scan.map(|v| vec_to_py(py, v).unbind()),
             ray: c.ray.map(|v| vec_to_py(py, v).unbind()),
             intensity: c.intensity.map(|v| vec_to_py(py, v).unbind()),
+            curvature: c.curvature.map(|v| vec_to_py(py, v).unbind()),
         };
         Py::new(py, cloud)
     }

@@ -16,6 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from .._errors import LaminaError
 from .._lamina import HandEye
+from ..cloud import write_precision
 from ..log import ScanLog, Trajectory
 
 out = Console()
@@ -28,12 +29,15 @@ def _fail(msg: str) -> NoReturn:
 
 
 def _guard(fn):
-    """One clear line and exit status 1 for every expected failure."""
+    """One clear line and exit status 1 for every expected failure; a command's
+    ``--precision`` applies to every cloud it writes."""
 
     @functools.wraps(fn)
     def wrapper(*a, **kw):
         try:
-            return fn(*a, **kw)
+            prec = kw.get("precision")
+            with write_precision(prec.value if isinstance(prec, Precision) else "float"):
+                return fn(*a, **kw)
         except (typer.Exit, typer.Abort):
             raise
         except FileNotFoundError as e:
@@ -48,6 +52,15 @@ def _guard(fn):
 
 def _hand_eye(path: Optional[Path]) -> HandEye:
     return HandEye.load(str(path)) if path is not None else HandEye()
+
+
+class Precision(str, Enum):
+    float = "float"
+    double = "double"
+
+
+PRECISION_HELP = ("width of the floats in the PLY/PCD clouds written: float (float32, what PCL reads) "
+                  "or double (every bit)")
 
 
 class Noise(str, Enum):

@@ -11,7 +11,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import _fail, _guard, _hand_eye, err, out
+from ._common import PRECISION_HELP, Precision, _fail, _guard, _hand_eye, err, out
 
 
 @app.command()
@@ -27,6 +27,7 @@ def acquire(
     naive: bool = typer.Option(False, "--naive", help="with --replay: stamp scans with their host receive time (no clock fit, one pose per scan), for comparison"),
     drive: bool = typer.Option(False, "--drive", help="with --path and a UR (rtde://): send the path as URScript to the robot's script port (?script_port=30002) and record it"),
     as_json: bool = typer.Option(False, "--json", help="print summary.json instead of the table"),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Record a SICK scanner and an arm: clocks fitted onto the host's, a pose per ray, then the log and the cloud in the base frame (docs/hardware.md)."""
     from ..rig.acquire import acquire as run_acquire

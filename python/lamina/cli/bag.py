@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import _guard, out
+from ._common import PRECISION_HELP, Precision, _guard, out
 
 
 @app.command("import")
@@ -20,6 +20,7 @@ def import_(
     laser_frame: Optional[str] = typer.Option(None, "--laser-frame", help="the laser's frame (default: the scans' frame_id; checked against it)"),
     flange_frame: Optional[str] = typer.Option(None, "--flange-frame", help="the flange (tool) frame the hand-eye is relative to (default: the laser frame's tf parent)"),
     out_file: Path = typer.Option(..., "--out", help="scan.carmen to write; STEM.hand_eye.toml, STEM.scanner.toml and STEM.ply go beside it"),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Import a ROS bag: LaserScan + tf/tf2 → scan.carmen (flange pose per scan), the hand-eye and scanner model, and a motion-compensated cloud (per-ray poses interpolated between the first and last ray)."""
     from ..bag import import_bag

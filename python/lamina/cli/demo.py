@@ -10,7 +10,7 @@ import typer
 
 from ..pipeline import NO_MUJOCO, Run
 from ._app import app
-from ._common import _guard, _hand_eye, _progress, out
+from ._common import PRECISION_HELP, Precision, _guard, _hand_eye, _progress, out
 from .segment import _print_segmentation
 
 
@@ -20,6 +20,7 @@ def demo(
     out_dir: Path = typer.Option(Path("lamina-demo"), "--out", help="output directory"),
     seed: int = typer.Option(0, help="noise seed"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Acquire the jug from an emulated LMS4000 and UR arm (real protocols, jitter), scan the small table actively (`lamina scan`: three sweeps planned from what is unseen), then simulate the built-in tabletop (five objects on a table) with LMS400 noise and run the chain: segment, mesh, close, classify, parts, grasps, pick."""
     from ..pipeline import run

@@ -8,7 +8,18 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _hand_eye, _viewer, out
+from ._common import (
+    PRECISION_HELP,
+    RERUN_FILE_HELP,
+    RERUN_HELP,
+    Precision,
+    _done,
+    _fail,
+    _guard,
+    _hand_eye,
+    _viewer,
+    out,
+)
 
 
 @app.command()
@@ -31,6 +42,7 @@ def live(
     map_voxel: Optional[float] = typer.Option(None, "--map", min=0.0005, help="also keep active scanning's occupancy map at this cell size (m, e.g. 0.005), updated with every scan: its counts in the summary, map.ply with --out"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Live mode: consume scans one at a time and keep the cloud, the proximity graph, the mesh, the table plane and the objects up to date; print per-scan latency (median, p99) and whether it kept up."""
     from ..live import open_source, run_live, write_live

@@ -13,7 +13,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import Noise, _fail, _guard, _hand_eye, out
+from ._common import PRECISION_HELP, Noise, Precision, _fail, _guard, _hand_eye, out
 
 
 @app.command()
@@ -36,6 +36,7 @@ def scan(
     truth: bool = typer.Option(False, "--truth", help="on a rig: measure coverage against --scene's objects (the rig is an emulator scanning that scene)"),
     first_speed: Optional[float] = typer.Option(None, "--first-speed", min=0.001, help="the first sweep (the scene's thesis sweep) at this tool speed, m/s, laser on throughout (default: the thesis sweep's own speeds)"),
     connect_timeout: float = typer.Option(10.0, "--connect-timeout", min=0.1, help="on a rig: seconds to wait for each device"),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Scan a scene sweep by sweep, planning each from the occupancy map: writes scan.carmen (all sweeps),
     sweep.path, cloud.ply, the truth, sweeps/sweep_NN.{carmen,path}, map.ply and summary.json into --out

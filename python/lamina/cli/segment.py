@@ -8,7 +8,19 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, Neighbors, _done, _fail, _guard, _read_input, _viewer, out
+from ._common import (
+    PRECISION_HELP,
+    RERUN_FILE_HELP,
+    RERUN_HELP,
+    Neighbors,
+    Precision,
+    _done,
+    _fail,
+    _guard,
+    _read_input,
+    _viewer,
+    out,
+)
 
 
 def _print_segmentation(seg) -> None:
@@ -45,6 +57,7 @@ def segment(
     neighbors: Optional[Neighbors] = typer.Option(None, "--neighbors", help="neighbour structure of the stages (same results): kdtree or graph; default: the configuration's"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
     from ..segmentation import default_config

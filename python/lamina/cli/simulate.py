@@ -9,7 +9,20 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, Noise, _done, _guard, _log_scans, _simulate, _viewer, err, out
+from ._common import (
+    PRECISION_HELP,
+    RERUN_FILE_HELP,
+    RERUN_HELP,
+    Noise,
+    Precision,
+    _done,
+    _guard,
+    _log_scans,
+    _simulate,
+    _viewer,
+    err,
+    out,
+)
 
 
 @app.command()
@@ -28,6 +41,7 @@ def simulate(
     out_dir: Path = typer.Option(..., "--out", help="output directory"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply, sweep.path and ground_truth.ply into --out."""
     t0 = time.perf_counter()

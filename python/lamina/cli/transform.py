@@ -9,7 +9,7 @@ import typer
 
 from ..log import ScanLog
 from ._app import app
-from ._common import _fail, _guard, _hand_eye, out
+from ._common import PRECISION_HELP, Precision, _fail, _guard, _hand_eye, out
 
 
 @app.command()
@@ -19,6 +19,7 @@ def transform(
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
     scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML, as `lamina import` writes it); default: the thesis's LMS400 set-up"),
     out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
+    precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by scan, ray by ray)."""
     if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):

@@ -64,8 +64,9 @@ impl Default for VoxelGridParams {
     }
 }
 
-/// Downsamples `cloud`; normals and viewpoints are averaged (normals renormalised),
-/// scan and ray indices dropped (a voxel mixes scans).
+/// Downsamples `cloud`; normals, viewpoints, curvature and intensity are averaged (as
+/// PCL averages every field; normals renormalised), scan and ray indices dropped (a voxel
+/// mixes scans).
 ///
 /// # Errors
 /// `Error::Invalid` for a leaf that is not > 0, or a grid with more than 2⁶³ cells.
@@ -86,6 +87,8 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
     let mut out = Cloud {
         normals: cloud.normals.as_ref().map(|_| vec![]),
         viewpoints: cloud.viewpoints.as_ref().map(|_| vec![]),
+        curvature: cloud.curvature.as_ref().map(|_| vec![]),
+        intensity: cloud.intensity.as_ref().map(|_| vec![]),
         ..Default::default()
     };
     if cand.is_empty() {
@@ -134,6 +137,8 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
     let mut sum = vec![[0.0f64; 3]; m];
     let mut nsum = cloud.normals.as_ref().map(|_| vec![[0.0f64; 3]; m]);
     let mut vsum = cloud.viewpoints.as_ref().map(|_| vec![[0.0f64; 3]; m]);
+    let mut csum = cloud.curvature.as_ref().map(|_| vec![0.0f64; m]);
+    let mut isum = cloud.intensity.as_ref().map(|_| vec![0.0f64; m]);
     let mut first = vec![u32::MAX; m];
     for (j, &i) in cand.iter().enumerate() {
         let s = slot[j] as usize;
@@ -152,6 +157,12 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         }
         if let (Some(a), Some(v)) = (vsum.as_mut(), cloud.viewpoints.as_ref()) {
             add(&mut a[s], &v[i]);
+        }
+        if let (Some(a), Some(v)) = (csum.as_mut(), cloud.curvature.as_ref()) {
+            a[s] += v[i];
+        }
+        if let (Some(a), Some(v)) = (isum.as_mut(), cloud.intensity.as_ref()) {
+            a[s] += v[i];
         }
     }
     let mut by_key: Vec<u32> = (0..m as u32).collect();
@@ -177,6 +188,14 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         }
         if let (Some(o), Some(a)) = (out.viewpoints.as_mut(), vsum.as_ref()) {
             o.push(a[s].map(|x| x / n));
+        }
+        for (o, a) in [
+            (out.curvature.as_mut(), csum.as_ref()),
+            (out.intensity.as_mut(), isum.as_ref()),
+        ] {
+            if let (Some(o), Some(a)) = (o, a) {
+                o.push(a[s] / n);
+            }
         }
     }
     Ok(out)

@@ -9,6 +9,9 @@ use crate::error::{Error, Result};
 pub struct Cloud {
     pub points: Vec<[f64; 3]>,
     pub normals: Option<Vec<[f64; 3]>>,
+    /// Surface variation λ₀ / (λ₀ + λ₁ + λ₂) of the neighbourhood the normal came from
+    /// (PCL's `curvature`).
+    pub curvature: Option<Vec<f64>>,
     /// Sensor centre the point was seen from (base frame).
     pub viewpoints: Option<Vec<[f64; 3]>>,
     /// Index of the scan the point comes from.
@@ -69,6 +72,7 @@ impl Cloud {
             _ => Ok(()),
         };
         check("normals", self.normals.as_ref().map(Vec::len))?;
+        check("curvatures", self.curvature.as_ref().map(Vec::len))?;
         check("viewpoints", self.viewpoints.as_ref().map(Vec::len))?;
         check("scan indices", self.scan.as_ref().map(Vec::len))?;
         check("ray indices", self.ray.as_ref().map(Vec::len))?;
@@ -83,6 +87,7 @@ impl Cloud {
         Cloud {
             points: idx.iter().map(|&i| self.points[i]).collect(),
             normals: pick(&self.normals, idx),
+            curvature: pick(&self.curvature, idx),
             viewpoints: pick(&self.viewpoints, idx),
             scan: pick(&self.scan, idx),
             ray: pick(&self.ray, idx),
@@ -110,7 +115,7 @@ impl Cloud {
         for v in [&mut self.scan, &mut self.ray].into_iter().flatten() {
             v.resize(n, 0);
         }
-        if let Some(v) = &mut self.intensity {
+        for v in [&mut self.intensity, &mut self.curvature].into_iter().flatten() {
             v.resize(n, 0.0);
         }
     }
@@ -135,6 +140,7 @@ impl Cloud {
         cp(&mut self.scan, from, to);
         cp(&mut self.ray, from, to);
         cp(&mut self.intensity, from, to);
+        cp(&mut self.curvature, from, to);
     }
 
     /// The points, viewpoints, scan and ray indices from index `from` on, as slices to

@@ -18,6 +18,7 @@ mod ply;
 mod text;
 
 pub use carmen::{read_carmen, read_carmen_str, write_carmen};
+pub use columns::Precision;
 pub use lzf::{lzf_compress, lzf_decompress};
 pub use mesh_io::{read_mesh, read_stl_bytes, write_mesh};
 pub use obj::{read_obj_cloud, read_obj_mesh_str, write_obj_cloud};
@@ -78,11 +79,12 @@ pub fn read_cloud(path: &Path) -> Result<Cloud> {
     }
 }
 
-/// Writes a point cloud by extension: `.ply` (binary little-endian), `.pcd` (binary) or `.obj`.
+/// Writes a point cloud by extension: `.ply` (binary little-endian), `.pcd` (binary), both
+/// float32 (`Precision::Single`), or `.obj`.
 pub fn write_cloud(path: &Path, cloud: &Cloud) -> Result<()> {
     match ext(path).as_str() {
-        "ply" => write_ply_cloud(path, cloud, PlyEncoding::BinaryLittleEndian),
-        "pcd" => write_pcd(path, cloud, PcdEncoding::Binary),
+        "ply" => write_ply_cloud(path, cloud, PlyEncoding::BinaryLittleEndian, Precision::Single),
+        "pcd" => write_pcd(path, cloud, PcdEncoding::Binary, Precision::Single),
         "obj" => write_obj_cloud(path, cloud),
         e => Err(Error::invalid(format!(
             "{}: unknown point-cloud extension '.{e}' (expected .ply, .pcd or .obj)",

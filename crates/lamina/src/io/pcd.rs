@@ -6,9 +6,8 @@
 //! as they are: filters drop them, as PCL's do. Written: `x y z` and the attributes the
 //! cloud has, as doubles (so values round-trip exactly), `scan`/`ray` as `U 4`.
 
-use super::columns::Columns;
+use super::columns::{out_columns, push_bytes, push_text, Columns, Precision, Values};
 use super::lzf::{lzf_compress, lzf_decompress};
-use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
 use crate::geom::Cloud;
@@ -353,8 +352,7 @@ pub fn read_pcd_bytes(data: &[u8], file: &str) -> Result<(Cloud, PcdHeader)> {
     let mut h = parse_header(data, file)?;
     let (fields, step, width, n) = layout(&mut h, file)?;
     let names: Vec<&str> = h.fields.iter().map(String::as_str).collect();
-    let columns = Columns::find(&names, ["normal_x", "normal_y", "normal_z"])
-        .ok_or_else(|| Error::parse(file, h.line, "FIELDS lacks x, y and z"))?;
+    let columns = Columns::find(&names).ok_or_else(|| Error::parse(file, h.line, "FIELDS lacks x, y and z"))?;
     let body = &data[h.body..];
     let rows = match h.encoding {
         PcdEncoding::Ascii => ascii_rows(body, &fields, n, file, h.line)?,
@@ -384,36 +382,14 @@ pub fn read_pcd(path: &Path) -> Result<(Cloud, PcdHeader)> {
     read_pcd_bytes(&data, &display(path))
 }
 
-/// Writes a cloud (unorganized: WIDTH = points, HEIGHT = 1).
-pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
+/// Writes a cloud (unorganized: WIDTH = points, HEIGHT = 1) with its attributes under
+/// PCL's field names (`columns`), floats at `prec` (float32 is what PCL 1.13 loads).
+pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding, prec: Precision) -> Result<()> {
     cloud.validate()?;
     let n = cloud.len();
-    let mut names = vec!["x", "y", "z"];
-    let mut cols: Vec<Vec<f64>> = (0..3).map(|k| cloud.points.iter().map(|p| p[k]).collect()).collect();
-    if let Some(v) = &cloud.normals {
-        names.extend(["normal_x", "normal_y", "normal_z"]);
-        cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
-    }
-    if let Some(v) = &cloud.viewpoints {
-        names.extend(["vp_x", "vp_y", "vp_z"]);
-        cols.extend((0..3).map(|k| v.iter().map(|p| p[k]).collect()));
-    }
-    if let Some(v) = &cloud.intensity {
-        names.push("intensity");
-        cols.push(v.clone());
-    }
-    let nfloat = names.len();
-    let mut ints: Vec<&Vec<u32>> = vec![];
-    if let Some(v) = &cloud.scan {
-        names.push("scan");
-        ints.push(v);
-    }
-    if let Some(v) = &cloud.ray {
-        names.push("ray");
-        ints.push(v);
-    }
-    let sizes: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "8" } else { "4" }).collect();
-    let types: Vec<&str> = (0..names.len()).map(|i| if i < nfloat { "F" } else { "U" }).collect();
+    let cols = out_columns(cloud);
+    let field = |f: &dyn Fn(&Values<'_>) -> String| cols.iter().map(|(_, _, v)| f(v)).collect::<Vec<_>>().join(" ");
+    let is_index = |v: &Values<'_>| matches!(v, Values::Index(_));
     let data = match enc {
         PcdEncoding::Ascii => "ascii",
         PcdEncoding::Binary => "binary",
@@ -422,10 +398,10 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
     let header = format!(
         "# .PCD v0.7 - Point Cloud Data file format (written by lamina)\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\n\
          WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n",
-        names.join(" "),
-        sizes.join(" "),
-        types.join(" "),
-        vec!["1"; names.len()].join(" ")
+        cols.iter().map(|(name, _, _)| *name).collect::<Vec<_>>().join(" "),
+        field(&|v| if is_index(v) { "4".into() } else { prec.size().to_string() }),
+        field(&|v| if is_index(v) { "U".into() } else { "F".into() }),
+        vec!["1"; cols.len()].join(" ")
     );
     write_atomic(path, |w| {
         w.write_all(header.as_bytes())?;
@@ -434,15 +410,11 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
                 let mut s = String::new();
                 for i in 0..n {
                     s.clear();
-                    for (k, c) in cols.iter().enumerate() {
+                    for (k, (_, _, c)) in cols.iter().enumerate() {
                         if k > 0 {
                             s.push(' ');
                         }
-                        push_f64(&mut s, c[i]);
-                    }
-                    for c in &ints {
-                        s.push(' ');
-                        s.push_str(&c[i].to_string());
+                        push_text(&mut s, c, i, prec);
                     }
                     s.push('\n');
                     w.write_all(s.as_bytes())?;
@@ -452,25 +424,18 @@ pub fn write_pcd(path: &Path, cloud: &Cloud, enc: PcdEncoding) -> Result<()> {
                 let mut rec = Vec::new();
                 for i in 0..n {
                     rec.clear();
-                    for c in &cols {
-                        rec.extend_from_slice(&c[i].to_le_bytes());
-                    }
-                    for c in &ints {
-                        rec.extend_from_slice(&c[i].to_le_bytes());
+                    for (_, _, c) in &cols {
+                        push_bytes(&mut rec, c, i, prec, false);
                     }
                     w.write_all(&rec)?;
                 }
             }
             PcdEncoding::BinaryCompressed => {
-                let mut raw = Vec::with_capacity(n * (8 * cols.len() + 4 * ints.len()));
-                for c in &cols {
-                    for v in c {
-                        raw.extend_from_slice(&v.to_le_bytes());
-                    }
-                }
-                for c in &ints {
-                    for v in c.iter() {
-                        raw.extend_from_slice(&v.to_le_bytes());
+                // field-major: every point's first field, then every point's second …
+                let mut raw = Vec::with_capacity(n * 8 * cols.len());
+                for (_, _, c) in &cols {
+                    for i in 0..n {
+                        push_bytes(&mut raw, c, i, prec, false);
                     }
                 }
                 let comp = lzf_compress(&raw);

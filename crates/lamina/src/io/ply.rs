@@ -4,7 +4,7 @@
 //! viewpoint, PCL's name), `scan`, `ray`; other properties and elements are skipped.
 //! Faces (`vertex_indices` or `vertex_index` lists) are fanned into triangles.
 
-use super::columns::Columns;
+use super::columns::{out_columns, push_bytes, push_text, Columns, Precision, Values as Column};
 use super::text::push_f64;
 use super::{display, read_bytes, write_atomic};
 use crate::error::{Error, Result};
@@ -133,12 +133,17 @@ struct AsciiTokens<'a> {
 }
 
 impl AsciiTokens<'_> {
-    fn next(&mut self) -> Result<f64> {
+    /// The next token as a value of type `ty` (a `float` property holds the f32 nearest
+    /// to the text, as a binary one would).
+    fn next(&mut self, ty: Scalar) -> Result<f64> {
         loop {
             if let Some(t) = self.current.next() {
-                return t
-                    .parse::<f64>()
-                    .map_err(|_| Error::parse(self.file, self.line, format!("'{t}' is not a number")));
+                let bad = || Error::parse(self.file, self.line, format!("'{t}' is not a number"));
+                return if ty == Scalar::F32 {
+                    t.parse::<f32>().map(f64::from).map_err(|_| bad())
+                } else {
+                    t.parse::<f64>().map_err(|_| bad())
+                };
             }
             match self.lines.next() {
                 Some((i, l)) => {
@@ -287,7 +292,7 @@ enum Values<'a> {
 impl Values<'_> {
     fn next(&mut self, t: Scalar) -> Result<f64> {
         match self {
-            Values::Ascii(a) => a.next(),
+            Values::Ascii(a) => a.next(t),
             Values::Binary(b) => b.read(t),
         }
     }
@@ -350,8 +355,8 @@ pub fn read_ply_bytes(data: &[u8], file: &str) -> Result<PlyData> {
             Prop::Scalar(n, _) | Prop::List(n, _, _) => n.as_str(),
         })
         .collect();
-    let columns = Columns::find(&names, ["nx", "ny", "nz"])
-        .ok_or_else(|| Error::parse(file, ln, "vertex element lacks x, y and z properties"))?;
+    let columns =
+        Columns::find(&names).ok_or_else(|| Error::parse(file, ln, "vertex element lacks x, y and z properties"))?;
     let body = &data[h.body..];
     check_counts(&h, body, file)?;
     let nv = h.elements[vertex].count;
@@ -445,48 +450,48 @@ fn header(enc: PlyEncoding, comment: &str) -> String {
     format!("ply\nformat {f} 1.0\ncomment {comment}\n")
 }
 
-/// Writes a cloud with whatever attributes it has (normals, viewpoints, intensity, scan, ray).
-pub fn write_ply_cloud(path: &Path, cloud: &Cloud, enc: PlyEncoding) -> Result<()> {
+/// Writes a cloud with whatever attributes it has, under the names Open3D and PCL read
+/// (`columns`), floats at `prec`.
+pub fn write_ply_cloud(path: &Path, cloud: &Cloud, enc: PlyEncoding, prec: Precision) -> Result<()> {
     cloud.validate()?;
+    let cols = out_columns(cloud);
     let mut h = header(enc, "written by lamina");
     h.push_str(&format!("element vertex {}\n", cloud.len()));
-    h.push_str("property double x\nproperty double y\nproperty double z\n");
-    if cloud.normals.is_some() {
-        h.push_str("property double nx\nproperty double ny\nproperty double nz\n");
-    }
-    if cloud.viewpoints.is_some() {
-        h.push_str("property double vp_x\nproperty double vp_y\nproperty double vp_z\n");
-    }
-    if cloud.intensity.is_some() {
-        h.push_str("property double intensity\n");
-    }
-    if cloud.scan.is_some() {
-        h.push_str("property uint scan\n");
-    }
-    if cloud.ray.is_some() {
-        h.push_str("property uint ray\n");
+    let float = match prec {
+        Precision::Single => "float",
+        Precision::Double => "double",
+    };
+    for (_, name, v) in &cols {
+        let ty = if matches!(v, Column::Index(_)) { "uint" } else { float };
+        h.push_str(&format!("property {ty} {name}\n"));
     }
     h.push_str("end_header\n");
     write_atomic(path, |w| {
         w.write_all(h.as_bytes())?;
         let mut line = String::new();
+        let mut rec = Vec::new();
         for i in 0..cloud.len() {
-            let mut f: Vec<f64> = cloud.points[i].to_vec();
-            if let Some(n) = &cloud.normals {
-                f.extend_from_slice(&n[i]);
+            match enc {
+                PlyEncoding::Ascii => {
+                    line.clear();
+                    for (k, (_, _, c)) in cols.iter().enumerate() {
+                        if k > 0 {
+                            line.push(' ');
+                        }
+                        push_text(&mut line, c, i, prec);
+                    }
+                    line.push('\n');
+                    w.write_all(line.as_bytes())?;
+                }
+                PlyEncoding::BinaryLittleEndian | PlyEncoding::BinaryBigEndian => {
+                    rec.clear();
+                    let big = enc == PlyEncoding::BinaryBigEndian;
+                    for (_, _, c) in &cols {
+                        push_bytes(&mut rec, c, i, prec, big);
+                    }
+                    w.write_all(&rec)?;
+                }
             }
-            if let Some(v) = &cloud.viewpoints {
-                f.extend_from_slice(&v[i]);
-            }
-            if let Some(v) = &cloud.intensity {
-                f.push(v[i]);
-            }
-            let ints: Vec<u32> = [cloud.scan.as_ref(), cloud.ray.as_ref()]
-                .iter()
-                .flatten()
-                .map(|v| v[i])
-                .collect();
-            write_record(w, enc, &f, &ints, &mut line)?;
         }
         Ok(())
     })

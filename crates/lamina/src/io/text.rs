@@ -37,6 +37,18 @@ pub(crate) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str> {
     })
 }
 
+/// As `push_f64`, for a float32 value (its own shortest text, not the float64's).
+pub(crate) fn push_f32(s: &mut String, v: f32) {
+    use std::fmt::Write as _;
+    if v == 0.0 {
+        s.push('0');
+    } else if v.is_nan() {
+        s.push_str("nan");
+    } else {
+        let _ = write!(s, "{v}");
+    }
+}
+
 /// Shortest round-trip decimal form (`0` for zero, `nan` for NaN).
 pub(crate) fn push_f64(s: &mut String, v: f64) {
     use std::fmt::Write as _;

@@ -197,6 +197,7 @@ pub fn transform_log(
     let cloud = Cloud {
         points,
         normals: None,
+        curvature: None,
         viewpoints: Some(viewpoints),
         scan: Some(scan),
         ray: Some(ray),

@@ -215,6 +215,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
             let mut out = c.select(&src);
             out.points = m.points;
             out.normals = Some(m.normals);
+            out.curvature = Some(m.curvature);
             if !matches!(p.upsampling, Upsampling::None) {
                 out.scan = None;
                 out.ray = None;
@@ -241,6 +242,7 @@ pub fn run_pipeline(cloud: &Cloud, cfg: &PipelineConfig) -> Result<PipelineResul
             let s = cfg.search(&c, kn)?;
             let nm = estimate_normals(&c.points, s.as_ref(), p, c.viewpoints.as_deref(), [0.0; 3])?;
             c.normals = Some(nm.normals);
+            c.curvature = Some(nm.curvature);
             Ok(((), n))
         })?;
     }

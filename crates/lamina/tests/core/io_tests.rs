@@ -183,38 +183,95 @@ fn sample_cloud(g: &mut Rng, n: usize) -> Cloud {
         scan: Some((0..n as u32).map(|i| i / 7).collect()),
         ray: Some((0..n as u32).map(|i| i % 141).collect()),
         intensity: Some((0..n).map(|i| (i % 256) as f64 * 0.5).collect()),
+        curvature: Some((0..n).map(|i| (i as f64 * 0.37).sin().abs() / 3.0).collect()),
         points: pts,
     }
 }
 
+/// `c` with every floating-point value rounded to float32, as a single-precision file
+/// holds it.
+fn rounded_to_f32(c: &Cloud) -> Cloud {
+    let r = |x: f64| x as f32 as f64;
+    let r3 = |v: &Vec<[f64; 3]>| v.iter().map(|p| p.map(r)).collect::<Vec<_>>();
+    Cloud {
+        points: r3(&c.points),
+        normals: c.normals.as_ref().map(r3),
+        viewpoints: c.viewpoints.as_ref().map(r3),
+        intensity: c.intensity.as_ref().map(|v| v.iter().map(|&x| r(x)).collect()),
+        curvature: c.curvature.as_ref().map(|v| v.iter().map(|&x| r(x)).collect()),
+        ..c.clone()
+    }
+}
+
 #[test]
-fn ply_and_pcd_round_trip_every_encoding_exactly() {
+fn ply_and_pcd_round_trip_every_encoding_and_precision_exactly() {
     let d = tmpdir();
     let mut g = Rng(9);
     let c = sample_cloud(&mut g, 1000);
-    for enc in [
-        PlyEncoding::Ascii,
-        PlyEncoding::BinaryLittleEndian,
-        PlyEncoding::BinaryBigEndian,
-    ] {
-        let p = d.path().join(format!("{enc:?}.ply"));
-        write_ply_cloud(&p, &c, enc).expect("write");
-        assert_eq!(read_ply(&p).expect("read").cloud, c, "{enc:?}");
+    let single = rounded_to_f32(&c);
+    assert_ne!(single, c, "the sample must not be float32-exact already");
+    for (prec, want) in [(Precision::Double, &c), (Precision::Single, &single)] {
+        for enc in [
+            PlyEncoding::Ascii,
+            PlyEncoding::BinaryLittleEndian,
+            PlyEncoding::BinaryBigEndian,
+        ] {
+            let p = d.path().join(format!("{enc:?}{prec:?}.ply"));
+            write_ply_cloud(&p, &c, enc, prec).expect("write");
+            assert_eq!(&read_ply(&p).expect("read").cloud, want, "{enc:?} {prec:?}");
+        }
+        for enc in [PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
+            let p = d.path().join(format!("{enc:?}{prec:?}.pcd"));
+            write_pcd(&p, &c, enc, prec).expect("write");
+            let (back, h) = read_pcd(&p).expect("read");
+            assert_eq!(&back, want, "{enc:?} {prec:?}");
+            assert_eq!((h.width, h.height, h.encoding), (1000, 1, enc));
+        }
     }
-    for enc in [PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
-        let p = d.path().join(format!("{enc:?}.pcd"));
-        write_pcd(&p, &c, enc).expect("write");
-        let (back, h) = read_pcd(&p).expect("read");
-        assert_eq!(back, c, "{enc:?}");
-        assert_eq!((h.width, h.height, h.encoding), (1000, 1, enc));
-    }
+    // the names PCL and Open3D read, the widths asked for
+    let p = d.path().join("names.pcd");
+    write_pcd(&p, &c, PcdEncoding::Ascii, Precision::Single).expect("write");
+    let text = std::fs::read_to_string(&p).expect("read");
+    assert!(text.contains(
+        "FIELDS x y z normal_x normal_y normal_z curvature vp_x vp_y vp_z intensity scan ray\n\
+         SIZE 4 4 4 4 4 4 4 4 4 4 4 4 4\nTYPE F F F F F F F F F F F U U\n"
+    ));
+    let p = d.path().join("names.ply");
+    write_ply_cloud(&p, &c, PlyEncoding::Ascii, Precision::Double).expect("write");
+    let text = std::fs::read_to_string(&p).expect("read");
+    let props: Vec<&str> = text.lines().filter(|l| l.starts_with("property")).collect();
+    assert_eq!(
+        props,
+        [
+            "double x",
+            "double y",
+            "double z",
+            "double nx",
+            "double ny",
+            "double nz",
+            "double curvature",
+            "double vp_x",
+            "double vp_y",
+            "double vp_z",
+            "double intensity",
+            "uint scan",
+            "uint ray"
+        ]
+        .map(|p| format!("property {p}"))
+    );
+    // a PLY with PCL's normal names (what pcl_pcd2ply writes) reads its normals
+    let pcl_named = text.replace(
+        "property double nx\nproperty double ny\nproperty double nz",
+        "property double normal_x\nproperty double normal_y\nproperty double normal_z",
+    );
+    assert_eq!(read_ply_bytes(pcl_named.as_bytes(), "pcl.ply").expect("read").cloud, c);
     let p = d.path().join("c.obj");
     write_obj_cloud(&p, &c).expect("write");
     assert_eq!(read_obj_cloud(&p).expect("read").points, c.points);
     // a cloud without attributes
     let bare = Cloud::from_points(c.points.clone());
     let p = d.path().join("bare.ply");
-    write_ply_cloud(&p, &bare, PlyEncoding::BinaryLittleEndian).expect("write");
+    write_ply_cloud(&p, &bare, PlyEncoding::BinaryLittleEndian, Precision::Double).expect("write");
     assert_eq!(read_ply(&p).expect("read").cloud, bare);
 }
 
@@ -412,7 +469,13 @@ fn shared_meshes_read_with_their_documented_sizes() {
 fn failed_writes_leave_no_file() {
     let d = tmpdir();
     let target = d.path().join("no_such_dir").join("x.ply");
-    assert!(write_ply_cloud(&target, &Cloud::from_points(vec![[0.0; 3]]), PlyEncoding::Ascii).is_err());
+    assert!(write_ply_cloud(
+        &target,
+        &Cloud::from_points(vec![[0.0; 3]]),
+        PlyEncoding::Ascii,
+        Precision::Single
+    )
+    .is_err());
     // an inconsistent cloud is refused before anything is written
     let bad = Cloud {
         points: vec![[0.0; 3]; 2],
@@ -420,7 +483,7 @@ fn failed_writes_leave_no_file() {
         ..Default::default()
     };
     let p = d.path().join("bad.ply");
-    assert!(write_ply_cloud(&p, &bad, PlyEncoding::Ascii).is_err());
+    assert!(write_ply_cloud(&p, &bad, PlyEncoding::Ascii, Precision::Single).is_err());
     assert!(!p.exists());
     assert_eq!(
         std::fs::read_dir(d.path()).expect("dir").count(),
