@@ -63,7 +63,27 @@ def scan_ranges(t0):
     return np.array(out, dtype=np.float32)
 
 
-def write_bag(path, version):
+def cloud_msg(T, header, ranges, reverse=False, with_time=True):
+    """The scan as SICK's ROS 2 driver publishes an LMS4000's: a PointCloud2 in the laser's
+    frame, float32 x y z intensity and each point's time after the stamp (t, float32 s)."""
+    phi = np.radians(-35 + np.arange(N))
+    r = ranges.astype(np.float64)
+    cols = [r * np.cos(phi), r * np.sin(phi), np.zeros(N), 10.0 + np.arange(N)]
+    names = ["x", "y", "z", "intensity"]
+    if with_time:
+        cols.append(np.arange(N) * DT_RAY)
+        names.append("t")
+    a = np.column_stack(cols).astype("<f4")
+    if reverse:
+        a = a[::-1]
+    F = T["sensor_msgs/msg/PointField"]
+    fields = [F(name=nm, offset=4 * i, datatype=7, count=1) for i, nm in enumerate(names)]
+    return T["sensor_msgs/msg/PointCloud2"](header=header, height=1, width=N, fields=fields, is_bigendian=False,
+                                            point_step=4 * len(names), row_step=4 * len(names) * N,
+                                            data=np.ascontiguousarray(a).view(np.uint8).reshape(-1), is_dense=True)
+
+
+def write_bag(path, version, cloud=False, reverse=False, with_time=True):
     ts = get_typestore(Stores.ROS1_NOETIC if version == 1 else Stores.ROS2_HUMBLE)
     if "tf2_msgs/msg/TFMessage" not in ts.types:  # rosbags' Noetic store leaves tf2_msgs out
         from rosbags.typesys import get_types_from_msg
@@ -90,7 +110,8 @@ def write_bag(path, version):
     else:
         from rosbags.rosbag2 import Writer
         w = Writer(path, version=9)
-    tfm, ls = "tf2_msgs/msg/TFMessage", "sensor_msgs/msg/LaserScan"
+    tfm = "tf2_msgs/msg/TFMessage"
+    ls = "sensor_msgs/msg/PointCloud2" if cloud else "sensor_msgs/msg/LaserScan"
     with w:
         c_tf = w.add_connection("/tf", tfm, typestore=ts)
         c_st = w.add_connection("/tf_static", tfm, typestore=ts)
@@ -101,6 +122,9 @@ def write_bag(path, version):
             w.write(c_tf, int(t * 1e9) + 2, ser(tfs(t, "base_link", "tool0", flange_at(t), R_FLANGE), tfm))
         for k in range(9):
             t0 = 0.05 + 0.1 * k
+            if cloud:
+                w.write(c_scan, int(t0 * 1e9) + 3, ser(cloud_msg(T, header(t0, "laser"), scan_ranges(t0), reverse, with_time), ls))
+                continue
             msg = T[ls](header=header(t0, "laser"), angle_min=math.radians(-35), angle_max=math.radians(35),
                         angle_increment=math.radians(1), time_increment=DT_RAY, scan_time=0.1, range_min=0.1,
                         range_max=5.0, ranges=scan_ranges(t0), intensities=np.zeros(0, dtype=np.float32))
@@ -139,6 +163,71 @@ def test_import_bag_both_formats(tmp_path, version, cli):
     # one pose per scan (the .carmen through lamina's own transform) leaves the plane by ≈ v_z · 35 ms
     plain = log.to_cloud(sc, lamina.HandEye(he))
     assert np.abs(plain.points[:, 2]).max() > 0.008
+
+
+@pytest.mark.parametrize("version,reverse", [(2, False), (2, True), (1, False)])
+def test_pointcloud2_scans_import_into_the_laserscan_cloud(tmp_path, version, reverse, cli):
+    """The same scans as PointCloud2 (per-point time, intensity; in ray order or reversed)
+    give the LaserScan import's log and motion-compensated cloud, to float32 precision."""
+    ext = ".bag" if version == 1 else ""
+    write_bag(tmp_path / f"ls{ext}", version)
+    write_bag(tmp_path / f"pc{ext}", version, cloud=True, reverse=reverse)
+    for name in ("ls", "pc"):
+        r = cli("import", str(tmp_path / f"{name}{ext}"), "--scan-topic", "/scan", "--base-frame", "base_link",
+                "--out", str(tmp_path / name / "scan.carmen"))
+        assert r.returncode == 0, r.stderr
+        assert "warning" not in r.stderr
+    assert "(PointCloud2)" in r.stdout
+    a, b = (lamina.ScanLog.read(tmp_path / n / "scan.carmen") for n in ("ls", "pc"))
+    np.testing.assert_allclose(b.ranges, a.ranges, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(b.poses, a.poses, rtol=0, atol=2e-6)
+    sa, sb = (read_scanner(tmp_path / n / "scan.scanner.toml") for n in ("ls", "pc"))
+    assert sb.rays == sa.rays == N
+    assert (sb.start_deg, sb.end_deg, sb.step_deg) == pytest.approx((sa.start_deg, sa.end_deg, sa.step_deg), abs=1e-5)
+    ca, cb = (lamina.Cloud.read(tmp_path / n / "scan.ply") for n in ("ls", "pc"))
+    assert len(cb) == len(ca) == 9 * N
+    np.testing.assert_allclose(cb.points, ca.points, rtol=0, atol=2e-6)
+    np.testing.assert_allclose(cb.viewpoints, ca.viewpoints, rtol=0, atol=2e-6)
+    assert np.abs(cb.points[:, 2]).max() < 3e-6  # compensated: on the plane
+    # the intensity follows its ray: ROS's ray j had 10 + j, lamina's ray k is ROS's N−1−k
+    np.testing.assert_array_equal(cb.intensity, 10.0 + (N - 1 - cb.ray))
+
+
+def test_pointcloud2_without_time_and_bad_clouds(tmp_path, cli):
+    write_bag(tmp_path / "pc", 2, cloud=True, with_time=False)
+    r = cli("import", str(tmp_path / "pc"), "--scan-topic", "/scan", "--base-frame", "base_link",
+            "--out", str(tmp_path / "o" / "scan.carmen"))
+    assert r.returncode == 0, r.stderr
+    assert "no per-point time" in r.stderr
+    c = lamina.Cloud.read(tmp_path / "o" / "scan.ply")
+    assert np.abs(c.points[:, 2]).max() > 0.008  # one pose per scan: off the plane, as the .carmen's cloud
+    # a cloud out of the laser's plane is not a 2D scanner's
+    from lamina.bag import _cloud_scans
+    from rosbags.typesys import Stores, get_typestore
+
+    T = get_typestore(Stores.ROS2_HUMBLE).types
+    h = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="laser")
+    m = cloud_msg(T, h, scan_ranges(0.1))
+    tilted = np.frombuffer(bytes(m.data), dtype="<f4").reshape(N, 5).copy()
+    tilted[:, 2] = 0.1 * tilted[:, 0]
+    m2 = T["sensor_msgs/msg/PointCloud2"](header=h, height=1, width=N, fields=m.fields, is_bigendian=False,
+                                          point_step=m.point_step, row_step=m.row_step,
+                                          data=tilted.view(np.uint8).reshape(-1), is_dense=True)
+    with pytest.raises(lamina.InvalidInputError, match="leave the laser's plane"):
+        _cloud_scans("b", "/scan", [m2], TfBuffer(), 2)
+    short = T["sensor_msgs/msg/PointCloud2"](header=h, height=1, width=N - 1, fields=m.fields, is_bigendian=False,
+                                             point_step=m.point_step, row_step=m.row_step * (N - 1) // N,
+                                             data=np.asarray(m.data)[: m.point_step * (N - 1)], is_dense=True)
+    with pytest.raises(lamina.InvalidInputError, match="scan 1 on '/scan' has 70 points, scan 0 71"):
+        _cloud_scans("b", "/scan", [m, short], TfBuffer(), 2)
+    scattered = tilted.copy()
+    scattered[:, 2] = 0
+    scattered[::2, :2] = scattered[::2, 1::-1]  # swap x and y of every other point: no fan
+    m3 = T["sensor_msgs/msg/PointCloud2"](header=h, height=1, width=N, fields=m.fields, is_bigendian=False,
+                                          point_step=m.point_step, row_step=m.row_step,
+                                          data=scattered.view(np.uint8).reshape(-1), is_dense=True)
+    with pytest.raises(lamina.InvalidInputError, match="not one fan of equally spaced rays"):
+        _cloud_scans("b", "/scan", [m3], TfBuffer(), 2)
 
 
 def test_tf_buffer_composes_and_refuses_to_extrapolate():

@@ -181,3 +181,23 @@ def test_open3d_reads_lamina_ply_and_pcd(tmp_path: Path) -> None:
         pc = o3d.io.read_point_cloud(str(tmp_path / name))
         np.testing.assert_allclose(np.asarray(pc.points), c.points, rtol=0, atol=1e-6)
         np.testing.assert_allclose(np.asarray(pc.normals), c.normals, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("suffix", [".las", ".laz"])
+def test_las_export_reads_back_in_laspy(tmp_path: Path, cli, suffix: str) -> None:
+    laspy = pytest.importorskip("laspy", reason="laspy is in the las extra")
+    if suffix == ".laz" and not laspy.LazBackend.detect_available():
+        pytest.skip("no LAZ backend (pip install 'laspy[lazrs]')")
+    c = _sample(seed=6)
+    c.write(tmp_path / "c.ply", precision="double")
+    r = cli("export", str(tmp_path / "c.ply"), "--out", str(tmp_path / f"c{suffix}"))
+    assert r.returncode == 0, r.stderr
+    las = laspy.read(tmp_path / f"c{suffix}")
+    assert las.header.point_count == len(c) and str(las.header.version) == "1.4"
+    xyz = np.column_stack([las.x, las.y, las.z])
+    np.testing.assert_allclose(xyz, c.points, rtol=0, atol=0.5e-6 + 1e-12)  # 1 µm steps
+    assert c.intensity is not None
+    np.testing.assert_array_equal(np.asarray(las.intensity), np.rint(c.intensity).astype(np.uint16))
+    np.testing.assert_array_equal(np.asarray(las.scan), c.scan)
+    np.testing.assert_array_equal(np.asarray(las.ray), c.ray)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary left

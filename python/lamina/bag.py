@@ -1,7 +1,9 @@
-"""ROS bags in (``lamina import``): sensor_msgs/LaserScan and tf2 (tf2_msgs/TFMessage on
-/tf and /tf_static) from ROS 1 (.bag) and ROS 2 (a directory, sqlite3 or MCAP) bags,
-read with the pure-Python ``rosbags`` library. docs/formats.md ("ROS bags") has the
-conventions.
+"""ROS bags in (``lamina import``): sensor_msgs/LaserScan or sensor_msgs/PointCloud2 scans
+(what SICK's ROS 2 driver publishes for the LMS4000: one planar cloud per scan in the
+laser's frame, with intensity and, where given, each point's time) and tf2
+(tf2_msgs/TFMessage on /tf and /tf_static) from ROS 1 (.bag) and ROS 2 (a directory,
+sqlite3 or MCAP) bags, read with the pure-Python ``rosbags`` library. docs/formats.md
+("ROS bags") has the conventions.
 
 For every scan: the flange pose in the base frame at the scan's middle ray (the
 ``.carmen`` ODOM line), the laser's pose at every ray — interpolated between the poses at
@@ -159,12 +161,15 @@ class BagScans:
     """What a bag holds for lamina: S scans of N rays in lamina's ray order."""
 
     ranges: np.ndarray          # S × N (m; invalid readings as the bag has them, NaN for inf)
-    stamps: np.ndarray          # S (s): the first ray's time
+    stamps: np.ndarray          # S (s): the time of ROS's first ray
     time_increment: np.ndarray  # S (s between rays)
     scanner: Scanner
-    frame: str                  # the LaserScan's frame_id
+    frame: str                  # the scans' frame_id
     tf: TfBuffer
     bag_version: int            # 1 or 2
+    intensity: np.ndarray | None = None  # S × N in lamina's ray order, when the scans carry it
+    msgtype: str = "sensor_msgs/msg/LaserScan"
+    per_ray_time: bool = True   # False: a PointCloud2 without a time field (every ray at the stamp)
 
 
 def _stamp(h) -> float:
@@ -192,8 +197,9 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
         topics = {c.topic: c.msgtype for c in reader.connections}
         if scan_topic not in topics:
             raise InvalidInputError(f"{path}: no topic '{scan_topic}' (topics: {', '.join(sorted(topics))})")
-        if topics[scan_topic] != "sensor_msgs/msg/LaserScan":
-            raise InvalidInputError(f"{path}: '{scan_topic}' carries {topics[scan_topic]}, not sensor_msgs/LaserScan")
+        msgtype = topics[scan_topic]
+        if msgtype not in ("sensor_msgs/msg/LaserScan", "sensor_msgs/msg/PointCloud2"):
+            raise InvalidInputError(f"{path}: '{scan_topic}' carries {msgtype}, not sensor_msgs/LaserScan or PointCloud2")
         conns = [c for c in reader.connections if c.topic in (scan_topic, "/tf", "/tf_static", "tf", "tf_static")]
         for conn, _, raw in reader.messages(connections=conns):
             msg: Any = reader.deserialize(raw, conn.msgtype)
@@ -214,6 +220,8 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
         reader.close()
     if not scans:
         raise InvalidInputError(f"{path}: no messages on '{scan_topic}'")
+    if msgtype == "sensor_msgs/msg/PointCloud2":
+        return _cloud_scans(path, scan_topic, scans, tf, version)
     first: Any = scans[0]
     n = len(first.ranges)
     for k, s in enumerate(scans):
@@ -229,8 +237,101 @@ def read_bag(path: str | os.PathLike, scan_topic: str) -> BagScans:
                       range_min=float(first.range_min), range_max=float(first.range_max), rate_hz=rate)
     ranges = np.array([np.asarray(s.ranges, dtype=np.float64)[::-1] for s in scans])
     ranges[~np.isfinite(ranges)] = np.nan
+    inten = None
+    if all(len(s.intensities) == n for s in scans):
+        inten = np.array([np.asarray(s.intensities, dtype=np.float64)[::-1] for s in scans])
     return BagScans(ranges, np.array([_stamp(s.header) for s in scans]), np.array([float(s.time_increment) for s in scans]),
-                    scanner, first.header.frame_id.lstrip("/"), tf, version)
+                    scanner, first.header.frame_id.lstrip("/"), tf, version, inten)
+
+
+# a PointCloud2's per-point time, by the names drivers give it: seconds after the stamp
+# when a float, nanoseconds after it when an integer
+TIME_FIELDS = ("t", "time", "time_offset", "timestamp")
+
+
+def _cloud_scans(path, topic: str, msgs: list, tf: TfBuffer, version: int) -> BagScans:
+    """PointCloud2 scans as rays: every message one scan of the same N points in ray order
+    (invalid rays as zero or NaN points), in the laser's plane z = 0. A ray's range is its
+    point's distance from the origin; the rays' angles φ = atan2(y, x) (or the ``azimuth``
+    field) are fitted by least squares as φ_k = φ₀ + k·Δ over every valid point of every
+    scan — a scan whose points stray from that fan, or from the plane, is refused."""
+    from .ros2 import decode_pointcloud2
+
+    n = int(msgs[0].width) * int(msgs[0].height)
+    frame = msgs[0].header.frame_id.lstrip("/")
+    xs: list[np.ndarray] = []
+    inten: list[np.ndarray | None] = []
+    times: list[np.ndarray | None] = []
+    for k, m in enumerate(msgs):
+        if int(m.width) * int(m.height) != n:
+            raise InvalidInputError(f"{path}: scan {k} on '{topic}' has {int(m.width) * int(m.height)} points, scan 0 "
+                                    f"{n}: lamina needs every ray of every scan (invalid ones as zero or NaN points)")
+        try:
+            f = decode_pointcloud2(m)
+        except InvalidInputError as e:
+            raise InvalidInputError(f"{path}: scan {k} on '{topic}': {e}") from None
+        if not {"x", "y"} <= set(f):
+            raise InvalidInputError(f"{path}: the PointCloud2 on '{topic}' has no x and y fields ({', '.join(f)})")
+        z = f.get("z", np.zeros(n))
+        xs.append(np.column_stack([f["x"], f["y"], z, f["azimuth"] if "azimuth" in f else np.full(n, np.nan)]
+                                  ).astype(np.float64))
+        iv = f.get("intensity", f.get("i"))
+        inten.append(None if iv is None else np.asarray(iv, dtype=np.float64))
+        tk = next((f[t] for t in TIME_FIELDS if t in f), None)
+        if tk is None:
+            times.append(None)
+        else:
+            times.append(np.asarray(tk, dtype=np.float64) * (1e-9 if np.issubdtype(tk.dtype, np.integer) else 1.0))
+    if n < 2:
+        raise InvalidInputError(f"{path}: the PointCloud2 scans on '{topic}' have {n} point(s); a scan needs ≥ 2 rays")
+    p = np.array(xs)  # S × N × 4
+    r = np.linalg.norm(p[:, :, :3], axis=2)
+    valid = np.isfinite(r) & (r > 0)
+    if not valid.any():
+        raise InvalidInputError(f"{path}: no valid point on '{topic}'")
+    if (np.abs(p[:, :, 2][valid]) > 1e-3 * r[valid] + 1e-6).any():
+        raise InvalidInputError(f"{path}: the points on '{topic}' leave the laser's plane z = 0 (not a 2D scanner's "
+                                "scans, or not in the laser's frame)")
+    phi = np.where(np.isnan(p[:, :, 3]), np.arctan2(p[:, :, 1], p[:, :, 0]), p[:, :, 3])
+    k_all = np.broadcast_to(np.arange(n), r.shape)
+    ks, ph = [], []
+    for i in range(len(msgs)):  # unwrapped along each scan's valid rays
+        v = valid[i]
+        ks.append(k_all[i][v])
+        ph.append(np.unwrap(phi[i][v]))
+    kk, pp = np.concatenate(ks), np.concatenate(ph)
+    if len(np.unique(kk)) < 2:
+        raise InvalidInputError(f"{path}: fewer than two rays of '{topic}' are ever valid: their angles are unknown")
+    step, a0 = np.polyfit(kk, pp, 1)
+    resid = np.abs(pp - (a0 + step * kk)).max()
+    if not abs(step) > 0 or resid > max(1e-3, 0.05 * abs(step)):
+        raise InvalidInputError(f"{path}: the points of '{topic}' are not one fan of equally spaced rays (off by "
+                                f"{math.degrees(resid):.3g}°)")
+    order = np.arange(n) if step > 0 else np.arange(n)[::-1]  # ROS order: φ increasing
+    amin = a0 + step * order[0]
+    inc = abs(step)
+    stamps, dts = [], []
+    for m, t in zip(msgs, times):
+        s0 = _stamp(m.header)
+        if t is None:
+            stamps.append(s0)
+            dts.append(0.0)
+        else:
+            tt = t[order]
+            stamps.append(s0 + tt[0])
+            dts.append((tt[-1] - tt[0]) / (n - 1))
+    ranges = np.where(valid, r, np.where(np.isnan(r), np.nan, 0.0))[:, order]
+    lo, hi = float(r[valid].min()), float(r[valid].max())
+    st = np.array(stamps)
+    period = float(np.median(np.diff(st))) if len(st) > 1 else 0.0
+    scanner = Scanner(start_deg=90.0 - math.degrees(amin + (n - 1) * inc), end_deg=90.0 - math.degrees(amin),
+                      step_deg=math.degrees(inc), range_min=lo * (1 - 1e-6), range_max=hi * (1 + 1e-6),
+                      rate_hz=1.0 / period if period > 0 else 190.0)
+    it = None
+    if all(v is not None for v in inten):
+        it = np.array([v[order][::-1] for v in inten if v is not None])
+    return BagScans(ranges[:, ::-1].copy(), st, np.array(dts), scanner, frame, tf, version, it,
+                    "sensor_msgs/msg/PointCloud2", all(t is not None for t in times))
 
 
 def write_scanner(path, s: Scanner) -> None:
@@ -305,6 +406,8 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
 
     cloud = Cloud._from_core(_lamina.transform_rays(np.ascontiguousarray(b.ranges), first, last,
                                                     scanner=b.scanner, hand_eye=HandEye(np.eye(4))))
+    if b.intensity is not None and cloud.scan is not None and cloud.ray is not None:
+        cloud.intensity = b.intensity[cloud.scan.astype(np.int64), cloud.ray.astype(np.int64)]
     out = Path(out)
     stem = out.with_suffix("")
     files = {"log": out, "hand_eye": Path(f"{stem}.hand_eye.toml"), "scanner": Path(f"{stem}.scanner.toml"),
@@ -317,4 +420,5 @@ def import_bag(path, scan_topic: str, base_frame: str, laser_frame: str | None =
         write_scanner(stage / "sc.toml", b.scanner)
         cloud.write(stage / "cloud.ply")
     return {"files": files, "scans": s, "rays": n, "points": len(cloud), "bag_version": b.bag_version,
-            "laser_frame": laser, "flange_frame": flange, "base_frame": base_frame, "scanner": b.scanner}
+            "laser_frame": laser, "flange_frame": flange, "base_frame": base_frame, "scanner": b.scanner,
+            "msgtype": b.msgtype, "per_ray_time": b.per_ray_time}

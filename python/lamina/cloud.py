@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -125,6 +126,44 @@ class Cloud:
 
         return Cloud(pick(self.points), pick(self.normals), pick(self.viewpoints), pick(self.scan), pick(self.ray),
                      pick(self.intensity), pick(self.curvature))
+
+
+LAS_SCALE = 1e-6  # metres per LAS integer step: 1 µm, ±2 km about the offset
+
+
+def write_las(cloud: Cloud, path: str | os.PathLike) -> None:
+    """Writes a LAS 1.4 file (``.las``; ``.laz`` compressed) through ``laspy`` (the ``las``
+    extra), atomically: point format 6, coordinates at 1 µm (``LAS_SCALE``) from an offset
+    at the cloud's minimum, ``intensity`` the remission rounded and clipped to uint16, and
+    extra dimensions ``scan`` and ``ray`` (uint32) when the cloud has them."""
+    try:
+        import laspy
+    except ImportError:
+        raise _lamina.InvalidInputError("LAS export needs laspy: pip install 'lamina[las]'") from None
+    p = np.asarray(cloud.points, dtype=np.float64)
+    if len(p) and not np.isfinite(p).all():
+        raise _lamina.InvalidInputError(f"{path}: LAS cannot hold non-finite points ({int((~np.isfinite(p).all(1)).sum())})")
+    header = laspy.LasHeader(point_format=6, version="1.4")
+    header.offsets = np.floor(p.min(axis=0)) if len(p) else np.zeros(3)
+    header.scales = np.full(3, LAS_SCALE)
+    extra = [(n, getattr(cloud, n)) for n in ("scan", "ray") if getattr(cloud, n) is not None]
+    if extra:
+        header.add_extra_dims([laspy.ExtraBytesParams(name=n, type=np.uint32) for n, _ in extra])
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = p[:, 0], p[:, 1], p[:, 2]
+    if cloud.intensity is not None:
+        las.intensity = np.clip(np.rint(cloud.intensity), 0, 65535).astype(np.uint16)
+    for n, v in extra:
+        setattr(las, n, np.asarray(v, dtype=np.uint32))
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
+    try:
+        las.write(os.fspath(tmp))
+        os.replace(tmp, path)
+    except laspy.errors.LaspyException as e:
+        raise _lamina.InvalidInputError(f"{path}: {e} (LAZ needs a backend: pip install 'laspy[lazrs]')") from None
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def read_pcd(path: str | os.PathLike) -> tuple[Cloud, _lamina.PcdHeader]:
