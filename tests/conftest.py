@@ -43,6 +43,22 @@ def cli():
     return run_cli
 
 
+def json_result(r: subprocess.CompletedProcess, command: str) -> dict:
+    """The one JSON object a ``--json`` run printed (nothing else on stdout), validated
+    against the command's documented schema (``lamina schema COMMAND``)."""
+    import json
+
+    import jsonschema
+    from lamina.cli.schemas import schema
+
+    assert r.returncode in (0, 3), r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == 1, r.stdout[:2000]
+    d = json.loads(lines[0])
+    jsonschema.validate(d, schema(command))
+    return d
+
+
 def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Distance from point p (3,) to each triangle (a, b, c: m × 3), by the Voronoi-region
     method (Ericson, Real-Time Collision Detection §5.1.5), vectorised."""

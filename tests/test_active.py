@@ -8,6 +8,7 @@ import json
 import lamina
 import numpy as np
 import pytest
+from conftest import json_result
 from lamina import _lamina
 from lamina.active import active_scan, fixed_sweeps, split_passes
 from lamina.log import ScanLog, Trajectory
@@ -110,11 +111,11 @@ def test_fixed_is_todays_passes_and_the_run_folder_holds_the_sweeps(tmp_path):
 
 
 def test_lamina_scan_then_segment(cli, tmp_path):
-    p = cli("scan", "--scene", "builtin:jug", "--sweeps", "2", "--out", str(tmp_path / "run"))
-    assert p.returncode == 0, p.stderr
-    assert "sweep 1 (nbv)" in p.stdout and "coverage: jug" in p.stdout
+    p = cli("scan", "--scene", "builtin:jug", "--sweeps", "2", "--out", str(tmp_path / "run"), "--json")
+    d = json_result(p, "scan")
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert [w["kind"] for w in s["sweeps"]] == ["first", "nbv"]
+    assert [w["kind"] for w in s["sweeps"]] == [w["kind"] for w in d["sweeps"]] == ["first", "nbv"]
+    assert set(d["coverage"]) == {"jug"} and d["scans"] == len(lamina.ScanLog.read(tmp_path / "run" / "scan.carmen"))
     p = cli("segment", str(tmp_path / "run" / "scan.carmen"), "--out", str(tmp_path / "run" / "segment"))
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "run" / "segment" / "object_00.ply").exists()

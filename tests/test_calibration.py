@@ -9,6 +9,7 @@ import math
 import lamina
 import numpy as np
 import pytest
+from conftest import json_result
 from lamina.calibration import absolute_orientation, calibrate, calibration_trajectory, difference, perturbed
 
 
@@ -108,8 +109,8 @@ def test_calibrate_cli_writes_a_hand_eye_every_command_reads(rig, cli, tmp_path)
     # JSON report, the plane target, a range offset
     p = cli("calibrate", str(d / "scan.carmen"), "--target", "plane", "--range-offset", "--json",
             "--out", str(tmp_path / "plane.toml"))
-    assert p.returncode == 0, p.stderr
-    r = json.loads(p.stdout)
+    r = json_result(p, "calibrate")
+    assert r["out"] == str(tmp_path / "plane.toml")
     assert r["target"] == "plane" and abs(r["normal"][2]) > 0.999 and "std_range_offset" in r
     # the simulated rig has no range offset: the estimate is near 0 (within 4 σ)
     b = lamina.HandEye.load(str(tmp_path / "plane.toml")).range_offset

@@ -6,6 +6,7 @@ import json
 
 import lamina
 import pytest
+from conftest import json_result
 from lamina.classify import BUILTIN_CLASSES, Database, classify, distance, scan_builtin
 
 
@@ -47,8 +48,7 @@ def test_database_files_and_cli(small_db, cli, tmp_path):
     v, f = scan_builtin("jug", 60, 31, 1, d)
     lamina.write_mesh(str(tmp_path / "jug.ply"), v, f)
     p = cli("classify", str(tmp_path / "jug.ply"), "--db", str(path), "--json")
-    assert p.returncode == 0, p.stderr
-    r = json.loads(p.stdout)
+    r = json_result(p, "classify")["results"]
     assert r[0]["file"] == "jug.ply" and r[0]["label"] == "jug"
     (tmp_path / "bad.json").write_text('{"format": 1, "descriptor_version": 1, "examples": [{"label": "x"}]}')
     p = cli("classify", str(tmp_path / "jug.ply"), "--db", str(tmp_path / "bad.json"))

@@ -12,7 +12,7 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from conftest import box_mesh  # noqa: E402
+from conftest import box_mesh, json_result  # noqa: E402
 from lamina import _lamina  # noqa: E402
 from lamina.pick import (  # noqa: E402
     ARM,
@@ -99,10 +99,12 @@ def test_pick_a_box_and_replay_its_trajectory(tmp_path, cli):
     for k, (v, f) in enumerate([BOX, OTHER]):
         _lamina.write_mesh(str(d / "closed" / f"object_{k:02d}.ply"), v, f)
     goal = (-0.25, 0.75, 0.0)
-    r = cli("pick", str(d), "--object", "0", "--goal", ",".join(map(str, goal)), "--out", str(tmp_path / "out"), timeout=200)
+    r = cli("pick", str(d), "--object", "0", "--goal", ",".join(map(str, goal)), "--out", str(tmp_path / "out"),
+            "--json", timeout=200)
     assert r.returncode == 0, r.stderr
-    assert "success" in r.stdout
+    printed = json_result(r, "pick")
     rep = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert printed["success"] and printed["report"] == json.loads(json.dumps(rep, allow_nan=False))
     assert rep["success"] and rep["lifted"] and rep["held"] and rep["placed"] and rep["stays_put"]
     assert rep["arm_contacts_with_other_things"] == []
     assert rep["mass_kg"] == pytest.approx(500 * 0.04 * 0.06 * 0.08, rel=1e-9)

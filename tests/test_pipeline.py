@@ -57,6 +57,15 @@ def test_run_is_the_stages_from_their_files(tmp_path):
     ws = r.workspace
     n = len(r.segmentation.clusters)
     assert seen == ["acquired", "segmented", "meshed"] + ["object"] * n + ["done"] and n >= 1
+    # what `lamina demo --json` prints of a run, against its schema
+    import jsonschema
+    from lamina.cli._common import _plain
+    from lamina.cli.demo import demo_result
+    from lamina.cli.schemas import schema
+
+    d = json.loads(json.dumps({"command": "demo", **_plain(demo_result(r))}, allow_nan=False))
+    jsonschema.validate(d, schema("demo"))
+    assert [o["file"] for o in d["objects"]] == [o.file for o in r.objects] and d["out"] == str(ws.root)
     for p in (ws.log, ws.cloud_ply, ws.cloud_obj, ws.path, ws.ground_truth, ws.grasps, ws.classes):
         assert p.is_file(), p
     assert len(ws.truth_files()) == 1

@@ -16,6 +16,7 @@ import time
 import lamina
 import numpy as np
 import pytest
+from conftest import json_result
 from lamina import _lamina
 from lamina.rig.acquire import acquire, replay
 from lamina.rig.devices import DeviceError
@@ -408,6 +409,11 @@ def test_pg70_over_the_protocol_on_a_pty():
             assert (time.monotonic() - t) > 30.0 / 83.0 * 0.8   # ≤ 83 mm/s
             with pytest.raises(ValueError):
                 g.move_to(80.0)
+        # the command line: `lamina gripper … --json` prints the state, as its schema says
+        r = subprocess.run([sys.executable, "-m", "lamina.cli", "gripper", f"pg70://{rig.pg70_path}", "--json"],
+                           capture_output=True, text=True, timeout=60)
+        st = json_result(r, "gripper")["state"]
+        assert abs(st["position_mm"] - 30.0) < 1e-3
     finally:
         rig.stop()
 
@@ -467,6 +473,8 @@ def test_cli_emulate_then_acquire(tmp_path):
                     if f.is_file() and (b"F4724744" in f.read_bytes().upper() or b"\xf4\x72\x47\x44" in f.read_bytes())]
         s = json.loads((tmp_path / "a" / "summary.json").read_text())
         assert s["scans"] > 100 and s["points"] > 1000
+        printed = json_result(r, "acquire")  # --json: summary.json, validated against its schema
+        assert printed == {"command": "acquire", **json.loads(json.dumps(s, allow_nan=False))}
         r2 = subprocess.run([sys.executable, "-m", "lamina.cli", "acquire", "--replay", str(tmp_path / "a" / "raw"),
                              "--out", str(tmp_path / "b")], capture_output=True, text=True, timeout=60)
         assert r2.returncode == 0, r2.stderr

@@ -12,16 +12,25 @@ import sys
 # ruff: noqa: I001, F401  (the commands register themselves on import, in the order of --help)
 from ._app import app
 from . import simulate, transform, segment, knn, reconstruct, calibrate, live, report, bag, pick, grasps
-from . import classify, parts, evaluate, demo, acquire, emulate, gripper, path, scan, export, robot
+from . import classify, parts, evaluate, demo, acquire, emulate, gripper, path, scan, export, robot, schema
 
 __all__ = ["app", "main"]
 
 
 def main() -> None:
+    from ._common import EXIT_INTERNAL, EXIT_INTERRUPTED, Verbosity
+
     try:
         app()
     except SystemExit:
         raise
-    except Exception as e:  # a bug: still one line, non-zero exit
-        print(f"lamina: internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        sys.exit(1)
+    except KeyboardInterrupt:
+        print("lamina: interrupted", file=sys.stderr)
+        sys.exit(EXIT_INTERRUPTED)
+    except Exception as e:  # a bug: still one line (the traceback under -v), its own status
+        if Verbosity.verbose:
+            import traceback
+
+            traceback.print_exc()
+        print(f"lamina: internal error: {type(e).__name__}: {e} (please report it)", file=sys.stderr)
+        sys.exit(EXIT_INTERNAL)

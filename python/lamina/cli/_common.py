@@ -5,6 +5,10 @@ and the inputs several commands read."""
 from __future__ import annotations
 
 import functools
+import json
+import math
+import os
+import sys
 from enum import Enum
 from pathlib import Path
 from typing import NoReturn, Optional
@@ -23,17 +27,37 @@ out = Console()
 err = Console(stderr=True)
 
 
-def _fail(msg: str) -> NoReturn:
+# Exit statuses (docs/cli.md): every command, the same meanings.
+EXIT_OK, EXIT_BAD_INPUT, EXIT_USAGE, EXIT_FAILED, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
+
+
+class Verbosity:
+    """What the root options ``-q`` / ``-v`` asked for (set before any command runs)."""
+
+    quiet = False
+    verbose = False
+
+
+def _fail(msg: str, status: int = EXIT_BAD_INPUT) -> NoReturn:
     err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
-    raise typer.Exit(1)
+    raise typer.Exit(status)
+
+
+def _warn(msg: str) -> None:
+    """A warning on stderr (not under -q)."""
+    if not Verbosity.quiet:
+        err.print(f"[yellow]warning:[/] {msg}", highlight=False, soft_wrap=True)
 
 
 def _guard(fn):
     """One clear line and exit status 1 for every expected failure; a command's
-    ``--precision`` applies to every cloud it writes."""
+    ``--precision`` applies to every cloud it writes; with ``--json`` (or ``-q``) the text
+    output is silenced, and the command prints its JSON itself (:func:`_json_result`)."""
 
     @functools.wraps(fn)
     def wrapper(*a, **kw):
+        was = out.quiet
+        out.quiet = was or bool(kw.get("as_json")) or Verbosity.quiet
         try:
             prec = kw.get("precision")
             with write_precision(prec.value if isinstance(prec, Precision) else "float"):
@@ -45,9 +69,44 @@ def _guard(fn):
         except (LaminaError, OSError, ValueError) as e:
             _fail(str(e))
         except KeyboardInterrupt:
-            _fail("interrupted")
+            _fail("interrupted", EXIT_INTERRUPTED)
+        finally:
+            out.quiet = was
 
     return wrapper
+
+
+JSON_HELP = "print the result as one JSON object on stdout instead of the text (its schema: `lamina schema COMMAND`)"
+
+
+def _plain(x):
+    """``x`` as JSON's types: paths as strings, numpy values and arrays as numbers and
+    lists, records through ``to_dict``, non-finite floats as null."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, (os.PathLike,)):
+        return os.fspath(x)
+    if hasattr(x, "to_dict"):
+        return _plain(x.to_dict())
+    return x
+
+
+def _json_result(command: str, result: dict) -> None:
+    """The command's result on stdout: one JSON object, ``command`` first (the schema of
+    ``lamina schema COMMAND``)."""
+    sys.stdout.write(json.dumps({"command": command, **_plain(result)}, allow_nan=False) + "\n")
+    sys.stdout.flush()
 
 
 def _hand_eye(path: Optional[Path]) -> HandEye:
@@ -103,6 +162,7 @@ def _done(v) -> None:
 
 
 def _progress() -> Progress:
+    """A progress bar on stderr when it is a terminal (none when piped, -q or --json)."""
     return Progress(
         TextColumn("[progress.description]{task.description}"),
         BarColumn(),
@@ -110,7 +170,7 @@ def _progress() -> Progress:
         TimeRemainingColumn(),
         console=err,
         transient=True,
-        disable=not err.is_terminal,
+        disable=not err.is_terminal or Verbosity.quiet or out.quiet,
     )
 
 

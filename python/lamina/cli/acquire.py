@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import threading
 from pathlib import Path
@@ -11,7 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import PRECISION_HELP, Precision, _fail, _guard, _hand_eye, err, out
+from ._common import JSON_HELP, PRECISION_HELP, Precision, _fail, _guard, _hand_eye, _json_result, err, out
 
 
 @app.command()
@@ -26,7 +25,7 @@ def acquire(
     replay: Optional[Path] = typer.Option(None, "--replay", help="no devices: decode a raw capture (DIR/raw) again into --out"),
     naive: bool = typer.Option(False, "--naive", help="with --replay: stamp scans with their host receive time (no clock fit, one pose per scan), for comparison"),
     drive: bool = typer.Option(False, "--drive", help="with --path and a UR (rtde://): send the path as URScript to the robot's script port (?script_port=30002) and record it"),
-    as_json: bool = typer.Option(False, "--json", help="print summary.json instead of the table"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
 ) -> None:
     """Record a SICK scanner and an arm: clocks fitted onto the host's, a pose per ray, then the log and the cloud in the base frame (docs/hardware.md)."""
@@ -71,7 +70,7 @@ def acquire(
             signal.signal(signal.SIGINT, old)
     s = a.summary
     if as_json:
-        out.print_json(json.dumps(s, default=float))
+        _json_result("acquire", s)
         return
     fs, fa = s["clock_fit"]["scanner"], s["clock_fit"]["arm"]
     off = f", {s['scans_laser_off']} with the laser output off" if s.get("scans_laser_off") else ""

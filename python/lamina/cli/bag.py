@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import PRECISION_HELP, Precision, _guard, err, out
+from ._common import JSON_HELP, PRECISION_HELP, Precision, _guard, _json_result, err, out
 
 
 @app.command("import")
@@ -21,6 +21,7 @@ def import_(
     flange_frame: Optional[str] = typer.Option(None, "--flange-frame", help="the flange (tool) frame the hand-eye is relative to (default: the laser frame's tf parent)"),
     out_file: Path = typer.Option(..., "--out", help="scan.carmen to write; STEM.hand_eye.toml, STEM.scanner.toml and STEM.ply go beside it"),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Import a ROS bag: LaserScan or PointCloud2 scans + tf/tf2 → scan.carmen (flange pose per scan), the hand-eye and scanner model, and a motion-compensated cloud (per-ray poses interpolated between the first and last ray)."""
     from ..bag import import_bag
@@ -35,3 +36,6 @@ def import_(
                   "timestamp): every ray is placed at its scan's stamp (no motion compensation)", highlight=False)
     for k, p in r["files"].items():
         out.print(f"  {k:9s} {p}", highlight=False)
+    if as_json:
+        _json_result("import", {**r, "scanner": {k: getattr(sc, k) for k in ("start_deg", "end_deg", "step_deg", "range_min",
+                                                                             "range_max", "rate_hz")}})

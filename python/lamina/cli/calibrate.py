@@ -9,7 +9,7 @@ import typer
 
 from ..log import ScanLog
 from ._app import app
-from ._common import _fail, _guard, _hand_eye, out
+from ._common import JSON_HELP, _fail, _guard, _hand_eye, _json_result, out
 
 
 def _target(spec: str) -> tuple[str, Optional[float]]:
@@ -35,11 +35,10 @@ def calibrate(
     range_offset: bool = typer.Option(False, "--range-offset", help="also estimate a range offset of the scanner"),
     huber: float = typer.Option(0.01, "--huber", help="robust loss threshold, metres"),
     band: float = typer.Option(0.05, "--band", help="band around the target that the initial guess's error fits in, metres"),
-    json_out: bool = typer.Option(False, "--json", help="print the report as JSON"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
     out_file: Path = typer.Option(..., "--out", help="hand-eye TOML to write (read by every --hand-eye)"),
 ) -> None:
     """Calibrate the laser → tool transform from scans of a sphere of known radius or of the table plane: robust Levenberg–Marquardt, with standard deviations and an observability report of the poses."""
-    import json
     import math
 
     from rich.table import Table
@@ -51,8 +50,8 @@ def calibrate(
                           huber=huber, initial_band=band)
     res.write(out_file)
     r = res.report
-    if json_out:
-        print(json.dumps(r.to_dict(), indent=1))
+    if as_json:
+        _json_result("calibrate", {"out": out_file, **r.to_dict()})
         return
     m = res.hand_eye.matrix
     from .._lamina import matrix_to_zyz

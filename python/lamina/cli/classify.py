@@ -11,7 +11,7 @@ import typer
 from .._lamina import read_mesh as lamina_read_mesh
 from ..workspace import object_files
 from ._app import app
-from ._common import _fail, _guard, out
+from ._common import JSON_HELP, _fail, _guard, _json_result, out
 
 
 @app.command()
@@ -20,10 +20,9 @@ def classify(
     input: Optional[Path] = typer.Argument(None, help="a closed mesh, or a directory of object_NN.ply"),
     db: Path = typer.Option(..., "--db", help="class database (JSON); made by --build-db"),
     build_db: bool = typer.Option(False, "--build-db", help="build --db from the built-in objects (simulated noisy scans: 4 poses each alone, and two cluttered tables) and exit"),
-    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Recognise objects: nearest example in a database of shape descriptors (geodesic-integral histogram, D2 shape distribution, size), with a score."""
-    import json
 
     from ..classify import Database, builtin_database
     from ..classify import classify as run_classify
@@ -34,6 +33,8 @@ def classify(
         d.save(db)
         out.print(f"wrote {db}: {len(d.examples)} examples of {', '.join(d.labels())} ({time.perf_counter() - t0:.1f} s)",
                   highlight=False)
+        if as_json:
+            _json_result("classify", {"database": db, "examples": len(d.examples), "labels": d.labels(), "results": []})
         return
     if input is None:
         _fail("give a mesh or a directory to classify (or --build-db)")
@@ -50,8 +51,8 @@ def classify(
         v, fc = lamina_read_mesh(str(f))
         r = run_classify(v, fc, d)
         results.append({"file": f.name, **r})
-    if json_out:
-        print(json.dumps(results, indent=1))
+    if as_json:
+        _json_result("classify", {"results": results})
         return
     for r in results:
         out.print(f"{r['file']}: {r['label']} (score {r['score']:.3f}, distance {r['distance']:.3f})", highlight=False)

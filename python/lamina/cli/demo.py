@@ -10,7 +10,7 @@ import typer
 
 from ..pipeline import NO_MUJOCO, Run
 from ._app import app
-from ._common import PRECISION_HELP, Precision, _guard, _hand_eye, _progress, out
+from ._common import JSON_HELP, PRECISION_HELP, Precision, _guard, _hand_eye, _json_result, _progress, out
 from .segment import _print_segmentation
 
 
@@ -21,6 +21,7 @@ def demo(
     seed: int = typer.Option(0, help="noise seed"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform (TOML); default: the thesis calibration"),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Acquire the jug from an emulated LMS4000 and UR arm (real protocols, jitter), scan the small table actively (`lamina scan`: three sweeps planned from what is unseen), then simulate the built-in tabletop (five objects on a table) with LMS400 noise and run the chain: segment, mesh, close, classify, parts, grasps, pick."""
     from ..pipeline import run
@@ -40,10 +41,22 @@ def demo(
         {"acquired": _acquired, "segmented": _segmented, "meshed": _meshed, "object": _object, "done": _done}[stage](r)
 
     try:
-        run(out_dir, "builtin:tabletop", noise=True, seed=seed, hand_eye=_hand_eye(hand_eye), progress=tick,
-            on_stage=on_stage)
+        r = run(out_dir, "builtin:tabletop", noise=True, seed=seed, hand_eye=_hand_eye(hand_eye), progress=tick,
+                on_stage=on_stage)
     finally:
         prog.stop()
+    if as_json:
+        _json_result("demo", demo_result(r))
+
+
+def demo_result(r: Run) -> dict:
+    """What ``lamina demo --json`` prints of a run (schema: ``lamina schema demo``)."""
+    return {"out": r.workspace.root, "seconds": r.seconds, "gripper": r.gripper,
+            "meshes": [{"file": m.file, "scene_object": m.scene_object, **m.evaluation} for m in r.meshes],
+            "objects": [{"file": o.file, "scene_object": o.scene_object, "label": o.label, "score": o.score,
+                         "part_areas_m2": o.part_areas, "grasps": len(o.grasps.get("grasps", [])),
+                         "pick": None if o.pick is None else o.pick.success, "pick_error": o.pick_error}
+                        for o in r.objects]}
 
 
 def _acquired(r: Run) -> None:

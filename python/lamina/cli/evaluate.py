@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from ._app import app
-from ._common import _guard, out
+from ._common import JSON_HELP, _guard, _json_result, out
 
 
 @app.command("eval")
@@ -17,18 +17,17 @@ def eval_(
     truth: Path = typer.Option(..., "--truth", help="ground truth: a mesh, or a dense point sample (.ply/.pcd/.obj points)"),
     samples: int = typer.Option(100_000, "--samples", help="area-weighted samples on each mesh"),
     seed: int = typer.Option(0, "--seed", help="sampling seed"),
-    json_out: bool = typer.Option(False, "--json", help="print the metrics as JSON"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Compare a mesh with the truth: accuracy, completeness, Chamfer-L1, Hausdorff, F@1/2/5 mm, normal consistency, and topology (manifold, boundary loops, components, watertight, oriented, self-intersections, genus)."""
-    import json
 
     from rich.table import Table
 
     from ..evaluation import DISTANCES, evaluate
 
     r = evaluate(mesh, truth, samples=samples, seed=seed)
-    if json_out:
-        print(json.dumps(r, indent=1))
+    if as_json:
+        _json_result("eval", r)
         return
     t = Table(title=f"{mesh} vs {truth} ({r['truth']}, diagonal {r['diagonal']:.4f} m)", title_justify="left")
     t.add_column("metric")

@@ -9,7 +9,7 @@ import typer
 
 from .. import _lamina
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _viewer, out
+from ._common import JSON_HELP, RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _json_result, _viewer, out
 
 
 @app.command()
@@ -26,6 +26,7 @@ def grasps(
     print_gripper: bool = typer.Option(False, "--print-gripper", help="print the default gripper file and exit"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Grasps for a parallel-jaw gripper: antipodal contacts within the friction cone, collision-free fingers and palm (object, other objects, table), ranked per part. Writes grasps.json (TCP pose in base coordinates, opening, part, score)."""
     from ..grasping import DEFAULT_GRIPPER, grasps_for_dir, plan_grasps, write_json
@@ -63,3 +64,5 @@ def grasps(
         out.print(f"{o['file']}: {len(g)} grasps ({o['antipodal']} antipodal pairs, {o['collision_free']} collision-free), "
                   f"mass {o['mass']:.3f} kg, {best}", highlight=False)
     out.print(f"wrote {out_file}", highlight=False)
+    if as_json:
+        _json_result("grasps", {"out": out_file, **res})

@@ -7,7 +7,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import _guard, out
+from ._common import JSON_HELP, _guard, _json_result, out
 
 
 @app.command()
@@ -18,6 +18,7 @@ def gripper(
     move: Optional[float] = typer.Option(None, "--move", help="move the jaws to this opening (mm, 0–69)"),
     stop: bool = typer.Option(False, "--stop", help="stop"),
     ack: bool = typer.Option(False, "--ack", help="acknowledge an error"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Talk to a Schunk PG 70 over RS-232 (Schunk Motion Protocol) and print its state."""
     from ..rig.gripper import PG70
@@ -35,3 +36,5 @@ def gripper(
         s = g.state()
     out.print(f"PG 70: position {s['position_mm']:.2f} mm, velocity {s['velocity']:.1f} mm/s, current {s['current']:.2f} A, "
               f"state 0x{s['state']:02X}, error {s['error']}", highlight=False)
+    if as_json:
+        _json_result("gripper", {"state": s})

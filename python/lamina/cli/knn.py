@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import Method, _fail, _guard, _read_input, out
+from ._common import JSON_HELP, Method, _fail, _guard, _json_result, _read_input, out
 
 
 @app.command()
@@ -20,6 +20,7 @@ def knn(
     threads: int = typer.Option(0, "--threads", help="query threads (0 = all cores)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
     out_file: Path = typer.Option(..., "--out", help="output .npz"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """k nearest other points of every point (in `lamina transform`'s order) → nn.npz with indices, distances (m, ascending), seconds_build, seconds_query."""
     from ..neighbors import knn as run
@@ -32,3 +33,6 @@ def knn(
     n = len(cloud)
     out.print(f"{method.value}: {n} points, k = {k}: build {res.seconds_build:.3f} s, "
               f"query {res.seconds_query:.3f} s ({1e6 * res.seconds_query / max(n, 1):.2f} µs per point) → {out_file}", highlight=False)
+    if as_json:
+        _json_result("knn", {"method": method.value, "points": n, "k": k, "seconds_build": res.seconds_build,
+                             "seconds_query": res.seconds_query, "out": out_file})

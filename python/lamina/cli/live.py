@@ -9,6 +9,7 @@ import typer
 
 from ._app import app
 from ._common import (
+    JSON_HELP,
     PRECISION_HELP,
     RERUN_FILE_HELP,
     RERUN_HELP,
@@ -17,6 +18,7 @@ from ._common import (
     _fail,
     _guard,
     _hand_eye,
+    _json_result,
     _viewer,
     out,
 )
@@ -43,6 +45,7 @@ def live(
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Live mode: consume scans one at a time and keep the cloud, the proximity graph, the mesh, the table plane and the objects up to date; print per-scan latency (median, p99) and whether it kept up."""
     from ..live import open_source, run_live, write_live
@@ -90,9 +93,13 @@ def live(
         mp = sm["map"]
         out.print(f"map: {mp['observed_cells']} cells observed, {mp['occupied_cells']} occupied, "
                   f"{mp['frontier_cells']} on the frontier, {mp['memory_bytes'] / 1e6:.1f} MB", highlight=False)
+    files = {}
     if out_dir is not None:
         files = write_live(r, out_dir)
         out.print(f"wrote {len(files)} files to {out_dir}", highlight=False)
+    if as_json:
+        _json_result("live", {"source": src.name, "scans": r.scans, "points": r.points, "wall_s": r.wall,
+                              "behind": r.behind if paced else None, **sm, "files": files})
     if v is not None and r.session is not None and r.final is not None:
         c = r.session.cloud()
         v.time(max(r.scans - 1, 0))

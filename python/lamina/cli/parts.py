@@ -9,7 +9,7 @@ import typer
 
 from .._lamina import read_mesh as lamina_read_mesh
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _guard, _viewer, out
+from ._common import JSON_HELP, RERUN_FILE_HELP, RERUN_HELP, _done, _guard, _json_result, _viewer, out
 
 
 @app.command()
@@ -21,6 +21,7 @@ def parts(
     min_area: float = typer.Option(0.03, "--min-area", help="parts below this fraction of the area are merged"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Split a mesh into parts by the Reeb graph of its geodesic integral μ (Hilaga et al.): writes labelled.ply (a part per face), part_NN.ply and reeb.json. Parts are the arcs of the Reeb graph simplified by persistence, cut at necks (docs/parts.md; bench/bench_parts.py measures how well they match objects built of primitives)."""
     from ..parts import part_areas, segment_parts, write_parts
@@ -37,3 +38,6 @@ def parts(
     areas = ", ".join(f"{1e4 * a:.1f}" for a in part_areas(v, f, r.face_part, r.parts))
     out.print(f"{mesh}: {r.parts} parts ({areas} cm²), Reeb graph of {len(r.nodes)} nodes and {len(r.arcs)} arcs; "
               f"wrote {files['labelled']}, {len(files['parts'])} part_NN.ply, {files['graph']}", highlight=False)
+    if as_json:
+        _json_result("parts", {"mesh": mesh, "parts": r.parts, "areas_m2": part_areas(v, f, r.face_part, r.parts),
+                               "nodes": len(r.nodes), "arcs": len(r.arcs), "files": files})

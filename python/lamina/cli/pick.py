@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import _fail, _guard, out
+from ._common import EXIT_FAILED, JSON_HELP, _fail, _guard, _json_result, out
 
 
 @app.command()
@@ -25,6 +25,7 @@ def pick(
     rate: float = typer.Option(100.0, "--rate", help="trajectory rows per second (the controller's period)"),
     seed: int = typer.Option(0, "--seed", help="grasp sampling and RRT seed"),
     pg70: Optional[str] = typer.Option(None, "--pg70", help="after planning, send the trajectory's gripper commands to a PG 70 in real time (pg70:///dev/ttyUSB0)"),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Pick and place in simulation: grasp, IK, RRT-Connect in the five phases of the thesis, run in MuJoCo on a Smart SiX-class arm with the PG 70. Writes trajectory.csv (time, six joints, gripper, phase: what a controller is sent) and report.json (success, placement error, slip)."""
     from ..pick import pick_scene_dir
@@ -56,5 +57,9 @@ def pick(
             sent = play_gripper(read_trajectory_csv(out_dir / "trajectory.csv"), gr)
             st = gr.state()
         out.print(f"PG 70: {len(sent)} commands sent; now at {st['position_mm']:.1f} mm", highlight=False)
+    if as_json:
+        _json_result("pick", {"object": obj, "goal": g, "success": r.success, "report": rep,
+                              "files": {"trajectory": out_dir / "trajectory.csv", "report": out_dir / "report.json",
+                                        "world": out_dir / "world.xml"}})
     if not r.success:
-        raise typer.Exit(3)
+        raise typer.Exit(EXIT_FAILED)

@@ -8,7 +8,18 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _read_input, _viewer, out
+from ._common import (
+    JSON_HELP,
+    RERUN_FILE_HELP,
+    RERUN_HELP,
+    _done,
+    _fail,
+    _guard,
+    _json_result,
+    _read_input,
+    _viewer,
+    out,
+)
 
 
 @app.command()
@@ -23,6 +34,7 @@ def reconstruct(
     mls: float = typer.Option(0.015, "--mls", help="first project the points by MLS over this radius, m (0: mesh the readings as they are)"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Mesh a scan (or every object of a segmentation): neighbouring readings become triangles (the viewpoint triangulation by default), with depth-jump and grazing-view tests; or close each object (--method watertight)."""
     from ..reconstruct import METHODS, reconstruct_dir
@@ -46,6 +58,10 @@ def reconstruct(
         for name, m in meshes.items():
             out.print(f"{name}: {len(m.faces)} triangles, {len(m.vertices)} vertices", highlight=False)
         out.print(f"wrote {len(meshes)} meshes to {out_path}", highlight=False)
+        if as_json:
+            _json_result("reconstruct", {"method": method, "out": out_path, "from": from_log,
+                                         "meshes": [{"file": name, "triangles": len(m.faces), "vertices": len(m.vertices)}
+                                                    for name, m in meshes.items()]})
         v = _viewer(rerun, rerun_file, "reconstruct", out_path / "lamina.rrd")
         if v is not None:
             v.meshes([(m.vertices, m.faces) for m in meshes.values()])
@@ -62,3 +78,6 @@ def reconstruct(
     i = m.info
     more = f", max edge {1000 * i['max_edge']:.1f} mm" if "max_edge" in i else ""
     out.print(f"{method}: {len(m.faces)} triangles, {len(m.vertices)} vertices{more} → {out_path}", highlight=False)
+    if as_json:
+        _json_result("reconstruct", {"method": method, "out": out_path, "from": None,
+                                     "meshes": [{"file": out_path.name, "triangles": len(m.faces), "vertices": len(m.vertices)}]})

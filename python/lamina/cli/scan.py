@@ -13,7 +13,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import PRECISION_HELP, Noise, Precision, _fail, _guard, _hand_eye, out
+from ._common import JSON_HELP, PRECISION_HELP, Noise, Precision, _fail, _guard, _hand_eye, _json_result, out
 
 
 @app.command()
@@ -37,6 +37,7 @@ def scan(
     first_speed: Optional[float] = typer.Option(None, "--first-speed", min=0.001, help="the first sweep (the scene's thesis sweep) at this tool speed, m/s, laser on throughout (default: the thesis sweep's own speeds)"),
     connect_timeout: float = typer.Option(10.0, "--connect-timeout", min=0.1, help="on a rig: seconds to wait for each device"),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Scan a scene sweep by sweep, planning each from the occupancy map: writes scan.carmen (all sweeps),
     sweep.path, cloud.ply, the truth, sweeps/sweep_NN.{carmen,path}, map.ply and summary.json into --out
@@ -95,3 +96,11 @@ def scan(
               f"in {time.perf_counter() - t0:.2f} s", highlight=False)
     for k, p in files.items():
         out.print(f"  {k:8s} {p}", highlight=False)
+    if as_json:
+        _json_result("scan", {"sweeps": [{"index": s.index, "kind": s.kind, "scans": len(s.log), "arm_seconds": s.arm_seconds}
+                                         for s in r.steps],
+                              "scans": len(r.log), "points": len(r.cloud), "arm_seconds": arm_s,
+                              "seconds": time.perf_counter() - t0,
+                              "coverage": (dict(zip(names, r.steps[-1].coverage))
+                                           if r.steps and r.steps[-1].coverage is not None else None),
+                              "files": files})

@@ -9,6 +9,7 @@ import typer
 
 from ._app import app
 from ._common import (
+    JSON_HELP,
     PRECISION_HELP,
     RERUN_FILE_HELP,
     RERUN_HELP,
@@ -17,6 +18,7 @@ from ._common import (
     _done,
     _fail,
     _guard,
+    _json_result,
     _read_input,
     _viewer,
     out,
@@ -58,6 +60,7 @@ def segment(
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Clean and segment a cloud: crop, outliers, MLS, voxel grid, table plane, objects on it, clusters. Writes table.ply, object_NN.ply and summary.json."""
     from ..segmentation import default_config
@@ -84,3 +87,5 @@ def segment(
         _done(v)
     _print_segmentation(seg)
     out.print(f"wrote {out_dir}/table.ply, {len(seg.clusters)} object_NN.ply, summary.json", highlight=False)
+    if as_json:
+        _json_result("segment", {"out": out_dir, **seg.summary()})

@@ -10,6 +10,7 @@ import typer
 
 from ._app import app
 from ._common import (
+    JSON_HELP,
     PRECISION_HELP,
     RERUN_FILE_HELP,
     RERUN_HELP,
@@ -17,6 +18,7 @@ from ._common import (
     Precision,
     _done,
     _guard,
+    _json_result,
     _log_scans,
     _simulate,
     _viewer,
@@ -42,6 +44,7 @@ def simulate(
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
     rerun_file: Optional[Path] = typer.Option(None, "--rerun-file", help=RERUN_FILE_HELP),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Simulate the arm and the LMS400: writes scan.carmen, cloud.obj, cloud.ply, sweep.path and ground_truth.ply into --out."""
     t0 = time.perf_counter()
@@ -57,3 +60,6 @@ def simulate(
     out.print(f"simulated {len(res.log)} scans, {len(res.cloud)} points in {time.perf_counter() - t0:.2f} s")
     for k, p in files.items():
         out.print(f"  {k:13s} {p}", highlight=False)
+    if as_json:
+        _json_result("simulate", {"scans": len(res.log), "points": len(res.cloud), "seconds": time.perf_counter() - t0,
+                                  "files": files, "warnings": list(res.warnings)})

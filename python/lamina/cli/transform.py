@@ -9,7 +9,7 @@ import typer
 
 from ..log import ScanLog
 from ._app import app
-from ._common import PRECISION_HELP, Precision, _fail, _guard, _hand_eye, out
+from ._common import JSON_HELP, PRECISION_HELP, Precision, _fail, _guard, _hand_eye, _json_result, out
 
 
 @app.command()
@@ -20,6 +20,7 @@ def transform(
     scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML, as `lamina import` writes it); default: the thesis's LMS400 set-up"),
     out_file: Path = typer.Option(..., "--out", help="cloud.ply | cloud.obj | cloud.pcd"),
     precision: Precision = typer.Option(Precision.float, "--precision", help=PRECISION_HELP),
+    as_json: bool = typer.Option(False, "--json", help=JSON_HELP),
 ) -> None:
     """Turn a .carmen log into a cloud in the robot base frame (valid readings, scan by scan, ray by ray)."""
     if out_file.suffix.lower() not in (".ply", ".obj", ".pcd"):
@@ -36,3 +37,5 @@ def transform(
     cloud = lg.to_cloud(sc, he)
     cloud.write(out_file)
     out.print(f"{len(lg)} scans → {len(cloud)} points → {out_file}", highlight=False)
+    if as_json:
+        _json_result("transform", {"scans": len(lg), "points": len(cloud), "out": out_file})
