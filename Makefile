@@ -14,6 +14,9 @@ $(VENV)/.deps: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q "maturin>=1.5,<2"
+	@# MuJoCo 4 splits the monolithic 3.x package: installed over a 3.x it is left broken
+	@if $(PY) -c "import mujoco, sys; sys.exit(not mujoco.__version__.startswith('3.'))" 2>/dev/null; then \
+	    $(PIP) uninstall -q -y mujoco; fi
 	touch $@
 
 venv: $(VENV)/.deps ## create .venv with the build and test tools

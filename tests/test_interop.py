@@ -201,3 +201,92 @@ def test_las_export_reads_back_in_laspy(tmp_path: Path, cli, suffix: str) -> Non
     np.testing.assert_array_equal(np.asarray(las.scan), c.scan)
     np.testing.assert_array_equal(np.asarray(las.ray), c.ray)
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary left
+
+
+class _O3DLikeMesh:
+    """What lamina reads of an open3d.geometry.TriangleMesh: vertices and triangles."""
+
+    def __init__(self, v, f):
+        self.vertices, self.triangles = v, f
+
+
+class _O3DLikeCloud:
+    def __init__(self, p, n=None):
+        self.points, self.normals = p, n if n is not None else np.zeros((0, 3))
+
+    def has_normals(self) -> bool:
+        return len(self.normals) > 0
+
+
+def test_functions_take_the_neighbours_meshes_and_clouds(tmp_path: Path) -> None:
+    """trimesh and Open3D-shaped meshes and clouds go where (V, F) and Clouds go, with the
+    same results; to_trimesh / to_open3d hand lamina's back."""
+    import lamina
+    from lamina.classify import Database, classify
+    from lamina.evaluation import evaluate
+    from lamina.grasping import plan_grasps
+    from lamina.interop import as_cloud, mesh_arrays, to_trimesh
+    from lamina.neighbors import knn
+    from lamina.parts import segment_parts
+
+    trimesh = pytest.importorskip("trimesh", reason="trimesh comes with yourdfpy (the test extra)")
+    (_, v, f), = lamina.load_scene("builtin:t").objects()
+    tm = trimesh.Trimesh(vertices=v, faces=f, process=False)
+    o3 = _O3DLikeMesh(v, f.astype(np.int32))
+    for m in (tm, o3, (v, f)):
+        mv, mf = mesh_arrays(m)
+        assert mv.dtype == np.float64 and mf.dtype == np.uint32
+        np.testing.assert_array_equal(mv, v)
+        np.testing.assert_array_equal(mf, f)
+    # the same answers from each form
+    want = plan_grasps((v, f), table_z=0.0, samples=400, per_part=2).to_dict()
+    for m in (tm, o3):
+        assert plan_grasps(m, table_z=0.0, samples=400, per_part=2).to_dict() == want
+    e = evaluate((v, f), (v, f), samples=2000)
+    assert evaluate(tm, o3, samples=2000) == e and e["chamfer_l1"] < 1e-12
+    p = segment_parts(v, f)
+    assert (segment_parts(tm).face_part == p.face_part).all()
+    db = Database()
+    db.add("t", v, f, "t")
+    assert classify(tm, db=db)["label"] == classify(v, f, db)["label"] == "t"
+    # clouds: an Open3D-shaped one (with normals), a trimesh PointCloud, an array
+    c = lamina.simulate(lamina.load_scene("builtin:jug"), seed=0).cloud
+    pc = _O3DLikeCloud(c.points, c.points * 0 + [0, 0, 1.0])
+    ac = as_cloud(pc)
+    np.testing.assert_array_equal(ac.points, c.points)
+    assert ac.normals is not None and (ac.normals[:, 2] == 1).all()
+    a = knn(c, 4, "kdtree")
+    for other in (pc, trimesh.PointCloud(c.points), np.asarray(c.points)):
+        np.testing.assert_array_equal(knn(other, 4, "kdtree").indices, a.indices)
+    # an Open3D cloud holds points (and normals): the same segmentation as those points alone
+    bare = lamina.segment(lamina.Cloud(c.points))
+    seg = lamina.segment(_O3DLikeCloud(c.points))
+    assert len(bare.planes) >= 1 and len(bare.filtered) > 1000
+    np.testing.assert_array_equal(seg.filtered.points, bare.filtered.points)
+    assert [p.coefficients for p in seg.planes] == [p.coefficients for p in bare.planes]
+    # out again
+    back = to_trimesh((v, f))
+    np.testing.assert_array_equal(back.vertices, v)
+    np.testing.assert_array_equal(back.faces, f)
+    with pytest.raises(lamina.InvalidInputError, match="not a mesh"):
+        mesh_arrays(42)
+    with pytest.raises(lamina.InvalidInputError, match="refers to vertex"):
+        mesh_arrays((v, f + len(v)))
+
+
+def test_to_open3d_round_trips(tmp_path: Path) -> None:
+    o3d = pytest.importorskip("open3d", reason="Open3D is a benchmark peer (make bench installs it)")
+    import lamina
+    from lamina.interop import as_cloud, mesh_arrays, to_open3d
+
+    (_, v, f), = lamina.load_scene("builtin:jug").objects()
+    m = to_open3d((v, f))
+    assert isinstance(m, o3d.geometry.TriangleMesh)
+    mv, mf = mesh_arrays(m)
+    np.testing.assert_array_equal(mv, v)
+    np.testing.assert_array_equal(mf, f)
+    c = _sample(seed=8)
+    pc = to_open3d(c)
+    back = as_cloud(pc)
+    np.testing.assert_array_equal(back.points, c.points)
+    np.testing.assert_array_equal(back.normals, c.normals)

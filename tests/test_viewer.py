@@ -1,5 +1,5 @@
 """`--rerun` without a display: the recording is saved to an .rrd file, read back here
-with rerun's own dataframe reader — the frames, the flange path, the scan profile, the
+by the same rerun-sdk (its local server and catalog, as the SDK's docs read a recording) — the frames, the flange path, the scan profile, the
 cloud growing chunk by chunk on the scan timeline (every point logged once), the table,
 the objects, the meshes, the parts and the grasps."""
 
@@ -9,14 +9,33 @@ import pytest
 
 rr = pytest.importorskip("rerun")
 import lamina  # noqa: E402
-import rerun.dataframe as rdf  # noqa: E402
 from conftest import box_mesh  # noqa: E402
 from lamina import _lamina  # noqa: E402
 
 
+class _Recording:
+    """An .rrd read back: its entities, and the points logged under a prefix on the scan
+    timeline."""
+
+    def __init__(self, path):
+        with rr.server.Server(datasets={"rec": [str(path)]}) as server:
+            ds = server.client().get_dataset("rec")
+            self.entities = {c.entity_path for c in ds.schema().component_columns()}
+            self.table = ds.reader(index="scan").to_arrow_table() if self._has_scan(ds) else None
+
+    @staticmethod
+    def _has_scan(ds) -> bool:
+        return any(c.name == "scan" for c in ds.schema().index_columns())
+
+    def points(self, prefix: str) -> int:
+        t = self.table
+        return sum(sum(len(x) for x in t.column(c).to_pylist() if x is not None)
+                   for c in t.column_names if c.startswith(prefix) and c.endswith(":Points3D:positions"))
+
+
 def _entities(path):
-    rec = rdf.load_recording(str(path))
-    return rec, {c.entity_path for c in rec.schema().component_columns()}
+    rec = _Recording(path)
+    return rec, rec.entities
 
 
 def _cli_no_display(cli, *args, timeout=200):
@@ -44,12 +63,7 @@ def test_rerun_recordings(tmp_path, cli):
     chunks = sorted(e for e in ents if e.startswith("/world/cloud/"))
     assert len(chunks) == -(-len(log) // 64)
     # every point of the cloud logged once, on the scan timeline
-    t = rec.view(index="scan", contents="/world/cloud/**").select().read_all()
-    n = 0
-    for col in t.column_names:
-        if col.endswith(":Position3D"):
-            n += sum(len(x) for x in t.column(col).to_pylist() if x is not None)
-    assert n == len(lamina.Cloud.read(d / "cloud.ply"))
+    assert rec.points("/world/cloud/") == len(lamina.Cloud.read(d / "cloud.ply"))
     # segment, reconstruct, live
     r = _cli_no_display(cli, "segment", str(d / "cloud.ply"), "--out", str(d / "seg"), "--rerun")
     assert r.returncode == 0, r.stderr
@@ -68,9 +82,7 @@ def test_rerun_recordings(tmp_path, cli):
     import json
 
     n_live = json.loads((d / "live" / "summary.json").read_text())["points"]
-    t = rec.view(index="scan", contents="/world/cloud/**").select().read_all()
-    n = sum(sum(len(x) for x in t.column(c).to_pylist() if x is not None)
-            for c in t.column_names if c.endswith(":Position3D"))
+    n = rec.points("/world/cloud/")
     assert n == n_live and len([e for e in ents if e.startswith("/world/cloud/")]) > 1
 
 

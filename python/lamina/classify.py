@@ -150,8 +150,16 @@ class Database:
         return cls(ex)
 
 
-def classify(vertices, faces, db: Database, seed: int = 0) -> dict:
-    """``{"label", "score", "distance", "nearest": [(label, distance), ...]}`` for a mesh."""
+def classify(vertices, faces=None, db: Database | None = None, seed: int = 0) -> dict:
+    """``{"label", "score", "distance", "nearest": [(label, distance), ...]}`` for a mesh:
+    ``(vertices, faces, db)``, or ``(mesh, db=db)`` with any mesh of :mod:`lamina.interop`."""
+    from .interop import mesh_arrays
+
+    if isinstance(faces, Database):
+        db, faces = faces, None
+    if db is None:
+        raise InvalidInputError("classify needs a class database (db=…)")
+    vertices, faces = mesh_arrays(vertices, faces)
     if len(db.labels()) < 1:
         raise InvalidInputError("the class database is empty")
     q = descriptor(vertices, faces, seed)
@@ -263,19 +271,30 @@ def scan_clutter(seed: int, workdir: str | os.PathLike, classes=BUILTIN_CLASSES)
     return [(res.object_under(m.vertices)[0], m.vertices, m.faces) for m in meshes.values() if len(m.faces)]
 
 
-def builtin_database(poses=TRAIN_POSES, classes=BUILTIN_CLASSES, clutter=TRAIN_CLUTTER) -> Database:
+def builtin_database(poses=TRAIN_POSES, classes=BUILTIN_CLASSES, clutter=TRAIN_CLUTTER, progress=None) -> Database:
     """The database of the built-in objects, each scanned alone at ``poses`` and among the
-    others on the cluttered tables ``clutter`` (:func:`clutter_layout` seeds)."""
+    others on the cluttered tables ``clutter`` (:func:`clutter_layout` seeds).
+    ``progress(done, total)`` after each scan."""
     import tempfile
 
     db = Database()
+    total, done = len(classes) * len(poses) + len(clutter), 0
+
+    def tick() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
     with tempfile.TemporaryDirectory() as d:
         for name in classes:
             for yaw, seed, passes in poses:
                 v, f = scan_builtin(name, yaw, seed, passes, d)
                 db.add(name, v, f, f"builtin:{name} yaw {yaw} seed {seed} passes {passes}")
+                tick()
         for seed in clutter:
             for name, v, f in scan_clutter(seed, d, classes):
                 if name in classes:
                     db.add(name, v, f, f"clutter {seed}")
+            tick()
     return db

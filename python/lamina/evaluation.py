@@ -35,24 +35,27 @@ def read_truth(path: str | os.PathLike):
 
 
 def _mesh(m):
-    if isinstance(m, (str, os.PathLike)):
-        return _lamina.read_mesh(os.fspath(m))
-    v, f = m
-    return np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.uint32)
+    from .interop import mesh_arrays
+
+    return mesh_arrays(m)
 
 
 def evaluate(mesh, truth, samples: int = 100_000, seed: int = 0, taus=(0.001, 0.002, 0.005), threads: int = 0) -> dict:
-    """``mesh``: (vertices, faces) or a path. ``truth``: (vertices, faces), a
-    :class:`~lamina.Cloud` (points, normals if any), or a path (see :func:`read_truth`).
+    """``mesh``: any mesh of :mod:`lamina.interop` ((vertices, faces), a path, a trimesh or
+    Open3D mesh). ``truth``: a mesh, a cloud (:class:`~lamina.Cloud` or an Open3D one:
+    points, normals if any), or a path (see :func:`read_truth`).
     Returns the metrics as a dict (``relative`` holds the distances over the diagonal)."""
     v, f = _mesh(mesh)
     if isinstance(truth, (str, os.PathLike)):
         tv, tf, tn = read_truth(truth)
-    elif isinstance(truth, Cloud):
-        tv, tf, tn = truth.points, None, truth.normals
-    else:
-        tv, tf = truth
+    elif isinstance(truth, (tuple, list)) or hasattr(truth, "faces") or hasattr(truth, "triangles"):
+        tv, tf = _mesh(truth)
         tn = None
+    else:
+        from .interop import as_cloud
+
+        c = as_cloud(truth)
+        tv, tf, tn = c.points, None, c.normals
     tv = np.ascontiguousarray(tv, dtype=np.float64)
     tf = None if tf is None else np.ascontiguousarray(tf, dtype=np.uint32)
     tn = None if tn is None else np.ascontiguousarray(tn, dtype=np.float64)

@@ -26,16 +26,16 @@ DEFAULT_GRIPPER = _lamina.default_gripper_toml()
 
 
 def _mesh(m):
-    if isinstance(m, (str, os.PathLike)):
-        return _lamina.read_mesh(os.fspath(m))
-    v, f = m
-    return np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.uint32)
+    from .interop import mesh_arrays
+
+    return mesh_arrays(m)
 
 
 def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | None = None,
                 table_z: float | None = None, friction: float = 0.4, **kw) -> _lamina.GraspPlan:
-    """Ranked grasps on ``mesh`` (a path or ``(V, F)``), per part (``parts``: one label per
-    face), avoiding ``obstacles`` (paths or ``(V, F)``) and the table plane ``z = table_z``.
+    """Ranked grasps on ``mesh`` (any mesh of :mod:`lamina.interop`: a path, ``(V, F)``, a
+    trimesh or Open3D mesh), per part (``parts``: one label per face), avoiding
+    ``obstacles`` (meshes too) and the table plane ``z = table_z``.
     ``gripper``: a gripper TOML file (default: the PG 70). Options: ``samples``,
     ``approaches``, ``clearance``, ``density`` (kg/m³), ``mass`` (kg), ``per_part``, ``seed``."""
     v, f = _mesh(mesh)
@@ -47,10 +47,10 @@ def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | Non
 
 
 def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, parts: dict | None = None,
-                      **kw) -> dict:
+                      progress=None, **kw) -> dict:
     """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
     the table plane ``z = table_z``; per part where ``parts`` (name → one label per face)
-    has the mesh."""
+    has the mesh. ``progress(done, total)`` after each mesh."""
     objects: list[dict] = []
     out: dict = {"table_z": table_z, "objects": objects}
     items = list(meshes.items())
@@ -60,6 +60,8 @@ def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, 
         r = plan_grasps(m, parts.get(name), others, gripper, table_z, **kw).to_dict()
         out["gripper"] = r.pop("gripper")
         objects.append({"file": name, **r})
+        if progress is not None:
+            progress(i + 1, len(items))
     return out
 
 

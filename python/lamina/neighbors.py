@@ -101,6 +101,9 @@ def knn(cloud: Cloud, k: int, method: str = "graph", threads: int = 0, v: int | 
     """k nearest other points of every point, by ``graph`` (lamina's exact proximity
     graph, v = max(k, 10) unless given), ``kdtree`` (exact) or ``thesis`` (Alg. 4.10 on
     the thesis's graph, approximate)."""
+    from .interop import as_cloud
+
+    cloud = as_cloud(cloud)
     if k < 1:
         raise InvalidInputError(f"k = {k} must be ≥ 1")
     if method not in METHODS:

@@ -20,10 +20,13 @@ from .workspace import Workspace, staged
 __all__ = ["segment_parts", "geodesic_distances", "part_areas", "write_labelled_ply", "read_labelled_ply", "write_parts", "part_labels"]
 
 
-def segment_parts(vertices, faces, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> _lamina.Parts:
-    """A mesh's parts: μ per vertex, the part of each face, the Reeb graph (docs/parts.md)."""
-    return _lamina.segment_parts(np.ascontiguousarray(vertices, dtype=np.float64),
-                                 np.ascontiguousarray(faces, dtype=np.uint32), bases, levels, min_area)
+def segment_parts(vertices, faces=None, bases: int = 150, levels: int = 16, min_area: float = 0.03) -> _lamina.Parts:
+    """A mesh's parts: μ per vertex, the part of each face, the Reeb graph (docs/parts.md).
+    ``(vertices, faces)``, or one mesh of :mod:`lamina.interop` (a trimesh, an Open3D mesh …)."""
+    from .interop import mesh_arrays
+
+    v, f = mesh_arrays(vertices, faces)
+    return _lamina.segment_parts(v, f, bases, levels, min_area)
 
 
 def geodesic_distances(vertices, faces, source: int, refine: bool = True) -> np.ndarray:

@@ -280,7 +280,8 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
          physics: list | None = None, physics_target: int | None = None, table_box: tuple | None = None,
          density: float = 500.0, friction: float = 0.4, force: float | None = None, seed: int = 0,
          rate: float = 100.0, tolerance: float = 0.02, settle: float = 1.5,
-         speeds: tuple = (0.4, 0.04, 0.05, 0.4, 0.04), release_gap: float = 0.0) -> PickResult:
+         speeds: tuple = (0.4, 0.04, 0.05, 0.4, 0.04), release_gap: float = 0.0,
+         progress=None) -> PickResult:
     """Picks ``meshes[target]`` (closed reconstructions ``(V, F)``, base frame, resting on
     the table ``z = table_z``) and places it so that its reference point — its centre of
     mass in x, y; the table's height in z — ends at ``goal``.
@@ -293,11 +294,14 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     released with the reference point within ``tolerance`` of ``goal``. The largest slip
     of its centre of mass in the gripper's frame is reported too. Also reported:
     ``stays_put`` — still within ``tolerance`` at rest, 1 s after the arm has backed off
-    (an object that topples once let go fails it)."""
+    (an object that topples once let go fails it). ``progress(done, total)``: called as
+    the physics steps through the motion."""
     import mujoco
 
     gtext = Path(gripper).read_text() if gripper else None
-    meshes = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in meshes]
+    from .interop import mesh_arrays
+
+    meshes = [mesh_arrays(m) for m in meshes]
     if not 0 <= target < len(meshes):
         raise InvalidInputError(f"object {target} does not exist ({len(meshes)} objects)")
     goal = np.asarray(goal, dtype=np.float64)
@@ -306,7 +310,7 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     gdims = _gripper_dims(gtext)
     truth = physics is not None
     if physics is not None:
-        phys = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.uint32)) for v, f in physics]
+        phys = [mesh_arrays(m) for m in physics]
         pt = physics_target
         if pt is None or not 0 <= pt < len(phys):
             raise InvalidInputError("physics_target must name one of the physics meshes")
@@ -372,8 +376,11 @@ def pick(meshes: list, target: int, goal, table_z: float = 0.0, gripper: str | o
     r_start = data.xmat[bt].reshape(3, 3).copy()
     rel0 = z0 = z_lift = at_release = tilt = None
     max_slip = 0.0
-    for k in range(int(np.ceil((t_end + 1.0) / model.opt.timestep))):
+    steps = int(np.ceil((t_end + 1.0) / model.opt.timestep))
+    for k in range(steps):
         t = k * model.opt.timestep
+        if progress is not None and k % 500 == 0:
+            progress(k, steps)  # simulated steps done of all
         row = [np.interp(t, samples[:, 0], samples[:, c]) for c in range(1, 8)]
         data.ctrl[:6] = row[:6]
         data.ctrl[6] = row[6] / 2

@@ -118,6 +118,9 @@ def reconstruct(cloud: Cloud, method: str = "quadedge", mls: float | None = 0.01
     the points by moving least squares over this radius (the pipeline's default, 1.5 cm;
     ``None`` or 0 meshes the readings as they are) — it halves the mesh's distance to the
     surface on LMS400 data (docs/meshing.md)."""
+    from .interop import as_cloud
+
+    cloud = as_cloud(cloud)
     if method not in METHODS:
         raise InvalidInputError(f"method '{method}' is not one of {', '.join(METHODS)}")
     if method == "watertight":  # the signed distance averages the noise itself

@@ -186,6 +186,9 @@ def segment(
             raise InvalidInputError(f"--set {s!r}: expected STAGE.PARAM=VALUE")
         k, v = s.split("=", 1)
         pairs.append((k.strip(), v.strip()))
+    from .interop import as_cloud
+
+    cloud = as_cloud(cloud)
     r = _lamina.run_pipeline(cloud._core(), text, name, pairs, threads)
     return Segmentation(
         filtered=Cloud._from_core(r.filtered),

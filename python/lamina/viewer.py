@@ -38,7 +38,7 @@ class Viewer:
         try:
             import rerun as rr
         except ImportError:
-            raise InvalidInputError("--rerun needs rerun-sdk: pip install 'rerun-sdk==0.22.1' (make venv installs it)") from None
+            raise InvalidInputError("--rerun needs rerun-sdk: pip install 'lamina[viewer]' (make build installs it)") from None
         self.rr = rr
         spawn = has_display() if spawn is None else spawn
         rr.init(f"lamina {name}", spawn=False)
@@ -52,7 +52,7 @@ class Viewer:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             rr.save(os.fspath(self.path))
         rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        rr.log("world/base", rr.Transform3D(axis_length=0.2), static=True)
+        rr.log("world/base", rr.Transform3D(), rr.TransformAxes3D(0.2), static=True)
         self._chunk = 0
 
     def close(self) -> None:
@@ -62,11 +62,11 @@ class Viewer:
             pass
 
     def time(self, scan: int) -> None:
-        self.rr.set_time_sequence("scan", int(scan))
+        self.rr.set_time("scan", sequence=int(scan))
 
     def hand_eye(self, matrix: np.ndarray) -> None:
         m = np.asarray(matrix)
-        self.rr.log("world/flange/laser", self.rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3], axis_length=0.05),
+        self.rr.log("world/flange/laser", self.rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3]), self.rr.TransformAxes3D(0.05),
                     static=True)
 
     def scans(self, first: int, ranges: np.ndarray, poses: np.ndarray, scanner, points=None, every: int = 10) -> None:
@@ -79,7 +79,7 @@ class Viewer:
         for i in range(0, len(ranges), every):
             self.time(first + i)
             p = poses[i]
-            rr.log("world/flange", rr.Transform3D(translation=p[:3], mat3x3=zyz_to_matrix(*p[3:]), axis_length=0.08))
+            rr.log("world/flange", rr.Transform3D(translation=p[:3], mat3x3=zyz_to_matrix(*p[3:])), rr.TransformAxes3D(0.08))
             r = ranges[i]
             ok = np.isfinite(r) & (r >= scanner.range_min) & (r <= scanner.range_max)
             prof = np.stack([r[ok] * np.sin(ang[ok]), r[ok] * np.cos(ang[ok]), np.zeros(ok.sum())], axis=1)
@@ -140,7 +140,7 @@ class Viewer:
         for k, g in enumerate(grasps):
             m = np.asarray(g["matrix"])
             boxes = gripper_boxes(g["opening"])
-            rr.log(f"world/grasps/{k:02d}", rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3], axis_length=0.03))
+            rr.log(f"world/grasps/{k:02d}", rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3]), rr.TransformAxes3D(0.03))
             rr.log(f"world/grasps/{k:02d}/gripper", rr.Boxes3D(centers=[b[0] for b in boxes],
                                                                  half_sizes=[b[1] for b in boxes],
                                                                  colors=[[60, 60, 60]]))

@@ -9,6 +9,7 @@ import json
 import math
 import os
 import sys
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
 from typing import NoReturn, Optional
@@ -172,6 +173,25 @@ def _progress() -> Progress:
         transient=True,
         disable=not err.is_terminal or Verbosity.quiet or out.quiet,
     )
+
+
+@contextmanager
+def _bar(description: str):
+    """A progress bar (as :func:`_progress`) → its ``progress(done, total)`` callback."""
+    with _progress() as p:
+        task = p.add_task(description, total=None)
+        yield lambda done, total: p.update(task, completed=done, total=total)
+
+
+@contextmanager
+def _working(description: str):
+    """A spinner with the elapsed time on stderr for one long call that reports no
+    progress (a terminal only: none when piped, -q or --json)."""
+    if err.is_terminal and not Verbosity.quiet and not out.quiet:
+        with err.status(description):
+            yield
+    else:
+        yield
 
 
 def _simulate(scene_spec: str, path: Optional[Path], noise: Noise, seed: int, hand_eye: Optional[Path], passes: int, spacing: float, detail: float,

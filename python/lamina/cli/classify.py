@@ -11,7 +11,7 @@ import typer
 from .._lamina import read_mesh as lamina_read_mesh
 from ..workspace import object_files
 from ._app import app
-from ._common import JSON_HELP, _fail, _guard, _json_result, out
+from ._common import JSON_HELP, _bar, _fail, _guard, _json_result, out
 
 
 @app.command()
@@ -29,7 +29,8 @@ def classify(
 
     if build_db:
         t0 = time.perf_counter()
-        d = builtin_database()
+        with _bar("scanning the built-in objects") as tick:
+            d = builtin_database(progress=tick)
         d.save(db)
         out.print(f"wrote {db}: {len(d.examples)} examples of {', '.join(d.labels())} ({time.perf_counter() - t0:.1f} s)",
                   highlight=False)

@@ -9,7 +9,19 @@ import typer
 
 from .. import _lamina
 from ._app import app
-from ._common import JSON_HELP, RERUN_FILE_HELP, RERUN_HELP, _done, _fail, _guard, _json_result, _viewer, out
+from ._common import (
+    JSON_HELP,
+    RERUN_FILE_HELP,
+    RERUN_HELP,
+    _bar,
+    _done,
+    _fail,
+    _guard,
+    _json_result,
+    _viewer,
+    _working,
+    out,
+)
 
 
 @app.command()
@@ -38,7 +50,8 @@ def grasps(
         _fail("--out grasps.json is required")
     kw = dict(friction=friction, per_part=per_part, density=density, seed=seed)
     if input.is_dir():
-        res = grasps_for_dir(input, gripper, table_z, **kw)
+        with _bar("grasps") as tick:
+            res = grasps_for_dir(input, gripper, table_z, progress=tick, **kw)
     else:
         if not input.exists():
             raise FileNotFoundError(2, "no such file", str(input))
@@ -49,7 +62,8 @@ def grasps(
 
             v, f, labels = read_labelled_ply(input)
             mesh = (v, f)
-        r = plan_grasps(mesh, labels, (), gripper, table_z, **kw).to_dict()
+        with _working("planning grasps"):
+            r = plan_grasps(mesh, labels, (), gripper, table_z, **kw).to_dict()
         res = {"table_z": table_z, "gripper": r.pop("gripper"), "objects": [{"file": input.name, **r}]}
     write_json(res, out_file)
     vw = _viewer(rerun, rerun_file, "grasps", out_file.with_suffix(".rrd"))

@@ -9,7 +9,7 @@ import typer
 
 from .._lamina import read_mesh as lamina_read_mesh
 from ._app import app
-from ._common import JSON_HELP, RERUN_FILE_HELP, RERUN_HELP, _done, _guard, _json_result, _viewer, out
+from ._common import JSON_HELP, RERUN_FILE_HELP, RERUN_HELP, _done, _guard, _json_result, _viewer, _working, out
 
 
 @app.command()
@@ -29,7 +29,8 @@ def parts(
     if not mesh.exists():
         raise FileNotFoundError(2, "no such file", str(mesh))
     v, f = lamina_read_mesh(str(mesh))
-    r = segment_parts(v, f, levels=levels, min_area=min_area)
+    with _working("parts"):
+        r = segment_parts(v, f, levels=levels, min_area=min_area)
     files = write_parts(v, f, r, out_dir)
     vw = _viewer(rerun, rerun_file, "parts", out_dir / "lamina.rrd")
     if vw is not None:

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import app
-from ._common import EXIT_FAILED, JSON_HELP, _fail, _guard, _json_result, out
+from ._common import EXIT_FAILED, JSON_HELP, _bar, _fail, _guard, _json_result, out
 
 
 @app.command()
@@ -40,8 +40,9 @@ def pick(
         import mujoco  # noqa: F401
     except ImportError:
         _fail("lamina pick needs MuJoCo: pip install 'lamina[sim]' (make build installs it)")
-    r = pick_scene_dir(scene_dir, obj, g, out_dir, table_z=table_z, physics=physics, gripper=gripper,
-                       friction=friction, rate=rate, seed=seed)
+    with _bar("physics") as tick:
+        r = pick_scene_dir(scene_dir, obj, g, out_dir, table_z=table_z, physics=physics, gripper=gripper,
+                           friction=friction, rate=rate, seed=seed, progress=tick)
     rep = r.report
     verdict = "[green]success[/]" if r.success else "[red]failed[/]"
     out.print(f"object {obj:02d} → {goal}: {verdict} (lifted {rep['lifted']}, held {rep['held']}, placed {rep['placed']}); "

@@ -18,6 +18,7 @@ from ._common import (
     _json_result,
     _read_input,
     _viewer,
+    _working,
     out,
 )
 
@@ -54,7 +55,8 @@ def reconstruct(
                 from_log, hand_eye = recorded, hand_eye if hand_eye is not None else recorded_he
                 out.print(f"readings from {from_log} (the segmentation's input)", highlight=False)
         raw = None if from_log is None else _read_input(from_log, hand_eye)
-        meshes = reconstruct_dir(input, out_path, raw, method, mls, **kw)
+        with _working("meshing"):
+            meshes = reconstruct_dir(input, out_path, raw, method, mls, **kw)
         for name, m in meshes.items():
             out.print(f"{name}: {len(m.faces)} triangles, {len(m.vertices)} vertices", highlight=False)
         out.print(f"wrote {len(meshes)} meshes to {out_path}", highlight=False)
@@ -69,7 +71,8 @@ def reconstruct(
         return
     if out_path.suffix.lower() not in (".ply", ".obj", ".stl"):
         _fail(f"{out_path}: output must end in .ply, .obj or .stl")
-    m = run(_read_input(input, hand_eye), method, mls, **kw)
+    with _working("meshing"):
+        m = run(_read_input(input, hand_eye), method, mls, **kw)
     m.write(out_path)
     v = _viewer(rerun, rerun_file, "reconstruct", out_path.with_suffix(".rrd"))
     if v is not None:

@@ -21,6 +21,7 @@ from ._common import (
     _json_result,
     _read_input,
     _viewer,
+    _working,
     out,
 )
 
@@ -75,7 +76,8 @@ def segment(
     if neighbors is not None:
         set_ = [f"neighbors.method={neighbors.value}", *set_]
     # absolute: `reconstruct` and the rest find the input again from the folder alone
-    seg = run(cloud, config, set_, input_name=str(input.resolve()))
+    with _working(f"segmenting {len(cloud)} points"):
+        seg = run(cloud, config, set_, input_name=str(input.resolve()))
     seg.hand_eye = "" if hand_eye is None else str(hand_eye.resolve())
     seg.write(out_dir)
     v = _viewer(rerun, rerun_file, "segment", out_dir / "lamina.rrd")
