@@ -281,3 +281,28 @@ def test_read_bag_reports_the_geometry(tmp_path):
     b = read_bag(bag, "/scan")
     assert b.bag_version == 1 and b.frame == "laser" and b.ranges.shape == (9, N)
     assert b.scanner.step_deg == pytest.approx(1.0) and b.scanner.rate_hz == pytest.approx(10.0)
+
+
+def test_segment_takes_the_scanner_model_beside_an_imported_log(tmp_path, cli):
+    """`lamina import` leaves STEM.scanner.toml beside the log (71 rays here, not the
+    LMS400's 141): segment projects with it unasked and records it for the next stages."""
+    import json
+
+    from lamina.workspace import Workspace
+
+    write_bag(tmp_path / "b", 2)
+    r = cli("import", str(tmp_path / "b"), "--scan-topic", "/scan", "--base-frame", "base_link",
+            "--out", str(tmp_path / "o" / "scan.carmen"))
+    assert r.returncode == 0, r.stderr
+    r = cli("segment", str(tmp_path / "o" / "scan.carmen"), "--out", str(tmp_path / "seg"), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["scanner"] == str((tmp_path / "o" / "scan.scanner.toml").resolve()) and d["points"] == 9 * N
+    assert Workspace(tmp_path / "seg").segment_scanner() == tmp_path / "o" / "scan.scanner.toml"
+    # the same log with the LMS400's model is refused, naming both counts
+    (tmp_path / "o" / "scan.scanner.toml").rename(tmp_path / "elsewhere.toml")
+    r = cli("segment", str(tmp_path / "o" / "scan.carmen"), "--out", str(tmp_path / "seg2"))
+    assert r.returncode == 1 and "71" in r.stderr and "141" in r.stderr, r.stderr
+    r = cli("segment", str(tmp_path / "o" / "scan.carmen"), "--scanner", str(tmp_path / "elsewhere.toml"),
+            "--out", str(tmp_path / "seg3"))
+    assert r.returncode == 0, r.stderr

@@ -126,12 +126,37 @@ def _f(x) -> str:
     return " ".join(f"{float(a):.9g}" for a in np.ravel(x))
 
 
+ARM_MASSES = [20.0, 12.0, 6.0, 5.0, 2.5, 1.0]  # kg per link (the MJCF's and the URDF's)
+
+
 def _quat_rx_rz(alpha: float, rz: float) -> np.ndarray:
     """Quaternion (w, x, y, z: MJCF's order) of Rx(alpha) · Rz(rz)."""
-    ca, sa, cz, sz = np.cos(alpha), np.sin(alpha), np.cos(rz), np.sin(rz)
-    r = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]) @ np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    x, y, z, w = _lamina.matrix_to_quaternion(np.ascontiguousarray(r))
+    x, y, z, w = _lamina.matrix_to_quaternion(np.ascontiguousarray(_rx_rz(alpha, rz)))
     return np.array([w, x, y, z])
+
+
+def arm_links() -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+    """Link i's (0…5) frame in link i−1's — origin and rotation Rx(α) · Rz(offset): the
+    DH step before it, turned by its joint's offset — with the origin of the next frame
+    in it (the link's capsule runs there) and its radius: what the MJCF and the URDF
+    (:mod:`lamina.robot`) of the arm are built from."""
+    dh, radii = ARM.dh, ARM.radii
+    out = []
+    for i in range(6):
+        a, _, d, off = dh[i]
+        if i == 0:
+            pos, rot = np.zeros(3), _rx_rz(0.0, off)
+        else:
+            pa, palpha, pd, _ = dh[i - 1]
+            pos, rot = np.array([pa, 0.0, pd]), _rx_rz(palpha, off)
+        out.append((pos, rot, np.array([a, 0.0, d]), [0.1, radii[0], radii[1], radii[2], radii[3], radii[3]][i]))
+    return out
+
+
+def _rx_rz(alpha: float, rz: float) -> np.ndarray:
+    """Rx(alpha) · Rz(rz)."""
+    ca, sa, cz, sz = np.cos(alpha), np.sin(alpha), np.cos(rz), np.sin(rz)
+    return np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]) @ np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
 
 
 def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
@@ -139,20 +164,14 @@ def arm_mjcf(gripper_text: str | None = None, force: float = 100.0) -> str:
     the parallel gripper on its flange (two slide jaws), as MJCF bodies; its actuators
     follow in ``_actuators``."""
     g = _gripper_dims(gripper_text)
-    dh, lim, radii = ARM.dh, ARM.limits, ARM.radii
-    masses = [20.0, 12.0, 6.0, 5.0, 2.5, 1.0]
+    dh, lim = ARM.dh, ARM.limits
+    masses = ARM_MASSES
     xml, close = [], []
     # body i carries joint i; its frame is frame i−1 turned by the DH offset
-    for i in range(6):
-        a, alpha, d, off = dh[i]
-        if i == 0:
-            pos, quat = np.zeros(3), _quat_rx_rz(0.0, off)
-        else:
-            pa, palpha, pd, _ = dh[i - 1]
-            pos, quat = np.array([pa, 0.0, pd]), _quat_rx_rz(palpha, off)
+    for i, (pos, rot, tip, r) in enumerate(arm_links()):
+        x, y, z, w = _lamina.matrix_to_quaternion(np.ascontiguousarray(rot))
+        quat = np.array([w, x, y, z])  # MJCF's order
         # the capsule of this link: its origin to the next frame's origin
-        tip = np.array([a, 0.0, d])
-        r = [0.1, radii[0], radii[1], radii[2], radii[3], radii[3]][i]
         length = float(np.linalg.norm(tip))
         col = 'contype="0" conaffinity="0"' if i == 0 else 'contype="2" conaffinity="1"'
         geom = (f'<geom type="capsule" fromto="0 0 0 {_f(tip)}" size="{r:.4g}" {col} rgba=".9 .5 .1 1"/>'

@@ -21,17 +21,11 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from . import _lamina
-from .pick import ARM, _gripper_dims
+from .pick import ARM, ARM_MASSES, _gripper_dims, _rx_rz, arm_links
 
 __all__ = ["arm_urdf", "JOINTS"]
 
 JOINTS = [f"j{i}" for i in range(1, 7)] + ["finger1_joint", "finger2_joint"]
-MASSES = [20.0, 12.0, 6.0, 5.0, 2.5, 1.0]
-
-
-def _rx_rz(alpha: float, rz: float) -> np.ndarray:
-    ca, sa, cz, sz = np.cos(alpha), np.sin(alpha), np.cos(rz), np.sin(rz)
-    return np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]) @ np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
 
 
 def _rpy(r: np.ndarray) -> tuple[float, float, float]:
@@ -78,24 +72,16 @@ def arm_urdf(gripper: str | os.PathLike | None = None, hand_eye=None, name: str 
     g = _gripper_dims(gtext)
     he = np.asarray((hand_eye or _lamina.HandEye()).matrix, dtype=np.float64)
     depth = float(_lamina.tcp_depth(gtext))
-    dh, lim, speed, radii = ARM.dh, ARM.limits, ARM.max_speed, ARM.radii
+    dh, lim, speed = ARM.dh, ARM.limits, ARM.max_speed
     robot = name or f"lamina_{ARM.name}".replace(" ", "_")
     out = [f'<?xml version="1.0"?>\n<robot name={quoteattr(robot)}>',
            "<!-- written by lamina (python/lamina/robot.py): standard DH frames of lamina::motion -->",
            '<link name="base_link"/>']
     parent = "base_link"
-    for i in range(6):
-        a, alpha, d, off = dh[i]
-        if i == 0:
-            t, r = np.zeros(3), _rx_rz(0.0, off)
-        else:
-            pa, palpha, pd, _ = dh[i - 1]
-            t, r = np.array([pa, 0.0, pd]), _rx_rz(palpha, off)
-        tip = np.array([a, 0.0, d])
-        rad = [0.1, radii[0], radii[1], radii[2], radii[3], radii[3]][i]
+    for i, (t, r, tip, rad) in enumerate(arm_links()):
         length = float(np.linalg.norm(tip))
         link = f"link{i + 1}"
-        out.append(f'<link name="{link}">{_inertial(MASSES[i], tip / 2, MASSES[i] * max(length, 0.1) ** 2 / 12)}'
+        out.append(f'<link name="{link}">{_inertial(ARM_MASSES[i], tip / 2, ARM_MASSES[i] * max(length, 0.1) ** 2 / 12)}'
                    f'{_cylinder_to(tip, rad)}</link>')
         out.append(f'<joint name="j{i + 1}" type="revolute"><parent link="{parent}"/><child link="{link}"/>'
                    f'{_origin(t, r)}<axis xyz="0 0 1"/>'

@@ -97,6 +97,8 @@ class Segmentation:
     points_in: int = 0
     #: the hand-eye file the input's ranges were projected with ("" for the default)
     hand_eye: str = ""
+    #: the scanner model (TOML) the input's ranges were projected with ("" for the default)
+    scanner: str = ""
     files: dict = field(default_factory=dict)
 
     @property
@@ -126,6 +128,7 @@ class Segmentation:
         return {
             "input": self.input,
             "hand_eye": self.hand_eye or None,
+            "scanner": self.scanner or None,
             "points": self.points_in,
             "stages": [s.to_dict() for s in self.stages],
             "planes": [p.to_dict() for p in self.planes],

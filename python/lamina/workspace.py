@@ -246,6 +246,17 @@ class Workspace:
 
         return there("input"), there("hand_eye")
 
+    def segment_scanner(self) -> Path | None:
+        """The scanner model (TOML) the segmentation's input was projected with, as its
+        summary records it; None when not recorded (the default LMS400) or gone."""
+        s = self.segment_summary()
+        try:
+            d = json.loads(s.read_text()) if s is not None else None
+        except (OSError, ValueError):
+            return None
+        v = d.get("scanner") if isinstance(d, dict) else None
+        return Path(v) if isinstance(v, str) and v and Path(v).is_file() else None
+
     def table_z(self) -> float | None:
         """The table's height from the segmentation's summary, if there is one and its
         first plane is level enough to be a table."""

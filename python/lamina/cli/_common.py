@@ -233,11 +233,29 @@ def _log_scans(v, log, cloud, hand_eye, chunk: int = 64) -> None:
         v.scans(s0, log.ranges[s0:s0 + chunk], log.poses[s0:s0 + chunk], Scanner(), pts)
 
 
-def _read_input(path: Path, hand_eye: Optional[Path]):
+def scanner_beside(log: Path) -> Optional[Path]:
+    """The scanner model a log's writer left beside it: ``STEM.scanner.toml`` (``lamina
+    import``) or ``scanner.toml`` (``lamina acquire``)."""
+    for p in (log.with_name(f"{log.stem}.scanner.toml"), log.with_name("scanner.toml")):
+        if p.is_file():
+            return p
+    return None
+
+
+def _read_input(path: Path, hand_eye: Optional[Path], scanner: Optional[Path] = None):
+    """A .carmen log projected (with the hand-eye, and the scanner model: ``scanner``, else
+    the one beside the log, else the thesis's LMS400), or a cloud file."""
     from ..cloud import Cloud
 
     if path.suffix.lower() == ".carmen":
-        return ScanLog.read(path).to_cloud(None, _hand_eye(hand_eye))
+        from ..bag import read_scanner
+
+        lg = ScanLog.read(path)
+        scanner = scanner or scanner_beside(path)
+        sc = read_scanner(scanner) if scanner is not None else None
+        if sc is not None and lg.ranges.shape[1] != sc.rays:
+            _fail(f"{path}: {lg.ranges.shape[1]} readings per scan, but {scanner} describes {sc.rays} rays")
+        return lg.to_cloud(sc, _hand_eye(hand_eye))
     if path.suffix.lower() in (".ply", ".pcd", ".obj"):
         if hand_eye is not None:
             _fail("--hand-eye applies to .carmen logs only")

@@ -31,6 +31,7 @@ def reconstruct(
     method: str = typer.Option("quadedge", "--method", help="mesher: quadedge (the robust viewpoint triangulation, the best on bench_mesh), scangrid, proximity (independent set + graph Voronoi + planar embedding), watertight (closed: signed distance from the rays)"),
     from_log: Optional[Path] = typer.Option(None, "--from", help="the log a segment directory came from (its objects' raw readings; default: the input its summary.json records)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML) of a .carmen input or --from log; default: what the segmentation recorded, or the model beside the log, else the thesis's LMS400"),
     max_edge: Optional[float] = typer.Option(None, "--max-edge", help="longest triangle edge, m (default: 3 × the median grid spacing)"),
     mls: float = typer.Option(0.015, "--mls", help="first project the points by MLS over this radius, m (0: mesh the readings as they are)"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
@@ -50,11 +51,13 @@ def reconstruct(
         if from_log is None:
             from ..workspace import Workspace
 
-            recorded, recorded_he = Workspace(input).segment_input()
+            ws = Workspace(input)
+            recorded, recorded_he = ws.segment_input()
             if recorded is not None and recorded.suffix.lower() == ".carmen":
                 from_log, hand_eye = recorded, hand_eye if hand_eye is not None else recorded_he
+                scanner = scanner if scanner is not None else ws.segment_scanner()
                 out.print(f"readings from {from_log} (the segmentation's input)", highlight=False)
-        raw = None if from_log is None else _read_input(from_log, hand_eye)
+        raw = None if from_log is None else _read_input(from_log, hand_eye, scanner)
         with _working("meshing"):
             meshes = reconstruct_dir(input, out_path, raw, method, mls, **kw)
         for name, m in meshes.items():
@@ -72,7 +75,7 @@ def reconstruct(
     if out_path.suffix.lower() not in (".ply", ".obj", ".stl"):
         _fail(f"{out_path}: output must end in .ply, .obj or .stl")
     with _working("meshing"):
-        m = run(_read_input(input, hand_eye), method, mls, **kw)
+        m = run(_read_input(input, hand_eye, scanner), method, mls, **kw)
     m.write(out_path)
     v = _viewer(rerun, rerun_file, "reconstruct", out_path.with_suffix(".rrd"))
     if v is not None:

@@ -38,7 +38,7 @@ RESULTS: dict[str, dict[str, Any]] = {
     "simulate": obj({"scans": INT, "points": INT, "seconds": NUM, "files": FILES, "warnings": arr(STR)}),
     "transform": obj({"scans": INT, "points": INT, "out": PATH}),
     "segment": obj({"out": PATH, "input": STR, "points": INT, "stages": arr(STAGE, 1), "planes": arr(PLANE),
-                    "clusters": arr(CLUSTER)}),
+                    "clusters": arr(CLUSTER), "hand_eye": PATH_OR_NULL, "scanner": PATH_OR_NULL}),
     "knn": obj({"method": {"enum": ["graph", "kdtree", "thesis"]}, "points": INT, "k": INT, "seconds_build": NUM,
                 "seconds_query": NUM, "out": PATH}),
     "reconstruct": obj({"method": STR, "out": PATH, "from": PATH_OR_NULL,

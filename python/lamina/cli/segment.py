@@ -23,6 +23,7 @@ from ._common import (
     _viewer,
     _working,
     out,
+    scanner_beside,
 )
 
 
@@ -56,6 +57,7 @@ def segment(
     config: Optional[Path] = typer.Option(None, "--config", help="pipeline TOML (default: lamina's thesis chain; see --print-config)"),
     set_: list[str] = typer.Option([], "--set", help="override one parameter: STAGE.PARAM=VALUE (repeatable)"),
     hand_eye: Optional[Path] = typer.Option(None, "--hand-eye", help="laser→tool transform for .carmen input"),
+    scanner: Optional[Path] = typer.Option(None, "--scanner", help="scanner model (TOML) of a .carmen input; default: the STEM.scanner.toml or scanner.toml beside it, else the thesis's LMS400"),
     print_config: bool = typer.Option(False, "--print-config", help="print the effective configuration and exit"),
     neighbors: Optional[Neighbors] = typer.Option(None, "--neighbors", help="neighbour structure of the stages (same results): kdtree or graph; default: the configuration's"),
     rerun: bool = typer.Option(False, "--rerun", help=RERUN_HELP),
@@ -72,13 +74,18 @@ def segment(
         return
     if input is None or out_dir is None:
         _fail("segment needs an INPUT and --out DIR (or --print-config)")
-    cloud = _read_input(input, hand_eye)
+    if input.suffix.lower() == ".carmen":
+        scanner = scanner or scanner_beside(input)
+    elif scanner is not None:
+        _fail("--scanner applies to .carmen logs only")
+    cloud = _read_input(input, hand_eye, scanner)
     if neighbors is not None:
         set_ = [f"neighbors.method={neighbors.value}", *set_]
     # absolute: `reconstruct` and the rest find the input again from the folder alone
     with _working(f"segmenting {len(cloud)} points"):
         seg = run(cloud, config, set_, input_name=str(input.resolve()))
     seg.hand_eye = "" if hand_eye is None else str(hand_eye.resolve())
+    seg.scanner = "" if scanner is None else str(scanner.resolve())
     seg.write(out_dir)
     v = _viewer(rerun, rerun_file, "segment", out_dir / "lamina.rrd")
     if v is not None:

@@ -37,26 +37,24 @@ pub(crate) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str> {
     })
 }
 
-/// As `push_f64`, for a float32 value (its own shortest text, not the float64's).
-pub(crate) fn push_f32(s: &mut String, v: f32) {
+/// Shortest round-trip decimal form of a float of its own width (`0` for zero, `nan`
+/// for NaN): a float32 gets its own shortest text, not its float64's.
+fn push_float<T: std::fmt::Display + Copy + Into<f64>>(s: &mut String, v: T) {
     use std::fmt::Write as _;
-    if v == 0.0 {
+    let x: f64 = v.into();
+    if x == 0.0 {
         s.push('0');
-    } else if v.is_nan() {
+    } else if x.is_nan() {
         s.push_str("nan");
     } else {
         let _ = write!(s, "{v}");
     }
 }
 
-/// Shortest round-trip decimal form (`0` for zero, `nan` for NaN).
+pub(crate) fn push_f32(s: &mut String, v: f32) {
+    push_float(s, v)
+}
+
 pub(crate) fn push_f64(s: &mut String, v: f64) {
-    use std::fmt::Write as _;
-    if v == 0.0 {
-        s.push('0');
-    } else if v.is_nan() {
-        s.push_str("nan");
-    } else {
-        let _ = write!(s, "{v}");
-    }
+    push_float(s, v)
 }
