@@ -1,5 +1,13 @@
 //! PCL `RadiusOutlierRemoval`: keep points with at least `min_neighbors` other points
 //! within `radius`.
+//!
+//! Counted without collecting the neighbourhood: a point has at least m others within r
+//! exactly when its (m + 1)-th nearest indexed point (itself the first) lies within r —
+//! one k-nearest query with k = m + 1, bounded by r (the structures prune with it),
+//! instead of a radius query that, on a dense cloud, gathers hundreds of points to count
+//! them. Exact either way: when the (m + 1)-th nearest is within r the bounded query is
+//! the plain one; when it is not, fewer than m + 1 points lie within r, and no answer of
+//! real points can hold m + 1 of them.
 
 use super::finite;
 use crate::error::{Error, Result};
@@ -31,10 +39,16 @@ pub fn radius_outlier(points: &[[f64; 3]], search: &dyn NeighborSearch, p: &Radi
             p.radius
         )));
     }
+    let k = p.min_neighbors.saturating_add(1);
+    let r2 = p.radius * p.radius;
     let keep: Vec<bool> = par_map_points(search, points, false, |_, q, buf| {
-        search.within_unsorted(q, p.radius, buf);
-        // the count includes the point itself, as PCL's does
-        finite(q) && (buf.len() > p.min_neighbors) != p.negative
+        if !finite(q) {
+            return false;
+        }
+        // the count includes the point itself, as PCL's does: m others = m + 1 within r
+        search.knn_bounded_unsorted(q, k, r2, buf);
+        let enough = buf.len() == k && buf.iter().all(|n| n.dist_squared <= r2);
+        enough != p.negative
     });
     Ok((0..points.len()).filter(|&i| keep[i]).collect())
 }
