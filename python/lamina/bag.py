@@ -320,7 +320,8 @@ def _cloud_scans(path, topic: str, msgs: list, tf: TfBuffer, version: int) -> Ba
             tt = t[order]
             stamps.append(s0 + tt[0])
             dts.append((tt[-1] - tt[0]) / (n - 1))
-    ranges = np.where(valid, r, np.where(np.isnan(r), np.nan, 0.0))[:, order]
+    lamina_order = order[::-1]  # lamina's ray k is ROS's ray N−1−k
+    ranges = np.where(valid, r, np.where(np.isnan(r), np.nan, 0.0))[:, lamina_order]
     lo, hi = float(r[valid].min()), float(r[valid].max())
     st = np.array(stamps)
     period = float(np.median(np.diff(st))) if len(st) > 1 else 0.0
@@ -329,8 +330,8 @@ def _cloud_scans(path, topic: str, msgs: list, tf: TfBuffer, version: int) -> Ba
                       rate_hz=1.0 / period if period > 0 else 190.0)
     it = None
     if all(v is not None for v in inten):
-        it = np.array([v[order][::-1] for v in inten if v is not None])
-    return BagScans(ranges[:, ::-1].copy(), st, np.array(dts), scanner, frame, tf, version, it,
+        it = np.array([v[lamina_order] for v in inten if v is not None])
+    return BagScans(ranges, st, np.array(dts), scanner, frame, tf, version, it,
                     "sensor_msgs/msg/PointCloud2", all(t is not None for t in times))
 
 

@@ -155,15 +155,14 @@ def write_las(cloud: Cloud, path: str | os.PathLike) -> None:
         las.intensity = np.clip(np.rint(cloud.intensity), 0, 65535).astype(np.uint16)
     for n, v in extra:
         setattr(las, n, np.asarray(v, dtype=np.uint32))
+    from .workspace import staged
+
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
     try:
-        las.write(os.fspath(tmp))
-        os.replace(tmp, path)
+        with staged(path.parent, into={path.name: path}) as stage:
+            las.write(os.fspath(stage / path.name))
     except laspy.errors.LaspyException as e:
         raise _lamina.InvalidInputError(f"{path}: {e} (LAZ needs a backend: pip install 'laspy[lazrs]')") from None
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_pcd(path: str | os.PathLike) -> tuple[Cloud, _lamina.PcdHeader]:

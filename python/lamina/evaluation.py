@@ -14,6 +14,7 @@ import numpy as np
 from . import _lamina
 from ._errors import ParseError
 from .cloud import Cloud
+from .interop import as_cloud, mesh_arrays
 
 __all__ = ["evaluate", "topology", "read_truth", "sample_surface", "DISTANCES"]
 
@@ -34,26 +35,18 @@ def read_truth(path: str | os.PathLike):
     return c.points, None, c.normals
 
 
-def _mesh(m):
-    from .interop import mesh_arrays
-
-    return mesh_arrays(m)
-
-
 def evaluate(mesh, truth, samples: int = 100_000, seed: int = 0, taus=(0.001, 0.002, 0.005), threads: int = 0) -> dict:
     """``mesh``: any mesh of :mod:`lamina.interop` ((vertices, faces), a path, a trimesh or
     Open3D mesh). ``truth``: a mesh, a cloud (:class:`~lamina.Cloud` or an Open3D one:
     points, normals if any), or a path (see :func:`read_truth`).
     Returns the metrics as a dict (``relative`` holds the distances over the diagonal)."""
-    v, f = _mesh(mesh)
+    v, f = mesh_arrays(mesh)
     if isinstance(truth, (str, os.PathLike)):
         tv, tf, tn = read_truth(truth)
     elif isinstance(truth, (tuple, list)) or hasattr(truth, "faces") or hasattr(truth, "triangles"):
-        tv, tf = _mesh(truth)
+        tv, tf = mesh_arrays(truth)
         tn = None
     else:
-        from .interop import as_cloud
-
         c = as_cloud(truth)
         tv, tf, tn = c.points, None, c.normals
     tv = np.ascontiguousarray(tv, dtype=np.float64)

@@ -18,17 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from . import _lamina
+from .interop import mesh_arrays
 from .workspace import Workspace, object_files, write_text_atomic
 
 __all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_meshes", "grasps_for_dir", "write_json"]
 
 DEFAULT_GRIPPER = _lamina.default_gripper_toml()
-
-
-def _mesh(m):
-    from .interop import mesh_arrays
-
-    return mesh_arrays(m)
 
 
 def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | None = None,
@@ -38,8 +33,8 @@ def plan_grasps(mesh, parts=None, obstacles=(), gripper: str | os.PathLike | Non
     ``obstacles`` (meshes too) and the table plane ``z = table_z``.
     ``gripper``: a gripper TOML file (default: the PG 70). Options: ``samples``,
     ``approaches``, ``clearance``, ``density`` (kg/m³), ``mass`` (kg), ``per_part``, ``seed``."""
-    v, f = _mesh(mesh)
-    obs = [_mesh(o) for o in obstacles]
+    v, f = mesh_arrays(mesh)
+    obs = [mesh_arrays(o) for o in obstacles]
     text = None if gripper is None else Path(gripper).read_text()
     labels = None if parts is None else np.ascontiguousarray(parts, dtype=np.uint32)
     return _lamina.plan_grasps(v, f, labels, obs, text, os.fspath(gripper) if gripper else "gripper",
@@ -82,7 +77,7 @@ def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = N
         return grasps_for_meshes({labelled.name: (v, f)}, gripper, tz, {labelled.name: labels}, **kw)
     if not files:
         raise FileNotFoundError(f"{d}: no object_NN.ply meshes (nor a `lamina parts` labelled.ply)")
-    meshes = {f.name: _mesh(f.path) for f in files}
+    meshes = {f.name: mesh_arrays(f.path) for f in files}
     parts = {}
     for f in files:
         labels = part_labels(d, f.number, len(meshes[f.name][1]))

@@ -95,16 +95,20 @@ def to_open3d(x: Any):
         import open3d as o3d
     except ImportError:
         raise InvalidInputError("to_open3d needs Open3D: pip install open3d") from None
-    if isinstance(x, (str, os.PathLike)):
-        v, f = _lamina.read_mesh(os.fspath(x)) if not os.fspath(x).lower().endswith(".pcd") else (None, np.zeros((0, 3)))
-        is_mesh = len(f) > 0
-    else:
-        is_mesh = not isinstance(x, (Cloud, np.ndarray)) and (
-            hasattr(x, "faces") or hasattr(x, "triangles") or (isinstance(x, (tuple, list)) and len(x) == 2))
-    if is_mesh:
-        v, f = mesh_arrays(x)
+    def mesh(v, f):
         return o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(f.astype(np.int32)))
-    c = Cloud.read(x) if isinstance(x, (str, os.PathLike)) else as_cloud(x)
+
+    if isinstance(x, (str, os.PathLike)):
+        if not os.fspath(x).lower().endswith(".pcd"):
+            v, f = _lamina.read_mesh(os.fspath(x))
+            if len(f):
+                return mesh(v, f)
+        c = Cloud.read(x)
+    elif not isinstance(x, (Cloud, np.ndarray)) and (
+            hasattr(x, "faces") or hasattr(x, "triangles") or (isinstance(x, (tuple, list)) and len(x) == 2)):
+        return mesh(*mesh_arrays(x))
+    else:
+        c = as_cloud(x)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(c.points, dtype=np.float64)))
     if c.normals is not None:
         pc.normals = o3d.utility.Vector3dVector(np.asarray(c.normals, dtype=np.float64))

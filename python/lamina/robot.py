@@ -28,16 +28,9 @@ __all__ = ["arm_urdf", "JOINTS"]
 JOINTS = [f"j{i}" for i in range(1, 7)] + ["finger1_joint", "finger2_joint"]
 
 
-def _rpy(r: np.ndarray) -> tuple[float, float, float]:
-    """URDF's roll, pitch, yaw of a rotation: R = Rz(yaw) · Ry(pitch) · Rx(roll)."""
-    pitch = float(np.arcsin(-np.clip(r[2, 0], -1.0, 1.0)))
-    if abs(r[2, 0]) < 1 - 1e-12:
-        return float(np.arctan2(r[2, 1], r[2, 2])), pitch, float(np.arctan2(r[1, 0], r[0, 0]))
-    return float(np.arctan2(-r[1, 2], r[1, 1])), pitch, 0.0  # gimbal lock: roll takes it all
-
-
 def _origin(t, r=None) -> str:
-    rpy = (0.0, 0.0, 0.0) if r is None else _rpy(np.asarray(r, dtype=np.float64))
+    # URDF's rpy: R = Rz(yaw) · Ry(pitch) · Rx(roll), the core's convention
+    rpy = (0.0, 0.0, 0.0) if r is None else _lamina.matrix_to_rpy(np.ascontiguousarray(r, dtype=np.float64))
     return (f'<origin xyz="{" ".join(f"{float(x):.12g}" for x in t)}" '
             f'rpy="{" ".join(f"{x:.12g}" for x in rpy)}"/>')
 

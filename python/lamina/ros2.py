@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any, Literal
 
@@ -39,7 +37,8 @@ from . import _lamina
 from ._errors import InvalidInputError
 from .cloud import Cloud
 from .log import ScanLog
-from .workspace import Workspace, object_files
+from .robot import JOINTS
+from .workspace import Workspace, object_files, staged
 
 __all__ = ["FRAMES", "TOPICS", "GRASP_MSG", "export_run", "typestore", "pointcloud2_fields", "decode_pointcloud2"]
 
@@ -108,6 +107,8 @@ def decode_pointcloud2(msg) -> dict[str, np.ndarray]:
         raise InvalidInputError(f"PointCloud2 of {msg.width} × {msg.height} points, point_step {step}, row_step "
                                 f"{row}: its data holds {data.size} bytes")
     end: Literal["<", ">"] = ">" if msg.is_bigendian else "<"
+    h = int(msg.height)
+    points = data[:row * h].reshape(h, row)[:, :step * int(msg.width)].reshape(n, step)
     out = {}
     for f in msg.fields:
         if f.datatype not in _PF:
@@ -116,34 +117,43 @@ def decode_pointcloud2(msg) -> dict[str, np.ndarray]:
         cnt = max(int(f.count), 1)
         if f.offset + dt.itemsize * cnt > step:
             raise InvalidInputError(f"PointCloud2 field '{f.name}' runs past the point_step ({step} bytes)")
-        rows = data[:row * int(msg.height)].reshape(int(msg.height), row)[:, :step * int(msg.width)]
-        pts = rows.reshape(n, step)[:, f.offset:f.offset + dt.itemsize * cnt]
-        v = np.ascontiguousarray(pts).view(dt).reshape(n, cnt).astype(dt.newbyteorder("="))
+        v = np.ascontiguousarray(points[:, f.offset:f.offset + dt.itemsize * cnt]).view(dt).reshape(n, cnt).astype(dt.newbyteorder("="))
         out[f.name] = v[:, 0] if cnt == 1 else v
     return out
 
 
+def _sec_nsec(t: float) -> tuple[int, int]:
+    """Seconds and nanoseconds of ``t`` (s), the rounding carried into the seconds."""
+    sec, nsec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    return sec, nsec
+
+
 def _time(ts, t: float):
-    sec = int(np.floor(t))
-    return ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+    sec, nsec = _sec_nsec(t)
+    return ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec)
 
 
 def _header(ts, t: float, frame: str):
     return ts.types["std_msgs/msg/Header"](stamp=_time(ts, t), frame_id=frame)
 
 
-def _pose(ts, m: np.ndarray):
+def _xyz_quat(ts, m: np.ndarray, point: str):
+    """A 4 × 4 pose's translation (as ``point``'s type) and rotation (a Quaternion)."""
     T = ts.types
     q = _lamina.matrix_to_quaternion(np.ascontiguousarray(m[:3, :3]))
-    return T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=float(m[0, 3]), y=float(m[1, 3]), z=float(m[2, 3])),
-                                       orientation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]))
+    return (T[point](x=float(m[0, 3]), y=float(m[1, 3]), z=float(m[2, 3])),
+            T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]))
+
+
+def _pose(ts, m: np.ndarray):
+    p, q = _xyz_quat(ts, m, "geometry_msgs/msg/Point")
+    return ts.types["geometry_msgs/msg/Pose"](position=p, orientation=q)
 
 
 def _transform(ts, t: float, parent: str, child: str, m: np.ndarray):
     T = ts.types
-    q = _lamina.matrix_to_quaternion(np.ascontiguousarray(m[:3, :3]))
-    tr = T["geometry_msgs/msg/Transform"](translation=T["geometry_msgs/msg/Vector3"](x=float(m[0, 3]), y=float(m[1, 3]), z=float(m[2, 3])),
-                                          rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]))
+    v, q = _xyz_quat(ts, m, "geometry_msgs/msg/Vector3")
+    tr = T["geometry_msgs/msg/Transform"](translation=v, rotation=q)
     return T["geometry_msgs/msg/TransformStamped"](header=_header(ts, t, parent), child_frame_id=child, transform=tr)
 
 
@@ -188,11 +198,10 @@ def _joint_trajectory(ts, t: float, names: list[str], rows: np.ndarray, times: n
     T = ts.types
     pts = []
     for r, s in zip(rows, times):
-        sec = int(np.floor(s))
+        sec, nsec = _sec_nsec(float(s))
         pts.append(T["trajectory_msgs/msg/JointTrajectoryPoint"](
             positions=np.asarray(r, dtype=np.float64), velocities=np.zeros(0), accelerations=np.zeros(0),
-            effort=np.zeros(0), time_from_start=T["builtin_interfaces/msg/Duration"](
-                sec=sec, nanosec=int(round((s - sec) * 1e9)) % 1_000_000_000)))
+            effort=np.zeros(0), time_from_start=T["builtin_interfaces/msg/Duration"](sec=sec, nanosec=nsec)))
     return T["trajectory_msgs/msg/JointTrajectory"](header=_header(ts, t, FRAMES["base"]), joint_names=names, points=pts)
 
 
@@ -206,7 +215,7 @@ def _translation(ts, t: float, frame: str, direction, desired: float, minimum: f
 def _grasp_msgs(ts, t: float, grasps: dict, depth: float) -> list:
     T = ts.types
     out = []
-    fingers = ["finger1_joint"]
+    fingers = [JOINTS[6]]
     for obj in grasps.get("objects", []):
         name = Path(obj.get("file", "object")).stem
         for k, g in enumerate(obj.get("grasps", [])):
@@ -298,18 +307,14 @@ def export_run(run: str | os.PathLike, out: str | os.PathLike, gripper: str | os
     # picks
     from .pick import read_trajectory_csv
 
-    for traj in sorted(ws.pick.glob("object_*/trajectory.csv")):
+    for traj in ws.pick_trajectories():
         rows = read_trajectory_csv(traj)
         q = np.hstack([rows[:, 1:7], rows[:, 7:8] / 2])
-        msgs["/lamina/pick"].append((t_end, _joint_trajectory(ts, t_end, [f"j{i}" for i in range(1, 7)] + ["finger1_joint"],
-                                                              q, rows[:, 0])))
+        msgs["/lamina/pick"].append((t_end, _joint_trajectory(ts, t_end, JOINTS[:7], q, rows[:, 0])))
     # written beside the target, renamed into place
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}."))
-    try:
-        bag = tmp / out.name
-        counts = {}
-        with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+    counts = {}
+    with staged(out.parent, into={out.name: out}) as stage:
+        with Writer(stage / out.name, version=8, storage_plugin=StoragePlugin.MCAP) as w:
             for topic, typ in TOPICS.items():
                 if not msgs[topic]:
                     continue
@@ -317,7 +322,4 @@ def export_run(run: str | os.PathLike, out: str | os.PathLike, gripper: str | os
                 for t, m in msgs[topic]:
                     w.write(conn, int(round(t * 1e9)), ts.serialize_cdr(m, typ))
                 counts[topic] = (typ, len(msgs[topic]))
-        os.replace(bag, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return {"path": out, "topics": counts}

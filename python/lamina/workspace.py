@@ -205,6 +205,10 @@ class Workspace:
         """``pick/object_NN``: the pick of object ``number``."""
         return self.pick / f"object_{number:02d}"
 
+    def pick_trajectories(self) -> list[Path]:
+        """Every pick's ``trajectory.csv``, by object number."""
+        return sorted(self.pick.glob("object_*/trajectory.csv"))
+
     def pick_reports(self) -> list[Path]:
         return sorted(self.pick.glob("object_*/report.json"))
 
