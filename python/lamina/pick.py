@@ -43,75 +43,15 @@ def mass_properties(v: np.ndarray, f: np.ndarray, density: float = 500.0):
     return density * vol, com, density * inertia
 
 
-def _area_samples(v: np.ndarray, f: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Points by area with their faces' normals, drawn from ``rng`` — the one sampler lamina
-    still has outside the core's ``TriMesh::sample_surface``, kept for the convex pieces:
-    the demo's picks hang on this exact draw. Its T and doll topple while the world
-    settles (the T by 25–30 cm), and where the T lands decides whether the jug's goal is
-    free: the same pieces built in the core from the core's sampler (tried, issue 15)
-    settle the jug alike (7.6° against 7.4°) but drop the T onto that goal, and the jug's
-    pick fails. Tried again with the core's ``mesh_convex_pieces`` (the same pieces from
-    the core's sampler): on the demo's closed meshes object 2's pick succeeds for 2 of 5
-    draws of this sampler (seeds 0, 100, …) and 1 of 5 of the core's — the demo's own
-    draw (seed 0) is one of this sampler's two; object 4 stays put with the core's. They
-    move to the core when the settle no longer decides a pick."""
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    fn = np.cross(b - a, c - a)
-    area = np.linalg.norm(fn, axis=1)
-    keep = area > 0
-    if not keep.any():
-        raise InvalidInputError("the mesh has no area")
-    fi = rng.choice(np.flatnonzero(keep), size=n, p=area[keep] / area[keep].sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    flip = r1 + r2 > 1
-    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
-    return a[fi] + r1[:, None] * (b[fi] - a[fi]) + r2[:, None] * (c[fi] - a[fi]), fn[fi] / area[fi, None]
-
-
 def convex_pieces(v: np.ndarray, f: np.ndarray, pieces: int = 24, thickness: float = 0.006, seed: int = 0,
                   samples: int = 8000) -> list[np.ndarray]:
-    """The surface cut into ``pieces`` compact patches — k-means (12 rounds) of points
-    sampled on it by area, each mesh vertex joining its nearest patch — every patch
-    thickened ``thickness`` inward along the face normals: point sets whose convex hulls
-    (MuJoCo builds them) cover the surface, which is all contacts need."""
-    rng = np.random.default_rng(seed)
-    pts, nrm = _area_samples(v, f, samples, rng)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    vn = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(vn, f[:, k], fn)
-    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-12)
-    pts, nrm = np.vstack([pts, v]), np.vstack([nrm, vn])
-    k = min(pieces, samples)
-    centres = pts[rng.choice(samples, size=k, replace=False)]
-
-    def nearest(p):
-        out = np.empty(len(p), dtype=np.int64)
-        for s in range(0, len(p), 20000):
-            out[s:s + 20000] = np.argmin(((p[s:s + 20000, None, :] - centres[None]) ** 2).sum(-1), axis=1)
-        return out
-
-    for _ in range(12):
-        lab = nearest(pts[:samples])
-        for j in range(k):
-            if np.any(lab == j):
-                centres[j] = pts[:samples][lab == j].mean(0)
-    lab = nearest(pts)
-    out = []
-    for j in range(k):
-        idx = np.flatnonzero(lab == j)
-        if len(idx) < 4:
-            continue
-        # the hull needs only the extremes: the mesh vertices (the corners) and at most
-        # 200 of the samples
-        verts, smp = idx[idx >= samples], idx[idx < samples]
-        if len(verts) > 400:
-            verts = rng.choice(verts, size=400, replace=False)
-        if len(smp) > 200:
-            smp = rng.choice(smp, size=200, replace=False)
-        sel = np.concatenate([verts, smp])
-        out.append(np.vstack([pts[sel], pts[sel] - thickness * nrm[sel]]))
-    return out
+    """The surface cut into ``pieces`` compact patches — k-means of ``samples`` points drawn
+    on it by area, each mesh vertex joining its nearest patch — every patch thickened
+    ``thickness`` inward along the normals: point sets whose convex hulls (MuJoCo builds
+    them) cover the surface, which is all contacts need. The core's
+    ``TriMesh::convex_pieces`` (docs/pick.md)."""
+    return _lamina.mesh_convex_pieces(np.ascontiguousarray(v, dtype=np.float64),
+                                      np.ascontiguousarray(f, dtype=np.uint32), pieces, thickness, samples, seed)
 
 
 # ---------------------------------------------------------------- the MJCF world

@@ -7,9 +7,7 @@
 //! normals — whose convex hull (the engine builds it) is a thin shell over that patch. The
 //! hulls cover the surface, which is all contacts need; they do not fill the inside.
 //!
-//! Bound as `mesh_convex_pieces`. `lamina.pick` still draws its pieces in Python: the
-//! demo's picks hang on that exact draw (measured in `pick.py`'s `_area_samples`), so it
-//! moves here when the settle no longer decides a pick.
+//! Bound as `mesh_convex_pieces`; `lamina.pick` builds its MuJoCo objects from them.
 //!
 //! Must not: build hulls (the engine does) or change the mesh.
 

@@ -10,8 +10,8 @@ use crate::error::{Error, Result};
 use crate::geom::TriMesh;
 use crate::grasp::Gripper;
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
-use parry3d_f64::query::{distance, intersection_test};
-use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, TriMesh as PMesh};
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, RoundConvexPolyhedron, TriMesh as PMesh};
 
 /// The gripper's tool centre point (the grasp centre) in the flange frame: along the
 /// flange's z, palm depth + finger length − half the pad (grasp/gripper.rs's frame).
@@ -56,9 +56,11 @@ pub struct Check {
 pub struct World {
     pub table_z: Option<f64>,
     objects: Vec<PMesh>,
-    hulls: Vec<(ConvexPolyhedron, Vec<Point3<f64>>)>,
+    /// Each object's convex hull grown by the margin (a held object is clear of another
+    /// when its grown hull does not meet it), with the hull's vertices.
+    hulls: Vec<(RoundConvexPolyhedron, Vec<Point3<f64>>)>,
     /// Clearance kept between the arm (and the held object) and everything else (m).
-    pub margin: f64,
+    margin: f64,
     /// Clearance kept between the gripper and the table (m; the grasp planner's).
     pub table_margin: f64,
 }
@@ -76,7 +78,13 @@ impl World {
                 .ok_or_else(|| Error::invalid(format!("object {i} is flat: no convex hull")))?;
             let hv = hull.points().to_vec();
             meshes.push(PMesh::new(v, m.triangles.clone()));
-            hulls.push((hull, hv));
+            hulls.push((
+                RoundConvexPolyhedron {
+                    inner_shape: hull,
+                    border_radius: margin,
+                },
+                hv,
+            ));
         }
         Ok(World {
             table_z,
@@ -85,6 +93,11 @@ impl World {
             margin,
             table_margin: 0.002,
         })
+    }
+
+    /// Clearance kept between the arm (and the held object) and everything else (m).
+    pub fn margin(&self) -> f64 {
+        self.margin
     }
 
     pub fn n_objects(&self) -> usize {
@@ -150,10 +163,11 @@ impl World {
                     }
                 }
             }
-            for (i, o) in self.objects.iter().enumerate() {
-                if i != h.object && distance(&id, o, &pose, hull).unwrap_or(0.0) < m {
-                    return false;
-                }
+            // closer than the margin = meeting the hull grown by it (an intersection test
+            // visits only the triangles whose boxes meet the grown hull's, where a
+            // distance query would rank them all)
+            if self.hits_object(&pose, hull, Some(h.object)) {
+                return false;
             }
         }
         true
