@@ -21,8 +21,8 @@ $(VENV)/.deps: pyproject.toml
 
 venv: $(VENV)/.deps ## create .venv with the build and test tools
 
-build: venv ## build the Rust core and install lamina into .venv, with the extras all and test
-	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --extras all,test
+build: venv ## build the Rust core and install lamina into .venv, with the extras all, test and cluster
+	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --extras all,test,cluster
 
 wheel: venv ## build lamina's wheel into dist/ (abi3: one wheel for CPython 3.10 and later)
 	$(VENV)/bin/maturin build --release -q -o dist
@@ -37,10 +37,10 @@ test: build ## cargo test + pytest (on every core, then the real-time tests alon
 
 bench: build ## install the peers (Open3D, scipy) and run the benchmarks
 	@ldconfig -p | grep -q libusb-1.0 || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q libusb-1.0-0 >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q libusb-1.0-0 >/dev/null)); } || echo "note: Open3D needs libusb-1.0 (apt-get install libusb-1.0-0)"
-	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --features bench --extras all,test,bench   # kiddo (the Rust peer), Open3D, scipy
+	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --features bench --extras all,test,cluster,bench   # kiddo (the Rust peer), Open3D, scipy
 	cargo bench -q -p lamina --bench kernels   # the kernels' criterion timings (target/criterion)
 	$(PY) bench/run_all.py   # ends by writing docs/benchmarks.md's tables from bench/out (bench/tables.py)
-	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --extras all,test   # back to the plain build
+	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --extras all,test,cluster   # back to the plain build
 
 fmt: ## format Rust code
 	cargo fmt --all

@@ -357,9 +357,32 @@ def rig(res: dict) -> dict[str, str]:
     return out
 
 
+def batch(res: dict) -> dict[str, str]:
+    loop = res["runs"]["sequential loop"]["seconds"]
+    one = res["runs"].get("ray --workers 1", {}).get("seconds")
+    rows = []
+    for name, r in res["runs"].items():
+        up = loop / r["seconds"]
+        rows.append([name, f"{r['seconds']:.1f}", str(r["tasks"]), _bold(up, 1.7),
+                     f"{one / r['seconds']:.2f}×" if one and name.startswith("ray") else "—",
+                     {True: "yes", False: "**no**"}.get(r.get("same_files"), "(the reference)"),
+                     f"{r['to_tasks_mb_per_log']:.1f} / {r['from_tasks_mb_per_log']:.1f}" if r["tasks"] else "—"])
+    st = res["seconds_per_log_by_stage"]
+    text = (f"Per log: a {res['sizes']['log_mb']:.1f} MB log in, {res['sizes']['outputs_mb']:.1f} MB of files out; "
+            f"task time {sum(st.values()):.1f} s on one core ({', '.join(f'{k} {v:.2f} s' for k, v in st.items())}). "
+            f"Ray's cost per task: {1e3 * res['ray_overhead_per_task_s']:.0f} ms of the one-worker batch's time "
+            f"spent in no task (scheduling, the object store, the driver writing and hashing the files), "
+            f"{1e3 * res['ray_vs_loop_per_task_s']:+.0f} ms per task against the plain loop (which reads each log "
+            f"and each object's readings twice); an empty task's round trip {1e3 * res['ray_empty_task_s']:.2f} ms.")
+    return {"batch": _md(["run", "seconds", "tasks", "speed-up over the loop (target ≥ 1.7× on 2)",
+                          "over Ray on 1 worker", "same files as the loop", "MB to / from tasks per log"], rows),
+            "batch.text": text}
+
+
 RENDER: dict[str, Callable[[dict], dict[str, str]]] = {
     "kernels": kernels, "foundation": foundation, "pipeline": pipeline, "knn": knn, "mesh": mesh, "calib": calib,
     "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig, "active": active,
+    "batch": batch,
 }
 
 

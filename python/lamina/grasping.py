@@ -21,7 +21,8 @@ from . import _lamina
 from .interop import mesh_arrays
 from .workspace import Workspace, object_files, write_text_atomic
 
-__all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_meshes", "grasps_for_dir", "write_json"]
+__all__ = ["DEFAULT_GRIPPER", "plan_grasps", "grasps_for_meshes", "object_grasps", "grasps_document", "grasps_for_dir",
+           "write_json"]
 
 DEFAULT_GRIPPER = _lamina.default_gripper_toml()
 
@@ -45,25 +46,43 @@ def grasps_for_meshes(meshes: dict, gripper=None, table_z: float | None = None, 
                       progress=None, **kw) -> dict:
     """Grasps for every mesh of ``meshes`` (name → ``(V, F)``), each avoiding the others and
     the table plane ``z = table_z``; per part where ``parts`` (name → one label per face)
-    has the mesh. ``progress(done, total)`` after each mesh."""
+    has the mesh. ``progress(done, total)`` after each mesh. The grasps.json document
+    (:func:`grasps_document` of :func:`object_grasps` for each)."""
+    entries = []
+    for i in range(len(meshes)):
+        entries.append(object_grasps(meshes, i, gripper, table_z, parts, **kw))
+        if progress is not None:
+            progress(i + 1, len(meshes))
+    return grasps_document(table_z, entries)
+
+
+def object_grasps(meshes: dict, i: int, gripper=None, table_z: float | None = None, parts: dict | None = None,
+                  **kw) -> dict:
+    """Mesh ``i`` of ``meshes``'s entry of grasps.json (its grasps, avoiding the others and
+    the table), with the gripper's description under ``"gripper"`` — one object's share of
+    :func:`grasps_for_meshes`, for running the objects apart."""
+    items = list(meshes.items())
+    name, m = items[i]
+    others = [o for j, (_, o) in enumerate(items) if j != i]
+    r = plan_grasps(m, (parts or {}).get(name), others, gripper, table_z, **kw).to_dict()
+    return {"file": name, **r}
+
+
+def grasps_document(table_z: float | None, entries: list[dict]) -> dict:
+    """grasps.json from the objects' :func:`object_grasps` entries, in order."""
     objects: list[dict] = []
     out: dict = {"table_z": table_z, "objects": objects}
-    items = list(meshes.items())
-    parts = parts or {}
-    for i, (name, m) in enumerate(items):
-        others = [o for j, (_, o) in enumerate(items) if j != i]
-        r = plan_grasps(m, parts.get(name), others, gripper, table_z, **kw).to_dict()
-        out["gripper"] = r.pop("gripper")
-        objects.append({"file": name, **r})
-        if progress is not None:
-            progress(i + 1, len(items))
+    for e in entries:
+        e = dict(e)
+        out["gripper"] = e.pop("gripper")
+        objects.append(e)
     return out
 
 
 def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = None, **kw) -> dict:
     """Grasps for every ``object_NN.ply`` of a directory, each avoiding the others (and the
-    table: ``table_z``, or the plane of a `lamina segment` summary there or in its
-    ``segment/``), per part where ``parts/object_NN/labelled.ply`` is there or beside the
+    table: ``table_z``, or the plane of a `lamina segment` summary there, in its
+    ``segment/`` or in the ``segment/`` beside it — a run folder's ``closed/``), per part where ``parts/object_NN/labelled.ply`` is there or beside the
     directory (:func:`part_labels`). A `lamina parts` output folder (``labelled.ply``, no
     objects) gives its mesh's grasps per part."""
     from .parts import part_labels, read_labelled_ply
@@ -71,6 +90,8 @@ def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = N
     ws = Workspace(d)
     files = object_files(d)
     tz = table_z if table_z is not None else ws.table_z()
+    if tz is None and table_z is None:  # a run folder's closed/ or meshes/: its segment/ is beside it
+        tz = Workspace(Path(d).resolve().parent).table_z()
     labelled = Path(d) / "labelled.ply"
     if not files and labelled.exists():
         v, f, labels = read_labelled_ply(labelled)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -99,3 +100,39 @@ class Trajectory:
         """Number of scans the trajectory takes."""
         s = self.segments
         return int(s[s[:, 0] != 0, 1].sum()) if len(s) else 0
+
+
+def scanner_beside(log: str | os.PathLike) -> Path | None:
+    """The scanner model a log's writer left beside it: ``STEM.scanner.toml`` (``lamina
+    import``) or ``scanner.toml`` (``lamina acquire``); None when there is neither."""
+    log = Path(log)
+    for p in (log.with_name(f"{log.stem}.scanner.toml"), log.with_name("scanner.toml")):
+        if p.is_file():
+            return p
+    return None
+
+
+def read_cloud(path: str | os.PathLike, hand_eye: str | os.PathLike | None = None,
+               scanner: str | os.PathLike | None = None) -> Cloud:
+    """The cloud of an input file: a ``.carmen`` log projected to the base frame (with the
+    hand-eye file ``hand_eye``, else the thesis's; the scanner model ``scanner``, else the
+    one beside the log, else the thesis's LMS400), or a ``.ply``/``.pcd``/``.obj`` cloud.
+    What every command that takes a log or a cloud reads it with."""
+    from ._errors import InvalidInputError
+    from ._lamina import HandEye
+
+    path = Path(path)
+    if path.suffix.lower() == ".carmen":
+        from .bag import read_scanner
+
+        lg = ScanLog.read(path)
+        scanner = scanner or scanner_beside(path)
+        sc = read_scanner(scanner) if scanner is not None else None
+        if sc is not None and lg.ranges.shape[1] != sc.rays:
+            raise InvalidInputError(f"{path}: {lg.ranges.shape[1]} readings per scan, but {scanner} describes {sc.rays} rays")
+        return lg.to_cloud(sc, HandEye.load(os.fspath(hand_eye)) if hand_eye is not None else HandEye())
+    if path.suffix.lower() in (".ply", ".pcd", ".obj"):
+        if hand_eye is not None:
+            raise InvalidInputError("--hand-eye applies to .carmen logs only")
+        return Cloud.read(path)
+    raise InvalidInputError(f"{path}: input must be a .carmen log or a .ply, .pcd or .obj cloud")

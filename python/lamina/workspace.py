@@ -10,6 +10,7 @@ A run folder (what ``lamina demo`` fills; ``simulate``, ``segment``, ``reconstru
     closed/      object_NN.ply                                        watertight closings
     parts/object_NN/  labelled.ply  part_NN.ply  reeb.json            each closing's parts
     grasps.json  classes.json                                         grasps, class database
+    classified.json  stages.json                                      ``lamina batch``: classes, stage keys
     pick/object_NN/  trajectory.csv  report.json  world.xml           one pick per object
     report.html                                                       ``lamina report``
 
@@ -196,6 +197,12 @@ class Workspace:
     @property
     def classes(self) -> Path:
         return self.root / "classes.json"
+
+    @property
+    def classified(self) -> Path:
+        """``classified.json``: each closed object's class (``lamina batch``'s classify
+        stage: ``lamina classify closed --db DB``'s results)."""
+        return self.root / "classified.json"
 
     @property
     def pick(self) -> Path:

@@ -12,7 +12,7 @@ import sys
 # ruff: noqa: I001, F401  (the commands register themselves on import, in the order of --help)
 from ._app import app
 from . import simulate, transform, segment, knn, reconstruct, calibrate, live, report, bag, pick, grasps
-from . import classify, parts, evaluate, demo, acquire, emulate, gripper, path, scan, export, robot, schema
+from . import classify, parts, evaluate, demo, batch, acquire, emulate, gripper, path, scan, export, robot, schema
 
 __all__ = ["app", "main"]
 

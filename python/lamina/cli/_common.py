@@ -17,12 +17,13 @@ from typing import NoReturn, Optional
 import numpy as np
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from .._errors import LaminaError
 from .._lamina import HandEye
 from ..cloud import write_precision
-from ..log import ScanLog, Trajectory
+from ..log import Trajectory
 
 out = Console()
 err = Console(stderr=True)
@@ -40,14 +41,15 @@ class Verbosity:
 
 
 def _fail(msg: str, status: int = EXIT_BAD_INPUT) -> NoReturn:
-    err.print(f"[bold red]lamina: error:[/] {msg}", highlight=False, soft_wrap=True)
+    # the message as it is: a file's text ("[[log]]", "[sor]") is not markup
+    err.print(f"[bold red]lamina: error:[/] {escape(msg)}", highlight=False, soft_wrap=True)
     raise typer.Exit(status)
 
 
 def _warn(msg: str) -> None:
     """A warning on stderr (not under -q)."""
     if not Verbosity.quiet:
-        err.print(f"[yellow]warning:[/] {msg}", highlight=False, soft_wrap=True)
+        err.print(f"[yellow]warning:[/] {escape(msg)}", highlight=False, soft_wrap=True)
 
 
 def _guard(fn):
@@ -233,31 +235,8 @@ def _log_scans(v, log, cloud, hand_eye, chunk: int = 64) -> None:
         v.scans(s0, log.ranges[s0:s0 + chunk], log.poses[s0:s0 + chunk], Scanner(), pts)
 
 
-def scanner_beside(log: Path) -> Optional[Path]:
-    """The scanner model a log's writer left beside it: ``STEM.scanner.toml`` (``lamina
-    import``) or ``scanner.toml`` (``lamina acquire``)."""
-    for p in (log.with_name(f"{log.stem}.scanner.toml"), log.with_name("scanner.toml")):
-        if p.is_file():
-            return p
-    return None
-
-
 def _read_input(path: Path, hand_eye: Optional[Path], scanner: Optional[Path] = None):
-    """A .carmen log projected (with the hand-eye, and the scanner model: ``scanner``, else
-    the one beside the log, else the thesis's LMS400), or a cloud file."""
-    from ..cloud import Cloud
+    """A .carmen log projected, or a cloud file (:func:`lamina.log.read_cloud`)."""
+    from ..log import read_cloud
 
-    if path.suffix.lower() == ".carmen":
-        from ..bag import read_scanner
-
-        lg = ScanLog.read(path)
-        scanner = scanner or scanner_beside(path)
-        sc = read_scanner(scanner) if scanner is not None else None
-        if sc is not None and lg.ranges.shape[1] != sc.rays:
-            _fail(f"{path}: {lg.ranges.shape[1]} readings per scan, but {scanner} describes {sc.rays} rays")
-        return lg.to_cloud(sc, _hand_eye(hand_eye))
-    if path.suffix.lower() in (".ply", ".pcd", ".obj"):
-        if hand_eye is not None:
-            _fail("--hand-eye applies to .carmen logs only")
-        return Cloud.read(path)
-    _fail(f"{path}: input must be a .carmen log or a .ply, .pcd or .obj cloud")
+    return read_cloud(path, hand_eye, scanner)

@@ -31,7 +31,7 @@ def grasps(
     out_file: Optional[Path] = typer.Option(None, "--out", help="grasps.json to write"),
     gripper: Optional[Path] = typer.Option(None, "--gripper", help="gripper TOML (default: Schunk PG 70; see --print-gripper)"),
     friction: float = typer.Option(0.4, "--friction", help="Coulomb friction coefficient μ"),
-    table_z: Optional[float] = typer.Option(None, "--table-z", help="height of the table plane (base z, m); default: from a segment summary.json in the directory, else none"),
+    table_z: Optional[float] = typer.Option(None, "--table-z", help="height of the table plane (base z, m); default: from a segment summary.json in the directory or the segment/ beside it, else none"),
     per_part: int = typer.Option(10, "--per-part", min=1, help="grasps kept per part"),
     density: float = typer.Option(500.0, "--density", help="object density, kg/m³ (for its weight)"),
     seed: int = typer.Option(0, "--seed", help="sampling seed"),

@@ -77,6 +77,12 @@ RESULTS: dict[str, dict[str, Any]] = {
     "gripper": obj({"state": obj({"position_mm": NUM, "velocity": NUM, "current": NUM, "state": INT})}),
     "export": obj({"path": PATH, "format": {"enum": ["ros2-mcap", "las"]}, "points": {"type": ["integer", "null"]},
                    "topics": {"type": "object", "additionalProperties": obj({"type": STR, "messages": INT})}}),
+    "batch": obj({"out": PATH, "engine": {"enum": ["local", "ray"]}, "workers": INT, "seconds": NUM, "tasks": INT,
+                  "dashboard": {"type": ["string", "null"]},
+                  "logs": arr(obj({"name": STR, "log": PATH, "status": {"enum": ["done", "failed", "interrupted"]},
+                                   "error": {"type": ["string", "null"]}, "stages_run": arr(STR),
+                                   "stages_skipped": arr(STR),
+                                   "seconds": {"type": "object", "additionalProperties": NUM}}))}),
     "robot": obj({"urdf": PATH_OR_NULL, "mjcf": PATH_OR_NULL, "joints": arr(STR, 7), "text": {"type": ["string", "null"]}}),
 }
 

@@ -7,6 +7,7 @@ from typing import Optional
 
 import typer
 
+from ..log import scanner_beside
 from ._app import app
 from ._common import (
     JSON_HELP,
@@ -23,7 +24,6 @@ from ._common import (
     _viewer,
     _working,
     out,
-    scanner_beside,
 )
 
 

@@ -313,10 +313,15 @@ impl Grid {
     }
 }
 
-/// What the rays left at each grid vertex: the sum and count of the signed distances
-/// within τ, and whether some ray carved it or shadowed it.
+/// Quanta of a signed distance in the sums: τ / 2³⁰ (10 pm for τ = 1 cm). Integer sums
+/// add up the same in any order, so the field — and the mesh — is the same bytes on any
+/// number of threads (floating-point sums were not: their order followed the chunks).
+const QUANTA_PER_TAU: f64 = (1u64 << 30) as f64;
+
+/// What the rays left at each grid vertex: the sum (in quanta, [`QUANTA_PER_TAU`]) and
+/// count of the signed distances within τ, and whether some ray carved it or shadowed it.
 struct Accumulated {
-    sum: Vec<f32>,
+    sum: Vec<i64>,
     w: Vec<u16>,
     /// Rays that passed the vertex more than τ in front of their reading.
     carved: Vec<u16>,
@@ -326,7 +331,7 @@ struct Accumulated {
 impl Accumulated {
     fn new(nv: usize) -> Accumulated {
         Accumulated {
-            sum: vec![0.0; nv],
+            sum: vec![0; nv],
             w: vec![0; nv],
             carved: vec![0; nv],
             shadow: vec![false; nv],
@@ -334,7 +339,7 @@ impl Accumulated {
     }
     fn merge(&mut self, o: &Accumulated) {
         for j in 0..self.sum.len() {
-            self.sum[j] += o.sum[j];
+            self.sum[j] = self.sum[j].saturating_add(o.sum[j]);
             self.w[j] = self.w[j].saturating_add(o.w[j]);
             self.carved[j] = self.carved[j].saturating_add(o.carved[j]);
             self.shadow[j] |= o.shadow[j];
@@ -347,6 +352,7 @@ impl Accumulated {
 fn accumulate(rays: &[Ray], g: &Grid, p: &WatertightParams) -> Accumulated {
     use rayon::prelude::*;
     let (h, tau, nv) = (g.h, p.truncation, g.len());
+    let quantum = tau / QUANTA_PER_TAU;
     let hi: [f64; 3] = std::array::from_fn(|k| g.lo[k] + (g.dims[k] - 1) as f64 * h);
     let chunk = rays.len().div_ceil(rayon::current_num_threads().max(1)).max(1);
     let accs: Vec<Accumulated> = rays
@@ -427,7 +433,7 @@ fn accumulate(rays: &[Ray], g: &Grid, p: &WatertightParams) -> Accumulated {
                         } else if r.kind == RayKind::Free {
                         } else if sp.abs() <= tau && sd <= front && -sd <= reach {
                             if a.w[j] < u16::MAX {
-                                a.sum[j] += sp as f32;
+                                a.sum[j] += (sp / quantum).round() as i64;
                                 a.w[j] += 1;
                             }
                         } else if sp < -tau && -sd <= p.shadow_depth {
@@ -463,7 +469,7 @@ fn field(a: &Accumulated, g: &Grid, p: &WatertightParams) -> Vec<f32> {
                 let v = if border || below {
                     tauf
                 } else if a.w[j] > 0 && a.carved[j] <= a.w[j] {
-                    a.sum[j] / a.w[j] as f32
+                    (a.sum[j] as f64 * (p.truncation / QUANTA_PER_TAU) / a.w[j] as f64) as f32
                 } else if a.carved[j] > 0 || !a.shadow[j] {
                     tauf
                 } else {
