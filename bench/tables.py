@@ -372,8 +372,8 @@ def batch(res: dict) -> dict[str, str]:
             f"task time {sum(st.values()):.1f} s on one core ({', '.join(f'{k} {v:.2f} s' for k, v in st.items())}). "
             f"Ray's cost per task: {1e3 * res['ray_overhead_per_task_s']:.0f} ms of the one-worker batch's time "
             f"spent in no task (scheduling, the object store, the driver writing and hashing the files), "
-            f"{1e3 * res['ray_vs_loop_per_task_s']:+.0f} ms per task against the plain loop (which reads each log "
-            f"and each object's readings twice); an empty task's round trip {1e3 * res['ray_empty_task_s']:.2f} ms.")
+            f"{1e3 * res['ray_vs_loop_per_task_s']:+.0f} ms per task against the plain loop's time; an empty task's "
+            f"round trip {1e3 * res['ray_empty_task_s']:.2f} ms.")
     return {"batch": _md(["run", "seconds", "tasks", "speed-up over the loop (target ≥ 1.7× on 2)",
                           "over Ray on 1 worker", "same files as the loop", "MB to / from tasks per log"], rows),
             "batch.text": text}
