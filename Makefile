@@ -37,6 +37,7 @@ test: build ## cargo test + pytest (on every core, then the real-time tests alon
 
 bench: build ## install the peers (Open3D, scipy) and run the benchmarks
 	@ldconfig -p | grep -q libusb-1.0 || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q libusb-1.0-0 >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q libusb-1.0-0 >/dev/null)); } || echo "note: Open3D needs libusb-1.0 (apt-get install libusb-1.0-0)"
+	@command -v pcl_voxel_grid >/dev/null || { [ "$$(id -u)" = 0 ] && (apt-get install -y -q pcl-tools >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q pcl-tools >/dev/null)); } || echo "note: bench_pcl.py needs PCL's tools (apt-get install pcl-tools)"
 	PIP_QUIET=1 $(VENV)/bin/maturin develop --release -q --features bench --extras all,test,cluster,bench   # kiddo (the Rust peer), Open3D, scipy
 	cargo bench -q -p lamina --bench kernels   # the kernels' criterion timings (target/criterion)
 	$(PY) bench/run_all.py   # ends by writing docs/benchmarks.md's tables from bench/out (bench/tables.py)

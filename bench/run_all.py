@@ -9,7 +9,7 @@ from pathlib import Path
 HERE = Path(__file__).parent
 for script in ["bench_foundation.py", "bench_pipeline.py", "bench_knn.py", "bench_mesh.py", "bench_calib.py",
                "bench_classify.py", "bench_parts.py", "bench_pick.py", "bench_live.py", "bench_rig.py", "bench_active.py",
-               "bench_batch.py"]:
+               "bench_pcl.py", "bench_batch.py"]:
     print(f"## {script}\n", flush=True)
     r = subprocess.run([sys.executable, str(HERE / script)])
     if r.returncode != 0:

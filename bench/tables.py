@@ -357,6 +357,13 @@ def rig(res: dict) -> dict[str, str]:
     return out
 
 
+def pcl(res: dict) -> dict[str, str]:
+    rows = [[f"{r['dataset']} ({r['points']})", r["step"], r["params"], f"{r['lamina_s']:.4f}", f"{r['pcl_s']:.4f}",
+             _bold(r["speedup"]), str(r["lamina"]), str(r["pcl"])] for r in res["rows"]]
+    return {"pcl": _md(["dataset", "step", "parameters", "lamina 1 core (s)", "PCL 1.13 (s)", "PCL / lamina",
+                        "lamina result", "PCL result"], rows)}
+
+
 def batch(res: dict) -> dict[str, str]:
     loop = res["runs"]["sequential loop"]["seconds"]
     one = res["runs"].get("ray --workers 1", {}).get("seconds")
@@ -382,7 +389,7 @@ def batch(res: dict) -> dict[str, str]:
 RENDER: dict[str, Callable[[dict], dict[str, str]]] = {
     "kernels": kernels, "foundation": foundation, "pipeline": pipeline, "knn": knn, "mesh": mesh, "calib": calib,
     "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig, "active": active,
-    "batch": batch,
+    "batch": batch, "pcl": pcl,
 }
 
 
