@@ -17,17 +17,18 @@ moved in whole (:func:`lamina.workspace.staged`).
 Content-addressed: a stage's key is the hash of its inputs' bytes, its parameters, the
 key of the stage it reads, and lamina's version. ``OUT/<name>/stages.json`` records each
 finished stage's key and its outputs' hashes; a stage whose key and files still match is
-skipped, anything else is redone. ``OUT/batch.json`` (rewritten after every event,
-atomically: readable while the batch runs) lists every log with its status, error,
-stage times, workers and hashes.
+skipped, anything else is redone. ``OUT/batch.json`` (rewritten atomically as the
+batch goes: readable while it runs) lists every log with its status, error, stage times,
+workers and hashes.
 
 Must not: schedule by itself (the engine does), retry bad input (a failing log is
-recorded and the others go on; only a lost worker is retried, by Ray), or write a file
-that is not staged.
+recorded and the others go on; only a task whose worker was lost is sent again), or
+write a file that is not staged.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import glob
 import hashlib
@@ -265,6 +266,17 @@ def _who() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
+def _one_line(e: BaseException) -> str:
+    """An expected failure as the one line a log's record keeps."""
+    msg = f"{e.filename}: no such file" if isinstance(e, FileNotFoundError) and e.filename else str(e)
+    return (msg.splitlines() or [type(e).__name__])[0]
+
+
+def _what(stage: str, name: str | None) -> str:
+    """``stage`` or ``stage object_NN.ply``: what a task did, in a log's error."""
+    return stage if name is None else f"{stage} {name}"
+
+
 def _timed(threads: int, fn: Callable, *args: Any) -> dict:
     """``fn(*args)`` in a worker, timed, with the worker's name; bad input comes back as
     ``{"error": one line}`` (recorded, not retried). ``threads``: the rayon pool's size,
@@ -274,15 +286,13 @@ def _timed(threads: int, fn: Callable, *args: Any) -> dict:
     try:
         value = fn(*args)
     except (LaminaError, OSError, ValueError) as e:
-        msg = f"{e.filename}: no such file" if isinstance(e, FileNotFoundError) and e.filename else str(e)
-        return {"error": (msg.splitlines() or [type(e).__name__])[0], "worker": _who(),
-                "seconds": time.perf_counter() - t0}
+        return {"error": _one_line(e), "worker": _who(), "seconds": time.perf_counter() - t0}
     return {"value": value, "worker": _who(), "seconds": time.perf_counter() - t0}
 
 
 def _arrays(c) -> dict:
-    return {k: getattr(c, k) for k in ("points", "normals", "viewpoints", "scan", "ray", "intensity", "curvature")
-            if getattr(c, k) is not None}
+    """A cloud as its arrays (what pickles; ``Cloud(**arrays)`` makes it again)."""
+    return {f.name: getattr(c, f.name) for f in dataclasses.fields(c) if getattr(c, f.name) is not None}
 
 
 def _cloud_stage(spec: dict, segment_dir: str | None) -> dict:
@@ -294,8 +304,8 @@ def _cloud_stage(spec: dict, segment_dir: str | None) -> dict:
 
     from .cloud import Cloud
     from .log import read_cloud, scanner_beside
-    from .reconstruct import object_points
-    from .segmentation import segment, table_height, voxel_leaf
+    from .reconstruct import object_readings
+    from .segmentation import folder_leaf, segment, table_height
 
     log = Path(spec["log"])
     scanner = spec["scanner"] or scanner_beside(log)
@@ -314,11 +324,8 @@ def _cloud_stage(spec: dict, segment_dir: str | None) -> dict:
     else:
         d = Path(segment_dir)
         objects = {f.name: Cloud.read(f.path) for f in object_files(d)}
-        cfg = d / "config.toml"
-        leaf = voxel_leaf(cfg.read_text()) if cfg.exists() else 0.003
-        table_z = table_height(d / "summary.json")
-    radius = np.sqrt(3.0) * leaf
-    readings = {name: _arrays(object_points(cloud, c, radius)) for name, c in objects.items()}
+        leaf, table_z = folder_leaf(d), table_height(d / "summary.json")
+    readings = {name: _arrays(object_readings(c, cloud, leaf)) for name, c in objects.items()}
     return {"files": files, "objects": readings, "table_z": table_z}
 
 
@@ -347,11 +354,12 @@ def _classify_object(closed: dict, name: str, examples: list) -> dict:
     return classify(closed[name]["vertices"], closed[name]["faces"], Database(examples))
 
 
-def _describe(mesh: dict, label: str, source: str) -> dict:
-    """A class database example of one closed object."""
+def _describe(path: str, label: str, source: str) -> dict:
+    """A class database example of the closed mesh at ``path``."""
     from .classify import descriptor
 
-    return {"label": label, "descriptor": descriptor(mesh["vertices"], mesh["faces"], 0), "source": source}
+    m = _mesh_dict(Path(path))
+    return {"label": label, "descriptor": descriptor(m["vertices"], m["faces"], 0), "source": source}
 
 
 def _nbytes(x: Any) -> int:
@@ -375,6 +383,11 @@ def _mesh_dict(path: Path) -> dict:
     return {"vertices": v, "faces": f}
 
 
+def _closed_on_disk(ws: Workspace) -> dict[str, dict]:
+    """The closings an earlier run left in ``closed/`` (when only what reads them is redone)."""
+    return {f.name: _mesh_dict(f.path) for f in object_files(ws.closed)}
+
+
 # ---------------------------------------------------------------- engines
 #: Tries of a task whose worker was lost (a process killed, a node gone) before its log fails.
 TRIES = 3
@@ -390,13 +403,16 @@ class _Local:
     name = "local"
 
     def __init__(self, workers: int, threads: int) -> None:
+        self.threads = threads
+        self.slots = workers
+        self.pool = self._pool()
+        self.dashboard: str | None = None
+
+    def _pool(self):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        self.threads = threads
-        self.slots = workers
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
-        self.dashboard: str | None = None
+        return ProcessPoolExecutor(max_workers=self.slots, mp_context=multiprocessing.get_context("spawn"))
 
     def put(self, x: Any) -> Any:
         return x
@@ -422,12 +438,11 @@ class _Local:
         """A new pool after a worker died (a dead worker breaks the whole pool)."""
         from concurrent.futures.process import BrokenProcessPool
 
-        workers, threads = self.slots, self.threads
         try:
             self.pool.shutdown(wait=False, cancel_futures=True)
         except BrokenProcessPool:  # pragma: no cover - already down
             pass
-        self.__init__(workers, threads)  # type: ignore[misc]
+        self.pool = self._pool()
 
     def close(self, cancel: bool = False) -> None:
         self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
@@ -484,39 +499,45 @@ def _need_ray():
     return ray
 
 
-def _engine(engine: str, workers: int, threads: int, address: str | None):
+def _check_engine(engine: str, workers: int, threads: int, address: str | None) -> None:
+    """The engine's options, checked before anything is written."""
+    if engine not in ENGINES:
+        raise InvalidInputError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
     if workers < 1 or threads < 1:
         raise InvalidInputError("--workers and --threads must be ≥ 1")
-    if engine == "local":
-        if address is not None:
-            raise InvalidInputError("--address goes with --engine ray")
-        return _Local(workers, threads)
+    if engine == "local" and address is not None:
+        raise InvalidInputError("--address goes with --engine ray")
     if engine == "ray":
-        return _Ray(workers, threads, address or None)
-    raise InvalidInputError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
+        _need_ray()
+
+
+def _engine(engine: str, workers: int, threads: int, address: str | None):
+    """The engine, once :func:`_check_engine` has passed its options."""
+    return _Local(workers, threads) if engine == "local" else _Ray(workers, threads, address or None)
 
 
 # ---------------------------------------------------------------- the record on disk
-#: Where each stage's outputs are in a log's folder.
-OUTPUTS = {"segment": "segment", "reconstruct": "meshes", "close": "closed", "classify": "classified.json",
-           "grasps": "grasps.json"}
+def _output(ws: Workspace, stage: str) -> Path:
+    """Where a stage's outputs are in a log's folder (the workspace names them)."""
+    return {"segment": ws.segment, "reconstruct": ws.meshes, "close": ws.closed, "classify": ws.classified,
+            "grasps": ws.grasps}[stage]
 
 
-def _output_hashes(root: Path, stage: str) -> dict[str, str] | None:
-    """The hashes of a stage's outputs (a folder's files, or one file); None when absent."""
-    p = root / OUTPUTS[stage]
-    if p.is_dir():
-        return {f"{OUTPUTS[stage]}/{f.name}": file_hash(f) for f in sorted(p.iterdir()) if f.is_file()}
-    return {OUTPUTS[stage]: file_hash(p)} if p.is_file() else None
+def _output_hashes(ws: Workspace, stage: str) -> dict[str, str] | None:
+    """The hashes of a stage's outputs (a folder's files, or one file) by their path in
+    the log's folder; None when absent."""
+    p = _output(ws, stage)
+    files = sorted(f for f in p.iterdir() if f.is_file()) if p.is_dir() else [p] if p.is_file() else None
+    return None if files is None else {f.relative_to(ws.root).as_posix(): file_hash(f) for f in files}
 
 
-def _valid(root: Path, record: dict, stage: str, key: str) -> bool:
+def _valid(ws: Workspace, record: dict, stage: str, key: str) -> bool:
     """Whether the stage's outputs are there, made with ``key``, and unchanged since."""
     r = record.get(stage)
     if not isinstance(r, dict) or r.get("key") != key or not isinstance(r.get("outputs"), dict):
         return False
     try:
-        return _output_hashes(root, stage) == r["outputs"]
+        return _output_hashes(ws, stage) == r["outputs"]
     except OSError:
         return False
 
@@ -580,15 +601,17 @@ class _Log:
     open_tasks: int = 0
     table_z: float | None = None                                 # the segmentation's plane
     names: list[str] = field(default_factory=list)               # the objects, in order
-    objects: dict[str, dict] = field(default_factory=dict)       # name → readings
     found: dict[str, dict[str, Any]] = field(default_factory=dict)  # stage → name → result
     moved: dict[str, int] = field(default_factory=dict)          # array and file bytes to and from tasks
 
-    released: bool = False
+    @property
+    def grasp_table_z(self) -> float | None:
+        """The table the grasps avoid: the manifest's, else the segmentation's plane."""
+        return self.spec.table_z if self.spec.table_z is not None else self.table_z
 
     def release(self) -> None:
         """Drops the arrays of a log that has ended (the driver keeps only its record)."""
-        self.objects, self.found, self.released = {}, {}, True
+        self.found = {}
 
     def row(self) -> dict:
         outputs = {k: v for s in self.record.values() if isinstance(s, dict)
@@ -661,7 +684,7 @@ class _Driver:
         self.last_write, self.write_cost = time.perf_counter(), time.perf_counter() - now
 
     def recorded(self, g: _Log, stage: str) -> None:
-        g.record[stage] = {"key": g.keys[stage], "outputs": _output_hashes(g.ws.root, stage)}
+        g.record[stage] = {"key": g.keys[stage], "outputs": _output_hashes(g.ws, stage)}
         write_text_atomic(g.ws.root / "stages.json",
                           json.dumps({"log": os.fspath(g.spec.log), "stages": g.record}, indent=1))
 
@@ -683,10 +706,11 @@ class _Driver:
             self.submit(g, "segment", None, _cloud_stage, spec, None if "segment" in g.todo else os.fspath(g.ws.segment))
         else:  # only what reads the closings is redone: from the files
             g.table_z = g.ws.table_z()
-            self.closed_ready(g, {f.name: _mesh_dict(f.path) for f in object_files(g.ws.closed)})
+            self.closed_ready(g, _closed_on_disk(g.ws))
 
     def cloud_done(self, g: _Log, value: dict) -> None:
-        g.table_z, g.objects, g.names = value["table_z"], value["objects"], list(value["objects"])
+        objects = value["objects"]
+        g.table_z, g.names = value["table_z"], list(objects)
         if value["files"] is not None:
             with staged(g.ws.root, into={"segment": g.ws.segment}) as st:
                 (st / "segment").mkdir()
@@ -694,9 +718,9 @@ class _Driver:
                     (st / "segment" / fname).write_bytes(data)
             self.recorded(g, "segment")
         # each object's readings put once (Ray: in the object store, for both meshers)
-        readings = {name: self.eng.put(arrays) for name, arrays in g.objects.items()}
-        if any(readings[n] is not g.objects[n] for n in g.names):
-            g.moved["to_tasks"] = g.moved.get("to_tasks", 0) + _nbytes(g.objects)
+        readings = {name: self.eng.put(arrays) for name, arrays in objects.items()}
+        if any(readings[n] is not objects[n] for n in g.names):
+            g.moved["to_tasks"] = g.moved.get("to_tasks", 0) + _nbytes(objects)
         for stage, method in (("reconstruct", MESH_METHOD), ("close", "watertight")):
             if stage in g.todo:
                 g.found[stage] = {}
@@ -704,9 +728,8 @@ class _Driver:
                     self.submit(g, stage, name, _mesh_object, readings[name], method)
                 if not g.names:
                     self.meshes_done(g, stage)
-        g.objects = {}  # the tasks hold them now
         if "close" in self.plan and "close" not in g.todo:
-            self.closed_ready(g, {f.name: _mesh_dict(f.path) for f in object_files(g.ws.closed)})
+            self.closed_ready(g, _closed_on_disk(g.ws))
 
     def meshes_done(self, g: _Log, stage: str) -> None:
         from .reconstruct import Mesh, write_meshes
@@ -720,14 +743,13 @@ class _Driver:
 
     def closed_ready(self, g: _Log, closed: dict[str, dict]) -> None:
         g.names = list(closed)
-        tz = g.spec.table_z if g.spec.table_z is not None else g.table_z
         shared = self.eng.put(closed) if {"grasps", "classify"} & set(g.todo) else closed
         if shared is not closed:  # in the object store once, fetched once per node
             g.moved["to_tasks"] = g.moved.get("to_tasks", 0) + _nbytes(closed)
         if "grasps" in g.todo:
             g.found["grasps"] = {}
             for i, name in enumerate(closed):
-                self.submit(g, "grasps", name, _grasp_object, shared, i, self.gripper, tz)
+                self.submit(g, "grasps", name, _grasp_object, shared, i, self.gripper, g.grasp_table_z)
             if not closed:
                 self.grasps_done(g)
         if "classify" in g.todo:
@@ -744,8 +766,7 @@ class _Driver:
     def grasps_done(self, g: _Log) -> None:
         from .grasping import grasps_document, write_json
 
-        tz = g.spec.table_z if g.spec.table_z is not None else g.table_z
-        doc = grasps_document(tz, [g.found["grasps"][n] for n in g.names])
+        doc = grasps_document(g.grasp_table_z, [g.found["grasps"][n] for n in g.names])
         with staged(g.ws.root, into={"grasps.json": g.ws.grasps}) as st:
             write_json(doc, st / "grasps.json")
         self.recorded(g, "grasps")
@@ -791,7 +812,7 @@ class _Driver:
             g2.open_tasks -= 1
             self.total -= 1
             if t2 + 1 >= TRIES:
-                self.fail(g2, f"{s2}{'' if n2 is None else ' ' + n2}: {e} (tried {TRIES} times)")
+                self.fail(g2, f"{_what(s2, n2)}: {e} (tried {TRIES} times)")
                 self.land(g2)
                 continue
             self.submit(g2, s2, n2, f2, *a2, tries=t2 + 1)
@@ -864,7 +885,7 @@ class _Driver:
                         who.append(r["worker"])
                     if g.status == "running":
                         if "error" in r:
-                            self.fail(g, f"{stage}{'' if name is None else ' ' + name}: {r['error']}")
+                            self.fail(g, f"{_what(stage, name)}: {r['error']}")
                         else:
                             self.guarded(g, stage, functools.partial(self.absorb, g, stage, name, r["value"]))
                     self.settle(g)
@@ -905,12 +926,7 @@ def run_batch(specs: Sequence[LogSpec], out: str | os.PathLike, stages: Sequence
     parameters stay the same (``retry_failed`` runs it again). On Ctrl-C the batch stops
     (``batch.json`` says where; a rerun resumes)."""
     plan = stage_plan(stages, database)
-    if engine not in ENGINES:
-        raise InvalidInputError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
-    if workers < 1 or threads < 1:
-        raise InvalidInputError("--workers and --threads must be ≥ 1")
-    if engine == "ray":
-        _need_ray()
+    _check_engine(engine, workers, threads, address)
     _unique("the batch", specs)
     out = Path(out)
     db_examples, db_hash = None, None
@@ -928,14 +944,14 @@ def run_batch(specs: Sequence[LogSpec], out: str | os.PathLike, stages: Sequence
             try:
                 g.inputs = _inputs(g.spec)
             except OSError as e:
-                g.status, g.error = "failed", (f"{e.filename}: no such file" if e.filename else str(e))
+                g.status, g.error = "failed", _one_line(e)
                 continue
             g.keys = stage_keys(g.spec, g.inputs, plan, db_hash, g_hash)
             g.record = _read_record(g.ws.root)
             if earlier.get(g.spec.name, ({}, ""))[0] == g.keys:  # the same inputs failed before: they fail again
                 g.status, g.error = "failed", earlier[g.spec.name][1]
                 continue
-            valid = {s for s in plan if _valid(g.ws.root, g.record, s, g.keys[s])}
+            valid = {s for s in plan if _valid(g.ws, g.record, s, g.keys[s])}
             for s in plan:  # a stage is redone when it changed or what it reads is redone
                 if s not in valid or any(n in g.todo for n in NEEDS[s]):
                     g.todo.append(s)
@@ -975,10 +991,11 @@ def build_database(batch_dirs: Sequence[str | os.PathLike], *, engine: str = "lo
                 jobs.append((f"{d}/{name}", label, f"{name}/closed/{f.name}", f.path))
     if not jobs:
         raise InvalidInputError("no labelled closed objects in the batches given (label the logs in the manifest)")
+    _check_engine(engine, workers, threads, address)
     eng = _engine(engine, workers, threads, address)
     found: dict[int, dict] = {}
     try:
-        handles = {eng.submit(_describe, _mesh_dict(p), label, src): k for k, (_, label, src, p) in enumerate(jobs)}
+        handles = {eng.submit(_describe, os.fspath(p), label, src): k for k, (_, label, src, p) in enumerate(jobs)}
         pending = list(handles)
         while pending:
             for h in eng.wait(pending):

@@ -90,7 +90,7 @@ def grasps_for_dir(d: str | os.PathLike, gripper=None, table_z: float | None = N
     ws = Workspace(d)
     files = object_files(d)
     tz = table_z if table_z is not None else ws.table_z()
-    if tz is None and table_z is None:  # a run folder's closed/ or meshes/: its segment/ is beside it
+    if tz is None:  # a run folder's closed/ or meshes/: its segment/ is beside it
         tz = Workspace(Path(d).resolve().parent).table_z()
     labelled = Path(d) / "labelled.ply"
     if not files and labelled.exists():

@@ -25,7 +25,7 @@ from ._errors import InvalidInputError
 from .cloud import Cloud
 from .workspace import object_files, staged
 
-__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "reconstruct_objects", "write_meshes", "reconstruct_dir"]
+__all__ = ["METHODS", "Mesh", "scan_grid", "quad_edge", "proximity", "watertight", "smooth", "reconstruct", "object_points", "object_readings", "reconstruct_objects", "write_meshes", "reconstruct_dir"]
 
 METHODS = ("quadedge", "scangrid", "proximity", "watertight")  # the first is the default: the best on bench_mesh
 
@@ -154,16 +154,21 @@ def reconstruct_objects(objects, raw: Cloud | None = None, leaf: float = 0.003, 
     (the log's cloud): its points within √3 voxel ``leaf`` of them; the watertight and
     proximity meshers take them as they are when there is no ``raw``. ``folder``: where
     the objects' files are, for messages."""
-    radius = np.sqrt(3.0) * leaf
     meshes = {}
     for name, c in objects.items():
-        if not _has_grid(c) and not (method in ("watertight", "proximity") and raw is None):
-            if raw is None:
-                where = Path(folder) / name if folder is not None else name
-                raise InvalidInputError(f"{where}: the voxel grid dropped the scan grid; give the log with --from LOG")
-            c = object_points(raw, c, radius)
+        if raw is not None:
+            c = object_readings(c, raw, leaf)
+        elif not _has_grid(c) and method not in ("watertight", "proximity"):
+            where = Path(folder) / name if folder is not None else name
+            raise InvalidInputError(f"{where}: the voxel grid dropped the scan grid; give the log with --from LOG")
         meshes[name] = reconstruct(c, method, mls, **kw)
     return meshes
+
+
+def object_readings(obj: Cloud, raw: Cloud, leaf: float) -> Cloud:
+    """What an object is meshed from: the object itself when it kept its scan grid, else
+    the log's points within √3 voxel ``leaf`` of it (:func:`object_points`)."""
+    return obj if _has_grid(obj) else object_points(raw, obj, np.sqrt(3.0) * leaf)
 
 
 def write_meshes(meshes: dict[str, Mesh], out_dir: str | os.PathLike) -> None:
@@ -178,15 +183,13 @@ def reconstruct_dir(seg_dir: str | os.PathLike, out_dir: str | os.PathLike, raw:
     """Meshes every ``object_NN.ply`` of a ``lamina segment`` directory into
     ``out_dir/object_NN.ply`` (all written, or none), as :func:`reconstruct_objects`
     does with the voxel leaf of the directory's ``config.toml`` (3 mm without one)."""
-    from .segmentation import voxel_leaf
+    from .segmentation import folder_leaf
 
     seg_dir = Path(seg_dir)
     files = object_files(seg_dir)
     if not files:
         raise FileNotFoundError(f"{seg_dir}: no object_NN.ply (is it a `lamina segment` output?)")
-    cfg = seg_dir / "config.toml"
-    leaf = voxel_leaf(cfg.read_text()) if cfg.exists() else 0.003
     objects = {f.name: Cloud.read(f.path) for f in files}
-    meshes = reconstruct_objects(objects, raw, leaf, method, mls, seg_dir, **kw)
+    meshes = reconstruct_objects(objects, raw, folder_leaf(seg_dir), method, mls, seg_dir, **kw)
     write_meshes(meshes, out_dir)
     return meshes

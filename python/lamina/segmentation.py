@@ -43,6 +43,7 @@ __all__ = [
     "default_config",
     "table_height",
     "voxel_leaf",
+    "folder_leaf",
 ]
 
 
@@ -56,6 +57,13 @@ def _level_height(coefficients) -> float | None:
     table (|c| ≥ 0.9 of the unit normal), else None."""
     a, b, c, d = coefficients
     return None if abs(c) < 0.9 else -d / c
+
+
+def folder_leaf(folder: str | os.PathLike) -> float:
+    """The voxel leaf of a ``lamina segment`` folder: its ``config.toml``'s (3 mm without
+    one, or when the grid is off)."""
+    cfg = Path(folder) / "config.toml"
+    return voxel_leaf(cfg.read_text()) if cfg.exists() else 0.003
 
 
 def table_height(summary: str | os.PathLike) -> float | None:

@@ -95,11 +95,6 @@ impl World {
         })
     }
 
-    /// Clearance kept between the arm (and the held object) and everything else (m).
-    pub fn margin(&self) -> f64 {
-        self.margin
-    }
-
     pub fn n_objects(&self) -> usize {
         self.objects.len()
     }
