@@ -243,6 +243,45 @@ def _pool_workers(pid: int) -> list[int]:
     return found
 
 
+def test_a_broken_pool_loses_its_tasks_and_never_hangs():
+    """The process pool's races, made to happen: a worker killed while idle breaks the
+    pool, after which a submit hands back a lost task (not an exception), and a future
+    the breaking pool dropped (never completed, as Python < 3.13 can drop one submitted
+    while it breaks) comes back from a bounded wait as lost, not waited on forever; a
+    restarted pool runs tasks again."""
+    from concurrent.futures import Future
+
+    from lamina.batch import WorkerLost, _Local
+
+    eng = _Local(2, 1)
+    try:
+        first = eng.submit(os.getpid)
+        assert eng.wait([first]) == [first]
+        pid = eng.result(first)["value"]
+        assert pid in _pool_workers(os.getpid())
+        os.kill(pid, signal.SIGKILL)  # idle: nothing of it pending
+        deadline = time.monotonic() + 30
+        while not eng._broken() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert eng._broken(), "the pool did not notice its dead worker in 30 s"
+        after = eng.submit(os.getpid)
+        assert eng.wait([after]) == [after]
+        with pytest.raises(WorkerLost, match="died"):
+            eng.result(after)
+        dropped: Future = Future()
+        t0 = time.monotonic()
+        assert eng.wait([dropped]) == [dropped]
+        assert time.monotonic() - t0 < 10 * eng.POLL
+        with pytest.raises(WorkerLost, match="died"):
+            eng.result(dropped)
+        eng.restart()
+        again = eng.submit(os.getpid)
+        assert eng.wait([again]) == [again]
+        assert eng.result(again)["value"] in _pool_workers(os.getpid())
+    finally:
+        eng.close(cancel=True)
+
+
 def test_a_killed_worker_is_replaced_and_its_tasks_run_again(logs, single, tmp_path):
     out = tmp_path / "lost"
     cmd = [sys.executable, "-m", "lamina", "-q", "batch", str(logs / "batch.toml"), "--out", str(out),

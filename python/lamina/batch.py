@@ -398,9 +398,20 @@ class WorkerLost(LaminaError):
 
 
 class _Local:
-    """A pool of spawned worker processes."""
+    """A pool of spawned worker processes.
+
+    A worker that dies breaks the whole pool (``concurrent.futures``): its tasks fail
+    with ``BrokenProcessPool``, the driver restarts the pool and sends them again. Two
+    races of a breaking pool are covered here. A task submitted once the pool is broken
+    is a task lost (``submit`` raises on such a pool). And before Python 3.13 a task
+    submitted while the pool breaks can be dropped, its future never completed (the
+    pool fails its tasks without holding the lock ``submit`` takes): waits are therefore
+    bounded, and a wait that finds the pool broken hands back the futures it still
+    holds, lost."""
 
     name = "local"
+    #: seconds between looks at the pool's state while no task completes
+    POLL = 1.0
 
     def __init__(self, workers: int, threads: int) -> None:
         self.threads = threads
@@ -414,21 +425,39 @@ class _Local:
 
         return ProcessPoolExecutor(max_workers=self.slots, mp_context=multiprocessing.get_context("spawn"))
 
+    def _broken(self) -> bool:
+        # ProcessPoolExecutor sets _broken (a reason) when a worker died, from 3.8 to 3.13
+        return bool(getattr(self.pool, "_broken", False))
+
     def put(self, x: Any) -> Any:
         return x
 
     def submit(self, fn: Callable, *args: Any) -> Any:
-        return self.pool.submit(_timed, self.threads, fn, *args)
+        from concurrent.futures import Future
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return self.pool.submit(_timed, self.threads, fn, *args)
+        except BrokenProcessPool as e:  # a worker died, maybe idle, since the last result
+            lost: Future = Future()
+            lost.set_exception(e)
+            return lost
 
     def wait(self, pending: Sequence[Any]) -> list[Any]:
         from concurrent.futures import FIRST_COMPLETED, wait
 
-        done, _ = wait(pending, return_when=FIRST_COMPLETED)
-        return list(done)
+        while True:
+            done, rest = wait(pending, timeout=self.POLL, return_when=FIRST_COMPLETED)
+            if done:
+                return list(done)
+            if self._broken():  # nothing completed, and nothing of this pool will
+                return list(rest)
 
     def result(self, handle: Any) -> dict:
         from concurrent.futures.process import BrokenProcessPool
 
+        if not handle.done():  # handed back by wait() from a broken pool
+            raise WorkerLost(f"a worker process died ({getattr(self.pool, '_broken', 'the pool broke')})")
         try:
             return handle.result()
         except BrokenProcessPool as e:
