@@ -1,8 +1,8 @@
 """lamina vs PCL 1.13 itself (issue 19's peer): every point-processing step run by PCL's
 own command-line tools (Debian's pcl-tools) and by lamina on one core, on the same
 float32 PCD, side by side in one run; PCL's time is the compute time the tool prints
-(loading and saving excluded), lamina's the best of 3 (1 on the 1.1M cloud) of the same
-call. Results (counts) beside the times.
+(loading and saving excluded), lamina's the time of the same call; each the best of 3
+runs (1 on the 1.1M cloud), both sides alike. Results (counts) beside the times.
 
 Run: .venv/bin/python bench/bench_pcl.py   (apt-get install pcl-tools; .ci/run installs it)
 Writes bench/out/pcl.json and prints a Markdown table.
@@ -58,37 +58,48 @@ def run(name: str, pts, d: Path) -> list[dict]:
     rep = 3 if len(pts) < 200_000 else 1
     rows = []
 
+    def best(seconds, tool: str, *args: str) -> str:
+        """The output of the fastest of ``rep`` runs of a PCL tool, by the compute time
+        ``seconds`` reads from it."""
+        return min((_pcl(tool, *args) for _ in range(rep)), key=seconds)
+
     def row(step, params, lam_s, lam_res, pcl_s, pcl_res):
         rows.append({"dataset": name, "points": len(pts), "step": step, "params": params, "lamina_s": lam_s,
                      "pcl_s": pcl_s, "speedup": pcl_s / lam_s, "lamina": lam_res, "pcl": pcl_res})
         print(f"{name:9s} {step:20s} lamina {lam_s:8.4f} s  PCL {pcl_s:8.4f} s  ×{pcl_s / lam_s:5.2f}  "
               f"({lam_res} / {pcl_res})", flush=True)
 
-    out = _pcl("pcl_voxel_grid", str(src), str(d / "v.pcd"), "-leaf", "0.01,0.01,0.01")
+    vox = r"Computing \[done, ([0-9.]+) ms"
+    out = best(lambda o: _ms(vox, o), "pcl_voxel_grid", str(src), str(d / "v.pcd"), "-leaf", "0.01,0.01,0.01")
     row("voxel grid", "leaf 0.01", best_of(lambda: F.voxel_grid(pts, 0.01), rep), len(F.voxel_grid(pts, 0.01)),
-        _ms(r"Computing \[done, ([0-9.]+) ms", out), len(lamina.Cloud.read(d / "v.pcd")))
-    out = _pcl("pcl_outlier_removal", str(src), str(d / "s.pcd"), "-method", "statistical", "-mean_k", "50",
-               "-std_dev_mul", "1.0")
+        _ms(vox, out), len(lamina.Cloud.read(d / "v.pcd")))
+    out = best(lambda o: _filtered(o)[0], "pcl_outlier_removal", str(src), str(d / "s.pcd"), "-method",
+               "statistical", "-mean_k", "50", "-std_dev_mul", "1.0")
     row("statistical outlier", "k 50, 1.0σ", best_of(lambda: F.statistical_outlier(pts, 50, 1.0, threads=1), rep),
         len(F.statistical_outlier(pts, 50, 1.0, threads=1)[0]), *_filtered(out))
-    out = _pcl("pcl_outlier_removal", str(src), str(d / "r.pcd"), "-method", "radius", "-radius", "0.02", "-min_pts", "10")
+    out = best(lambda o: _filtered(o)[0], "pcl_outlier_removal", str(src), str(d / "r.pcd"), "-method", "radius",
+               "-radius", "0.02", "-min_pts", "10")
     row("radius outlier", "r 0.02, 10", best_of(lambda: F.radius_outlier(pts, 0.02, 10, threads=1), rep),
         len(F.radius_outlier(pts, 0.02, 10, threads=1)), *_filtered(out))
-    out = _pcl("pcl_normal_estimation", str(src), str(d / "n.pcd"), "-k", "20")
+    nrm = r"Computed normals in ([0-9.]+) ms"
+    out = best(lambda o: _ms(nrm, o), "pcl_normal_estimation", str(src), str(d / "n.pcd"), "-k", "20")
     row("normals", "k 20", best_of(lambda: F.estimate_normals(pts, k=20, threads=1), rep), "",
-        _ms(r"Computed normals in ([0-9.]+) ms", out), "")
-    out = _pcl("pcl_sac_segmentation_plane", str(src), str(d / "p.pcd"), "-thresh", "0.02", "-max_it", "1000")
+        _ms(nrm, out), "")
+    sac = r"\[done, ([0-9.]+) ms, plane has"
+    out = best(lambda o: _ms(sac, o), "pcl_sac_segmentation_plane", str(src), str(d / "p.pcd"), "-thresh", "0.02",
+               "-max_it", "1000")
     pl = S.ransac_plane(pts, 0.02, iterations=1000, threads=1, seed=1)
     row("RANSAC plane", "0.02 m, ≤ 1000 it.", best_of(lambda: S.ransac_plane(pts, 0.02, iterations=1000, threads=1,
                                                                           seed=1), rep),
-        len(pl[1]), _ms(r"\[done, ([0-9.]+) ms, plane has", out),
+        len(pl[1]), _ms(sac, out),
         int(re.search(r"plane has : (\d+) points", out).group(1)))  # type: ignore[union-attr]
     rest = pts[np.setdiff1d(np.arange(len(pts)), pl[1])]
     lamina.Cloud(rest).write(d / "rest.pcd")
-    out = _pcl("pcl_cluster_extraction", str(d / "rest.pcd"), str(d / "c.pcd"), "-tolerance", "0.02", "-min", "1",
-               "-max", "100000000")
+    cl = r"\[done, ([0-9.]+) ms : \d+ clusters"
+    out = best(lambda o: _ms(cl, o), "pcl_cluster_extraction", str(d / "rest.pcd"), str(d / "c.pcd"), "-tolerance",
+               "0.02", "-min", "1", "-max", "100000000")
     row("Euclidean clusters", "0.02 m, min 1", best_of(lambda: S.euclidean_clusters(rest, 0.02, 1), rep),
-        len(S.euclidean_clusters(rest, 0.02, 1)), _ms(r"\[done, ([0-9.]+) ms : \d+ clusters", out),
+        len(S.euclidean_clusters(rest, 0.02, 1)), _ms(cl, out),
         int(re.search(r"ms : (\d+) clusters", out).group(1)))  # type: ignore[union-attr]
     return rows
 

@@ -11,11 +11,12 @@ use super::finite;
 use super::pass_through::Axis;
 use crate::error::{Error, Result};
 use crate::geom::Cloud;
-use rayon::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-/// A multiplicative hash for voxel keys (they are already well spread integers).
+/// A hash for voxel keys: murmur3's finaliser, so that every bit of the hash depends on
+/// every bit of the key (the table takes its bucket from the low bits, its tag from the
+/// high ones; keys of a grid differ mostly in a few bits).
 #[derive(Default)]
 struct KeyHasher(u64);
 
@@ -25,11 +26,14 @@ impl Hasher for KeyHasher {
     }
     fn write(&mut self, bytes: &[u8]) {
         for b in bytes {
-            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100000001b3);
+            self.write_u64(self.0 ^ *b as u64);
         }
     }
     fn write_u64(&mut self, k: u64) {
-        self.0 = (k ^ (k >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut h = k;
+        h = (h ^ (h >> 33)).wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h = (h ^ (h >> 33)).wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        self.0 = h ^ (h >> 33);
     }
 }
 
@@ -68,6 +72,11 @@ impl Default for VoxelGridParams {
 /// PCL averages every field; normals renormalised), scan and ray indices dropped (a voxel
 /// mixes scans).
 ///
+/// Every point's voxel comes from a hash map over the occupied voxels (O(n); the map is
+/// as small as the output, so its probes stay in cache where a sort of all n points
+/// would move them through memory), its fields summed into the voxel in cloud order —
+/// the order PCL sums them in — and only the occupied voxels are sorted.
+///
 /// # Errors
 /// `Error::Invalid` for a leaf that is not > 0, or a grid with more than 2⁶³ cells.
 pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
@@ -83,7 +92,6 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
                 Some((axis, lo, hi, neg)) => (q[axis.index()] >= lo && q[axis.index()] <= hi) != neg,
             }
     };
-    let cand: Vec<usize> = (0..pts.len()).filter(|&i| keep(&pts[i])).collect();
     let mut out = Cloud {
         normals: cloud.normals.as_ref().map(|_| vec![]),
         viewpoints: cloud.viewpoints.as_ref().map(|_| vec![]),
@@ -91,20 +99,30 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         intensity: cloud.intensity.as_ref().map(|_| vec![]),
         ..Default::default()
     };
-    if cand.is_empty() {
-        return Ok(out);
-    }
-    let cell = |q: &[f64; 3]| -> [i64; 3] { [0, 1, 2].map(|k| ((q[k] as f32) * inv[k]).floor() as i64) };
-    let mut lo = [i64::MAX; 3];
-    let mut hi = [i64::MIN; 3];
-    // PCL takes floor(min·inv) of the (float) bounding box: the same as the minimum cell
-    for &i in &cand {
-        let c = cell(&pts[i]);
+    let cell = |q: &[f64; 3]| -> [i64; 3] {
+        [
+            floor_f32((q[0] as f32) * inv[0]),
+            floor_f32((q[1] as f32) * inv[1]),
+            floor_f32((q[2] as f32) * inv[2]),
+        ]
+    };
+    // PCL's grid origin: floor(min · inv) of the single-precision bounding box (the
+    // minimum cell, as rounding a product is monotone)
+    let mut lo32 = [f32::INFINITY; 3];
+    let mut hi32 = [f32::NEG_INFINITY; 3];
+    let mut kept = 0usize;
+    for q in pts.iter().filter(|q| keep(q)) {
+        kept += 1;
         for k in 0..3 {
-            lo[k] = lo[k].min(c[k]);
-            hi[k] = hi[k].max(c[k]);
+            lo32[k] = lo32[k].min(q[k] as f32);
+            hi32[k] = hi32[k].max(q[k] as f32);
         }
     }
+    if kept == 0 {
+        return Ok(out);
+    }
+    let lo = [0, 1, 2].map(|k| floor_f32(lo32[k] * inv[k]));
+    let hi = [0, 1, 2].map(|k| floor_f32(hi32[k] * inv[k]));
     let div: [u128; 3] = [0, 1, 2].map(|k| (hi[k] - lo[k] + 1) as u128);
     if div[0] * div[1] * div[2] > (1u128 << 63) {
         return Err(Error::invalid(format!(
@@ -113,74 +131,53 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         )));
     }
     let (m1, m2) = (div[0] as u64, (div[0] * div[1]) as u64);
-    let keys: Vec<u64> = cand
-        .par_iter()
-        .map(|&i| {
-            let c = cell(&pts[i]);
-            (c[0] - lo[0]) as u64 + (c[1] - lo[1]) as u64 * m1 + (c[2] - lo[2]) as u64 * m2
+    // each point's slot (u32::MAX: left out); slots numbered as voxels are first met
+    let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> =
+        HashMap::with_capacity_and_hasher(kept.min(1 << 16), Default::default());
+    let mut keys: Vec<u64> = vec![];
+    let mut first: Vec<u32> = vec![];
+    let slot: Vec<u32> = pts
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            if !keep(q) {
+                return u32::MAX;
+            }
+            let c = cell(q);
+            let k = (c[0] - lo[0]) as u64 + (c[1] - lo[1]) as u64 * m1 + (c[2] - lo[2]) as u64 * m2;
+            *slot_of.entry(k).or_insert_with(|| {
+                keys.push(k);
+                first.push(i as u32);
+                (keys.len() - 1) as u32
+            })
         })
         .collect();
-    // voxel of every point through a hash map (O(n)); only the occupied voxels are sorted
-    let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> = HashMap::default();
-    let mut slot = Vec::with_capacity(keys.len());
-    let mut slot_keys: Vec<u64> = vec![];
-    for &k in &keys {
-        let next = slot_keys.len() as u32;
-        let s = *slot_of.entry(k).or_insert_with(|| {
-            slot_keys.push(k);
-            next
-        });
-        slot.push(s);
-    }
-    let m = slot_keys.len();
+    drop(slot_of);
+    let m = keys.len();
     let mut count = vec![0usize; m];
-    let mut sum = vec![[0.0f64; 3]; m];
-    let mut nsum = cloud.normals.as_ref().map(|_| vec![[0.0f64; 3]; m]);
-    let mut vsum = cloud.viewpoints.as_ref().map(|_| vec![[0.0f64; 3]; m]);
-    let mut csum = cloud.curvature.as_ref().map(|_| vec![0.0f64; m]);
-    let mut isum = cloud.intensity.as_ref().map(|_| vec![0.0f64; m]);
-    let mut first = vec![u32::MAX; m];
-    for (j, &i) in cand.iter().enumerate() {
-        let s = slot[j] as usize;
-        count[s] += 1;
-        if first[s] == u32::MAX {
-            first[s] = i as u32;
-        }
-        let add = |acc: &mut [f64; 3], v: &[f64; 3]| {
-            for k in 0..3 {
-                acc[k] += v[k];
-            }
-        };
-        add(&mut sum[s], &pts[i]);
-        if let (Some(a), Some(v)) = (nsum.as_mut(), cloud.normals.as_ref()) {
-            add(&mut a[s], &v[i]);
-        }
-        if let (Some(a), Some(v)) = (vsum.as_mut(), cloud.viewpoints.as_ref()) {
-            add(&mut a[s], &v[i]);
-        }
-        if let (Some(a), Some(v)) = (csum.as_mut(), cloud.curvature.as_ref()) {
-            a[s] += v[i];
-        }
-        if let (Some(a), Some(v)) = (isum.as_mut(), cloud.intensity.as_ref()) {
-            a[s] += v[i];
-        }
+    for &s in slot.iter().filter(|&&s| s != u32::MAX) {
+        count[s as usize] += 1;
     }
-    let mut by_key: Vec<u32> = (0..m as u32).collect();
-    by_key.sort_unstable_by_key(|&s| slot_keys[s as usize]);
-    for s in by_key {
+    let sum = sums(&slot, pts, m);
+    let nsum = cloud.normals.as_ref().map(|v| sums(&slot, v, m));
+    let vsum = cloud.viewpoints.as_ref().map(|v| sums(&slot, v, m));
+    let csum = cloud.curvature.as_ref().map(|v| sums(&slot, v, m));
+    let isum = cloud.intensity.as_ref().map(|v| sums(&slot, v, m));
+    drop(slot);
+    out.points.reserve(m);
+    for s in by_key(&keys) {
         let s = s as usize;
         if count[s] < p.min_points_per_voxel.max(1) {
             continue;
         }
         let n = count[s] as f64;
-        let point = match p.mode {
+        out.points.push(match p.mode {
             VoxelMode::Centroid => sum[s].map(|x| x / n),
             VoxelMode::Center => {
                 let c = cell(&pts[first[s] as usize]);
                 [0, 1, 2].map(|k| (c[k] as f64 + 0.5) * p.leaf[k])
             }
-        };
-        out.points.push(point);
+        });
         if let (Some(o), Some(a)) = (out.normals.as_mut(), nsum.as_ref()) {
             let v = a[s];
             let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -199,4 +196,87 @@ pub fn voxel_grid(cloud: &Cloud, p: &VoxelGridParams) -> Result<Cloud> {
         }
     }
     Ok(out)
+}
+
+/// A field a voxel sums.
+trait Field: Copy + Default {
+    fn add(&mut self, x: &Self);
+}
+impl Field for f64 {
+    #[inline]
+    fn add(&mut self, x: &f64) {
+        *self += x;
+    }
+}
+impl Field for [f64; 3] {
+    #[inline]
+    fn add(&mut self, x: &[f64; 3]) {
+        for k in 0..3 {
+            self[k] += x[k];
+        }
+    }
+}
+
+/// Values summed per slot, in cloud order (points whose slot is `u32::MAX` left out).
+fn sums<T: Field>(slot: &[u32], v: &[T], m: usize) -> Vec<T> {
+    let mut acc = vec![T::default(); m];
+    for (&s, x) in slot.iter().zip(v) {
+        if s != u32::MAX {
+            acc[s as usize].add(x);
+        }
+    }
+    acc
+}
+
+/// `⌊x⌋` as PCL takes it (`floor` of a float, cast to an integer), without a libm call.
+#[inline]
+fn floor_f32(x: f32) -> i64 {
+    let t = x as i64; // toward zero (saturating)
+    t - i64::from((t as f32) > x)
+}
+
+/// The slots in increasing key order. Keys below 2³² (grids of up to 2³² cells) are
+/// sorted as packed `key << 32 | slot` words by an LSD radix sort of ⌈bits / 11⌉ passes
+/// (the key's bits shared out among them; a pass whose digit is the same for every key
+/// is skipped): O(m) per pass. Larger keys fall back to a comparison sort of (key, slot)
+/// pairs, O(m log m). Keys are distinct.
+fn by_key(keys: &[u64]) -> Vec<u32> {
+    let m = keys.len();
+    let max = keys.iter().copied().max().unwrap_or(0);
+    if max >= 1 << 32 {
+        let mut pairs: Vec<(u64, u32)> = keys.iter().copied().zip(0..).collect();
+        pairs.sort_unstable();
+        return pairs.into_iter().map(|(_, s)| s).collect();
+    }
+    let bits: u32 = 64 - max.leading_zeros();
+    let passes = bits.div_ceil(11).max(1);
+    let digit = bits.div_ceil(passes).max(1);
+    let mask = (1usize << digit) - 1;
+    let mut a: Vec<u64> = keys.iter().zip(0u64..).map(|(&k, s)| (k << 32) | s).collect();
+    let mut hist = vec![vec![0usize; mask + 1]; passes as usize];
+    for &w in &a {
+        for (p, h) in hist.iter_mut().enumerate() {
+            h[((w >> (32 + digit as usize * p)) as usize) & mask] += 1;
+        }
+    }
+    let mut b = vec![0u64; m];
+    for (p, h) in hist.iter_mut().enumerate() {
+        if h.contains(&m) {
+            continue; // every key has this digit: the pass would not move anything
+        }
+        let mut at = 0;
+        for c in h.iter_mut() {
+            let here = *c;
+            *c = at;
+            at += here;
+        }
+        let shift = 32 + digit as usize * p;
+        for &w in &a {
+            let d = ((w >> shift) as usize) & mask;
+            b[h[d]] = w;
+            h[d] += 1;
+        }
+        std::mem::swap(&mut a, &mut b);
+    }
+    a.into_iter().map(|w| w as u32).collect()
 }

@@ -267,3 +267,82 @@ fn pipeline_file_errors_name_file_line_and_key() {
     c.set("mls.upsampling", "sample_local_plane").expect("bare word");
     assert!(c.sor.is_none() && c.to_toml_string().contains("upsampling = \"sample_local_plane\""));
 }
+
+/// The voxel grid against a brute-force one: voxels keyed in a BTreeMap (so in key
+/// order), each one's points summed in cloud order — the same sums bit for bit. The
+/// 2 cm leaf takes the radix path; 2 µm over the same box gives ~3·10¹⁵ cells, the
+/// comparison-sort path; both with normals and intensity averaged, centroids and centres.
+#[test]
+fn voxel_grid_equals_a_brute_force_grid() {
+    use crate::common::Rng;
+    use std::collections::BTreeMap;
+    let mut rng = Rng(0x5eed_0f70);
+    let n = 20_000;
+    let mut c = Cloud {
+        points: (0..n)
+            .map(|_| [rng.uniform(-1.0, 2.0), rng.uniform(-0.5, 0.5), rng.uniform(0.0, 0.7)])
+            .collect(),
+        ..Default::default()
+    };
+    c.normals = Some(
+        (0..n)
+            .map(|_| [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), 1.0])
+            .collect(),
+    );
+    c.intensity = Some((0..n).map(|_| rng.uniform(0.0, 100.0)).collect());
+    c.points[7] = [f64::NAN, 0.0, 0.0];
+    for leaf in [0.02, 0.05, 2e-6] {
+        for mode in [VoxelMode::Centroid, VoxelMode::Center] {
+            let p = VoxelGridParams {
+                leaf: [leaf, leaf * 1.5, leaf],
+                mode,
+                min_points_per_voxel: if leaf == 0.05 { 3 } else { 0 },
+                ..Default::default()
+            };
+            let got = voxel_grid(&c, &p).expect("ok");
+            let inv = p.leaf.map(|l| 1.0f32 / l as f32);
+            let cell = |q: &[f64; 3]| [0, 1, 2].map(|k| ((q[k] as f32) * inv[k]).floor() as i64);
+            let good: Vec<usize> = (0..n).filter(|&i| c.points[i].iter().all(|v| v.is_finite())).collect();
+            let lo = [0, 1, 2].map(|k| good.iter().map(|&i| cell(&c.points[i])[k]).min().expect("some"));
+            let hi = [0, 1, 2].map(|k| good.iter().map(|&i| cell(&c.points[i])[k]).max().expect("some"));
+            let (m1, m2) = (
+                (hi[0] - lo[0] + 1) as u128,
+                ((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1)) as u128,
+            );
+            let mut vox: BTreeMap<u128, Vec<usize>> = BTreeMap::new();
+            for &i in &good {
+                let q = cell(&c.points[i]);
+                let key = (q[0] - lo[0]) as u128 + (q[1] - lo[1]) as u128 * m1 + (q[2] - lo[2]) as u128 * m2;
+                vox.entry(key).or_default().push(i);
+            }
+            let want: Vec<&Vec<usize>> = vox.values().filter(|v| v.len() >= p.min_points_per_voxel).collect();
+            assert_eq!(got.len(), want.len(), "leaf {leaf}");
+            let normals = c.normals.as_ref().expect("normals");
+            let inten = c.intensity.as_ref().expect("intensity");
+            for (j, ids) in want.iter().enumerate() {
+                let m = ids.len() as f64;
+                let mut s = [0.0f64; 3];
+                let mut ns = [0.0f64; 3];
+                let mut is = 0.0;
+                for &i in ids.iter() {
+                    for k in 0..3 {
+                        s[k] += c.points[i][k];
+                        ns[k] += normals[i][k];
+                    }
+                    is += inten[i];
+                }
+                let point = match mode {
+                    VoxelMode::Centroid => s.map(|x| x / m),
+                    VoxelMode::Center => {
+                        let q = cell(&c.points[ids[0]]);
+                        [0, 1, 2].map(|k| (q[k] as f64 + 0.5) * p.leaf[k])
+                    }
+                };
+                assert_eq!(got.points[j], point, "leaf {leaf} voxel {j}");
+                let l = (ns[0] * ns[0] + ns[1] * ns[1] + ns[2] * ns[2]).sqrt();
+                assert_eq!(got.normals.as_ref().expect("n")[j], ns.map(|x| x / l));
+                assert_eq!(got.intensity.as_ref().expect("i")[j], is / m);
+            }
+        }
+    }
+}
