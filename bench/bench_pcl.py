@@ -2,7 +2,7 @@
 own command-line tools (Debian's pcl-tools) and by lamina on one core, on the same
 float32 PCD, side by side in one run; PCL's time is the compute time the tool prints
 (loading and saving excluded), lamina's the time of the same call; each the best of 3
-runs (1 on the 1.1M cloud), both sides alike. Results (counts) beside the times.
+runs (1 for the kNN steps on the 1.1M cloud), both sides alike. Results (counts) beside the times.
 
 Run: .venv/bin/python bench/bench_pcl.py   (apt-get install pcl-tools; .ci/run installs it)
 Writes bench/out/pcl.json and prints a Markdown table.
@@ -55,10 +55,11 @@ def run(name: str, pts, d: Path) -> list[dict]:
 
     src = d / f"{name}.pcd"
     lamina.Cloud(pts).write(src)
-    rep = 3 if len(pts) < 200_000 else 1
+    rep = 3 if len(pts) < 200_000 else 1  # the kNN steps take seconds on the 1.1M cloud
+    cheap = 3  # the voxel grid and RANSAC take milliseconds: best of 3 on both clouds
     rows = []
 
-    def best(seconds, tool: str, *args: str) -> str:
+    def best(seconds, tool: str, *args: str, rep: int = rep) -> str:
         """The output of the fastest of ``rep`` runs of a PCL tool, by the compute time
         ``seconds`` reads from it."""
         return min((_pcl(tool, *args) for _ in range(rep)), key=seconds)
@@ -70,8 +71,9 @@ def run(name: str, pts, d: Path) -> list[dict]:
               f"({lam_res} / {pcl_res})", flush=True)
 
     vox = r"Computing \[done, ([0-9.]+) ms"
-    out = best(lambda o: _ms(vox, o), "pcl_voxel_grid", str(src), str(d / "v.pcd"), "-leaf", "0.01,0.01,0.01")
-    row("voxel grid", "leaf 0.01", best_of(lambda: F.voxel_grid(pts, 0.01), rep), len(F.voxel_grid(pts, 0.01)),
+    out = best(lambda o: _ms(vox, o), "pcl_voxel_grid", str(src), str(d / "v.pcd"), "-leaf", "0.01,0.01,0.01",
+               rep=cheap)
+    row("voxel grid", "leaf 0.01", best_of(lambda: F.voxel_grid(pts, 0.01), cheap), len(F.voxel_grid(pts, 0.01)),
         _ms(vox, out), len(lamina.Cloud.read(d / "v.pcd")))
     out = best(lambda o: _filtered(o)[0], "pcl_outlier_removal", str(src), str(d / "s.pcd"), "-method",
                "statistical", "-mean_k", "50", "-std_dev_mul", "1.0")
@@ -87,10 +89,10 @@ def run(name: str, pts, d: Path) -> list[dict]:
         _ms(nrm, out), "")
     sac = r"\[done, ([0-9.]+) ms, plane has"
     out = best(lambda o: _ms(sac, o), "pcl_sac_segmentation_plane", str(src), str(d / "p.pcd"), "-thresh", "0.02",
-               "-max_it", "1000")
+               "-max_it", "1000", rep=cheap)
     pl = S.ransac_plane(pts, 0.02, iterations=1000, threads=1, seed=1)
     row("RANSAC plane", "0.02 m, ≤ 1000 it.", best_of(lambda: S.ransac_plane(pts, 0.02, iterations=1000, threads=1,
-                                                                          seed=1), rep),
+                                                                          seed=1), cheap),
         len(pl[1]), _ms(sac, out),
         int(re.search(r"plane has : (\d+) points", out).group(1)))  # type: ignore[union-attr]
     rest = pts[np.setdiff1d(np.arange(len(pts)), pl[1])]
