@@ -235,48 +235,9 @@ fn floor_f32(x: f32) -> i64 {
     t - i64::from((t as f32) > x)
 }
 
-/// The slots in increasing key order. Keys below 2³² (grids of up to 2³² cells) are
-/// sorted as packed `key << 32 | slot` words by an LSD radix sort of ⌈bits / 11⌉ passes
-/// (the key's bits shared out among them; a pass whose digit is the same for every key
-/// is skipped): O(m) per pass. Larger keys fall back to a comparison sort of (key, slot)
-/// pairs, O(m log m). Keys are distinct.
+/// The slots in increasing key order (keys are distinct).
 fn by_key(keys: &[u64]) -> Vec<u32> {
-    let m = keys.len();
-    let max = keys.iter().copied().max().unwrap_or(0);
-    if max >= 1 << 32 {
-        let mut pairs: Vec<(u64, u32)> = keys.iter().copied().zip(0..).collect();
-        pairs.sort_unstable();
-        return pairs.into_iter().map(|(_, s)| s).collect();
-    }
-    let bits: u32 = 64 - max.leading_zeros();
-    let passes = bits.div_ceil(11).max(1);
-    let digit = bits.div_ceil(passes).max(1);
-    let mask = (1usize << digit) - 1;
-    let mut a: Vec<u64> = keys.iter().zip(0u64..).map(|(&k, s)| (k << 32) | s).collect();
-    let mut hist = vec![vec![0usize; mask + 1]; passes as usize];
-    for &w in &a {
-        for (p, h) in hist.iter_mut().enumerate() {
-            h[((w >> (32 + digit as usize * p)) as usize) & mask] += 1;
-        }
-    }
-    let mut b = vec![0u64; m];
-    for (p, h) in hist.iter_mut().enumerate() {
-        if h.contains(&m) {
-            continue; // every key has this digit: the pass would not move anything
-        }
-        let mut at = 0;
-        for c in h.iter_mut() {
-            let here = *c;
-            *c = at;
-            at += here;
-        }
-        let shift = 32 + digit as usize * p;
-        for &w in &a {
-            let d = ((w >> shift) as usize) & mask;
-            b[h[d]] = w;
-            h[d] += 1;
-        }
-        std::mem::swap(&mut a, &mut b);
-    }
-    a.into_iter().map(|w| w as u32).collect()
+    let mut pairs: Vec<(u64, u32)> = keys.iter().copied().zip(0..).collect();
+    pairs.sort_unstable();
+    pairs.into_iter().map(|(_, s)| s).collect()
 }

@@ -269,9 +269,9 @@ fn pipeline_file_errors_name_file_line_and_key() {
 }
 
 /// The voxel grid against a brute-force one: voxels keyed in a BTreeMap (so in key
-/// order), each one's points summed in cloud order — the same sums bit for bit. The
-/// 2 cm leaf takes the radix path; 2 µm over the same box gives ~3·10¹⁵ cells, the
-/// comparison-sort path; both with normals and intensity averaged, centroids and centres.
+/// order), each one's points summed in cloud order — the same sums bit for bit. Leaves
+/// of 2 and 5 cm, and 2 µm over the same box (~10¹⁷ cells, keys past 2³²); normals and
+/// intensity averaged, centroids and centres.
 #[test]
 fn voxel_grid_equals_a_brute_force_grid() {
     use crate::common::Rng;
