@@ -243,43 +243,89 @@ def _pool_workers(pid: int) -> list[int]:
     return found
 
 
-def test_a_broken_pool_loses_its_tasks_and_never_hangs():
-    """The process pool's races, made to happen: a worker killed while idle breaks the
-    pool, after which a submit hands back a lost task (not an exception), and a future
-    the breaking pool dropped (never completed, as Python < 3.13 can drop one submitted
-    while it breaks) comes back from a bounded wait as lost, not waited on forever; a
-    restarted pool runs tasks again."""
-    from concurrent.futures import Future
+def _cpu_ticks(pid: int) -> int:
+    """A process's user + system time, in clock ticks (0 once it is gone)."""
+    try:
+        f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return 0
+    return int(f[11]) + int(f[12])
 
+
+def _gone(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def test_a_dead_worker_loses_only_its_task_and_is_replaced():
+    """The process pool: a worker killed while it runs a task loses that task (WorkerLost,
+    reported at once, not after a timeout) while the other worker's task ends as if
+    nothing happened; a worker killed while idle is replaced, and the tasks sent after
+    either death run on the new workers; the pool keeps its two workers."""
     from lamina.batch import WorkerLost, _Local
 
     eng = _Local(2, 1)
     try:
         first = eng.submit(os.getpid)
         assert eng.wait([first]) == [first]
-        pid = eng.result(first)["value"]
-        assert pid in _pool_workers(os.getpid())
-        os.kill(pid, signal.SIGKILL)  # idle: nothing of it pending
-        deadline = time.monotonic() + 30
-        while not eng._broken() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert eng._broken(), "the pool did not notice its dead worker in 30 s"
-        after = eng.submit(os.getpid)
-        assert eng.wait([after]) == [after]
-        with pytest.raises(WorkerLost, match="died"):
-            eng.result(after)
-        dropped: Future = Future()
+        assert eng.result(first)["value"] in _pool_workers(os.getpid())
+        slow, other = eng.submit(time.sleep, 60), eng.submit(time.sleep, 1.5)
+        victim = next(eng.workers[i][0].pid for i, t in eng.busy.items() if t is slow)
+        os.kill(victim, signal.SIGKILL)
         t0 = time.monotonic()
-        assert eng.wait([dropped]) == [dropped]
-        assert time.monotonic() - t0 < 10 * eng.POLL
-        with pytest.raises(WorkerLost, match="died"):
-            eng.result(dropped)
-        eng.restart()
-        again = eng.submit(os.getpid)
-        assert eng.wait([again]) == [again]
-        assert eng.result(again)["value"] in _pool_workers(os.getpid())
+        assert eng.wait([slow, other]) == [slow]
+        assert time.monotonic() - t0 < 10
+        with pytest.raises(WorkerLost, match=f"died \\(pid {victim}, killed by signal 9\\)"):
+            eng.result(slow)
+        assert eng.wait([other]) == [other] and eng.result(other)["value"] is None
+        pids = _pool_workers(os.getpid())
+        assert len(pids) == 2 and victim not in pids
+        idle = pids[0]
+        os.kill(idle, signal.SIGKILL)   # idle: nothing of it pending
+        deadline = time.monotonic() + 30
+        while not _gone(idle) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        tasks = [eng.submit(os.getpid) for _ in range(6)]
+        left, ran = list(tasks), set()
+        while left:
+            for t in eng.wait(left):
+                left.remove(t)
+                ran.add(eng.result(t)["value"])
+        now = set(_pool_workers(os.getpid()))
+        assert ran <= now and idle not in now and len(now) == 2
     finally:
         eng.close(cancel=True)
+
+
+def test_pool_workers_die_with_their_driver():
+    """A driver killed with a task out: its worker goes with it (not left to finish the
+    task for nobody)."""
+    code = ("import os, sys, time\n"
+            "from lamina.batch import _Local\n"
+            "eng = _Local(1, 1)\n"
+            "t = eng.submit(time.sleep, 120)\n"
+            "print(eng.workers[0][0].pid, flush=True)\n"
+            "time.sleep(120)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        worker = int(p.stdout.readline())
+        assert not _gone(worker)
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+        deadline = time.monotonic() + 30
+        while not _gone(worker) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _gone(worker), "the worker outlived its driver by 30 s"
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+        try:
+            os.killpg(p.pid, signal.SIGKILL)  # the worker, if the test failed
+        except ProcessLookupError:
+            pass
+        p.wait()
 
 
 def test_a_killed_worker_is_replaced_and_its_tasks_run_again(logs, single, tmp_path):
@@ -296,9 +342,11 @@ def test_a_killed_worker_is_replaced_and_its_tasks_run_again(logs, single, tmp_p
             except (OSError, ValueError):
                 rec = None
             if rec and rec["tasks_done"] >= 1 and rec["counts"]["done"] == 0:
-                workers = _pool_workers(p.pid)
-                if workers:
-                    killed = workers[0]
+                before = {w: _cpu_ticks(w) for w in _pool_workers(p.pid)}
+                time.sleep(0.2)
+                busy = [w for w, t in before.items() if _cpu_ticks(w) > t]  # running a task
+                if busy:
+                    killed = busy[0]
                     os.kill(killed, signal.SIGKILL)
             assert p.poll() is None, "the batch ended before a worker could be killed"
             time.sleep(0.02)

@@ -34,8 +34,11 @@ import glob
 import hashlib
 import json
 import os
+import signal
 import socket
+import sys
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -397,84 +400,211 @@ class WorkerLost(LaminaError):
     """A task's worker died under it (not the task's own error)."""
 
 
-class _Local:
-    """A pool of spawned worker processes.
+class _Task:
+    """A task of the process pool: the call, and once it ended its outcome (``("ok",
+    result)`` or ``("raised", exception)``) or why it was lost."""
 
-    A worker that dies breaks the whole pool (``concurrent.futures``): its tasks fail
-    with ``BrokenProcessPool``, the driver restarts the pool and sends them again. Two
-    races of a breaking pool are covered here. A task submitted once the pool is broken
-    is a task lost (``submit`` raises on such a pool). And before Python 3.13 a task
-    submitted while the pool breaks can be dropped, its future never completed (the
-    pool fails its tasks without holding the lock ``submit`` takes): waits are therefore
-    bounded, and a wait that finds the pool broken hands back the futures it still
-    holds, lost."""
+    __slots__ = ("call", "outcome", "lost")
+
+    def __init__(self, call: tuple) -> None:
+        self.call = call
+        self.outcome: tuple[str, Any] | None = None
+        self.lost: str | None = None
+
+    def done(self) -> bool:
+        return self.outcome is not None or self.lost is not None
+
+
+def _die_with(parent: int) -> None:
+    """A pool worker ends when its driver does (Linux: the kernel kills it as its parent
+    goes; elsewhere it ends at its next task, when the pipe is found closed)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+    if os.getppid() != parent:  # the driver went before the line above
+        os._exit(0)
+
+
+def _serve(conn: Any, threads: int, parent: int) -> None:
+    """A pool worker: runs the tasks the driver sends, one at a time, until it sends None
+    or goes. Ctrl-C (sent to the whole process group) ends it quietly: the driver handles
+    the interruption."""
+    _die_with(parent)
+    try:
+        while True:
+            try:
+                call = conn.recv()
+            except (EOFError, OSError):
+                return
+            if call is None:
+                return
+            fn, args = call
+            try:
+                out: tuple[str, Any] = ("ok", _timed(threads, fn, *args))
+            except Exception as e:  # a bug of the task: re-raised in the driver
+                out = ("raised", e)
+            try:
+                conn.send(out)
+            except (EOFError, OSError):
+                return
+            except Exception as e:  # what the task returned or raised does not pickle
+                conn.send(("raised", RuntimeError(f"a task's outcome could not be sent back: {e}")))
+    except KeyboardInterrupt:
+        return
+
+
+class _Local:
+    """Worker processes (spawned) on this machine, each fed one task at a time through its
+    own pipe; tasks beyond the idle workers wait in the driver. A worker that dies loses
+    only the task it ran (``WorkerLost``, sent again by the driver) and is replaced; the
+    others go on. (``concurrent.futures``' pool, used before, breaks as a whole when one
+    worker dies, and before Python 3.13 could drop a task or hang at exit while it broke.)
+    The driver waits on the workers' pipes and process sentinels together, so a death is
+    seen at once, not polled for. Workers die with the driver (Linux)."""
 
     name = "local"
-    #: seconds between looks at the pool's state while no task completes
-    POLL = 1.0
+    #: a pool whose workers die this many times in a row while idle, with no task ending in
+    #: between, stops (the workers cannot start: a broken installation, no memory)
+    IDLE_DEATHS = 3
 
     def __init__(self, workers: int, threads: int) -> None:
+        import multiprocessing
+
+        self.ctx = multiprocessing.get_context("spawn")
         self.threads = threads
         self.slots = workers
-        self.pool = self._pool()
         self.dashboard: str | None = None
+        self.queue: deque[_Task] = deque()
+        self.busy: dict[int, _Task] = {}   # worker index → the task it runs
+        self.idle_deaths = 0
+        self.workers: list[tuple[Any, Any]] = []   # (process, the driver's end of its pipe)
+        for _ in range(workers):
+            self.workers.append(self._spawn())
 
-    def _pool(self):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        return ProcessPoolExecutor(max_workers=self.slots, mp_context=multiprocessing.get_context("spawn"))
-
-    def _broken(self) -> bool:
-        # ProcessPoolExecutor sets _broken (a reason) when a worker died, from 3.8 to 3.13
-        return bool(getattr(self.pool, "_broken", False))
+    def _spawn(self) -> tuple[Any, Any]:
+        mine, theirs = self.ctx.Pipe()
+        p = self.ctx.Process(target=_serve, args=(theirs, self.threads, os.getpid()), daemon=True,
+                             name="lamina-batch-worker")
+        p.start()
+        theirs.close()
+        return p, mine
 
     def put(self, x: Any) -> Any:
         return x
 
-    def submit(self, fn: Callable, *args: Any) -> Any:
-        from concurrent.futures import Future
-        from concurrent.futures.process import BrokenProcessPool
+    def submit(self, fn: Callable, *args: Any) -> _Task:
+        t = _Task((fn, args))
+        self.queue.append(t)
+        self._dispatch()
+        return t
 
+    def _dispatch(self) -> None:
+        """Queued tasks to idle workers, in order."""
+        from multiprocessing.reduction import ForkingPickler
+
+        for i, (_, conn) in enumerate(self.workers):
+            if not self.queue:
+                return
+            if i in self.busy:
+                continue
+            t = self.queue.popleft()
+            try:
+                data = ForkingPickler.dumps(t.call)
+            except Exception as e:  # a bug: an argument that does not pickle
+                t.outcome = ("raised", e)
+                continue
+            try:
+                conn.send_bytes(data)
+            except OSError:  # the worker is gone: the task never reached it
+                self.queue.appendleft(t)
+                self._replace(i)
+                continue
+            self.busy[i] = t
+
+    def _replace(self, i: int) -> None:
+        """Worker ``i`` died: its task (if any) is lost, a new worker takes its place."""
+        p, conn = self.workers[i]
+        p.join(timeout=5)
+        if p.exitcode is None:  # its pipe closed, yet alive: not a worker to keep
+            p.kill()
+            p.join()
+        how = f"killed by signal {-p.exitcode}" if p.exitcode is not None and p.exitcode < 0 else f"exit {p.exitcode}"
+        conn.close()
+        t = self.busy.pop(i, None)
+        if t is not None:
+            t.lost = f"a worker process died (pid {p.pid}, {how})"
+        else:
+            self.idle_deaths += 1
+            if self.idle_deaths > self.IDLE_DEATHS * self.slots:
+                raise LaminaError(f"the batch's worker processes keep dying before any task (the last: pid {p.pid}, {how})")
+        self.workers[i] = self._spawn()
+
+    def _receive(self, i: int) -> None:
+        p, conn = self.workers[i]
         try:
-            return self.pool.submit(_timed, self.threads, fn, *args)
-        except BrokenProcessPool as e:  # a worker died, maybe idle, since the last result
-            lost: Future = Future()
-            lost.set_exception(e)
-            return lost
+            outcome = conn.recv()
+        except (EOFError, OSError):  # it died before or while sending
+            self._replace(i)
+            return
+        self.busy.pop(i).outcome = outcome
+        self.idle_deaths = 0
 
-    def wait(self, pending: Sequence[Any]) -> list[Any]:
-        from concurrent.futures import FIRST_COMPLETED, wait
+    def wait(self, pending: Sequence[_Task]) -> list[_Task]:
+        from multiprocessing.connection import wait
 
         while True:
-            done, rest = wait(pending, timeout=self.POLL, return_when=FIRST_COMPLETED)
+            self._dispatch()
+            done = [t for t in pending if t.done()]
             if done:
-                return list(done)
-            if self._broken():  # nothing completed, and nothing of this pool will
-                return list(rest)
+                return done
+            if not self.busy:  # pragma: no cover - nothing runs that could end them
+                raise LaminaError("internal error: waiting on tasks the pool does not hold")
+            conns = {self.workers[i][1]: i for i in self.busy}
+            ends = {p.sentinel: (i, p) for i, (p, _) in enumerate(self.workers)}
+            ready = wait([*conns, *ends])
+            for r in ready:
+                if r in conns:
+                    self._receive(conns[r])
+            for r in ready:
+                if r in ends:
+                    i, p = ends[r]
+                    if self.workers[i][0] is p:  # not already replaced above
+                        if i in self.busy:  # died with its result unsent, or sent: read it first
+                            self._receive(i)
+                        if self.workers[i][0] is p:
+                            self._replace(i)
 
-    def result(self, handle: Any) -> dict:
-        from concurrent.futures.process import BrokenProcessPool
-
-        if not handle.done():  # handed back by wait() from a broken pool
-            raise WorkerLost(f"a worker process died ({getattr(self.pool, '_broken', 'the pool broke')})")
-        try:
-            return handle.result()
-        except BrokenProcessPool as e:
-            raise WorkerLost(f"a worker process died ({e})") from None
-
-    def restart(self) -> None:
-        """A new pool after a worker died (a dead worker breaks the whole pool)."""
-        from concurrent.futures.process import BrokenProcessPool
-
-        try:
-            self.pool.shutdown(wait=False, cancel_futures=True)
-        except BrokenProcessPool:  # pragma: no cover - already down
-            pass
-        self.pool = self._pool()
+    def result(self, handle: _Task) -> dict:
+        if handle.lost is not None:
+            raise WorkerLost(handle.lost)
+        assert handle.outcome is not None
+        kind, value = handle.outcome
+        if kind == "raised":
+            raise value
+        return value
 
     def close(self, cancel: bool = False) -> None:
-        self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        """Ends the workers: at once (``cancel``), or once each has had its stop."""
+        self.queue.clear()
+        for p, conn in self.workers:
+            if cancel:
+                p.kill()
+            else:
+                try:
+                    conn.send(None)
+                except OSError:
+                    pass
+        for p, conn in self.workers:
+            p.join(timeout=10)
+            if p.exitcode is None:
+                p.kill()
+                p.join()
+            conn.close()
+        self.workers = []
 
 
 class _Ray:
@@ -512,9 +642,6 @@ class _Ray:
             return self.ray.get(handle)
         except self.ray.exceptions.RayError as e:  # lost past Ray's own retries
             raise WorkerLost(f"a Ray task failed: {(str(e).splitlines() or ['?'])[0]}") from None
-
-    def restart(self) -> None:
-        """Nothing to do: Ray replaces lost workers itself."""
 
     def close(self, cancel: bool = False) -> None:
         self.ray.shutdown()
@@ -826,25 +953,14 @@ class _Driver:
     def lost(self, g: _Log, stage: str, name: str | None, fn: Callable, args: tuple, tries: int,
              e: WorkerLost) -> dict | None:
         """A task whose worker died: sent again, up to :data:`TRIES` tries, after which its
-        log fails with the reason (returned as the task's error); None when sent again. On
-        a process pool a dead worker takes the pool down with every task in it: all are
-        sent again to a new pool, each one's tries counted, so no task is tried forever."""
+        log fails with the reason (returned as the task's error); None when sent again.
+        Only the dead worker's task is lost (the process pool replaces the worker, Ray
+        its own), so a task that kills every worker it meets fails its log alone."""
         if tries + 1 >= TRIES:
             return {"error": f"{e} (tried {TRIES} times)", "worker": "?", "seconds": 0.0}
-        others = list(self.pending.items()) if self.eng.name == "local" else []
-        self.eng.restart()
-        self.resent += 1 + len(others)
+        self.resent += 1
         self.total -= 1
         self.submit(g, stage, name, fn, *args, tries=tries + 1)
-        for h, (g2, s2, n2, f2, a2, t2) in others:
-            del self.pending[h]
-            g2.open_tasks -= 1
-            self.total -= 1
-            if t2 + 1 >= TRIES:
-                self.fail(g2, f"{_what(s2, n2)}: {e} (tried {TRIES} times)")
-                self.land(g2)
-                continue
-            self.submit(g2, s2, n2, f2, *a2, tries=t2 + 1)
         return None
 
     def land(self, g: _Log) -> None:
@@ -894,8 +1010,6 @@ class _Driver:
                     fill()   # each pass starts or ends at least one queued log
                     continue
                 for h in self.eng.wait(list(self.pending)):
-                    if h not in self.pending:  # resubmitted after a lost worker
-                        continue
                     g, stage, name, fn, args, tries = self.pending.pop(h)
                     g.open_tasks -= 1
                     try:
