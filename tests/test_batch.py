@@ -283,9 +283,12 @@ def test_a_dead_worker_loses_only_its_task_and_is_replaced():
         pids = _pool_workers(os.getpid())
         assert len(pids) == 2 and victim not in pids
         idle = pids[0]
+        proc = next(p for p, _ in eng.workers if p.pid == idle)
         os.kill(idle, signal.SIGKILL)   # idle: nothing of it pending
+        # dead once every thread of it is (its second thread, numpy's, outlives the main one by a
+        # moment, and until then its pipe is open): when it can be reaped
         deadline = time.monotonic() + 30
-        while not _gone(idle) and time.monotonic() < deadline:
+        while proc.is_alive() and time.monotonic() < deadline:
             time.sleep(0.01)
         tasks = [eng.submit(os.getpid) for _ in range(6)]
         left, ran = list(tasks), set()
@@ -295,6 +298,31 @@ def test_a_dead_worker_loses_only_its_task_and_is_replaced():
                 ran.add(eng.result(t)["value"])
         now = set(_pool_workers(os.getpid()))
         assert ran <= now and idle not in now and len(now) == 2
+    finally:
+        eng.close(cancel=True)
+
+
+def test_a_task_that_does_not_unpickle_in_the_worker_raises_and_the_worker_goes_on():
+    """A task's arguments that pickle in the driver but fail to load in the worker (here
+    a value that rebuilds as int("x")) come back as the task's exception — not a worker
+    death, retried three times — and the same worker runs the next task."""
+    from lamina.batch import _Local
+
+    class Bad:
+        def __reduce__(self):
+            return (int, ("x",))
+
+    eng = _Local(1, 1)
+    try:
+        first = eng.submit(os.getpid)
+        assert eng.wait([first]) == [first]
+        pid = eng.result(first)["value"]
+        bad = eng.submit(len, Bad())
+        assert eng.wait([bad]) == [bad]
+        with pytest.raises(ValueError, match="invalid literal"):
+            eng.result(bad)
+        again = eng.submit(os.getpid)
+        assert eng.wait([again]) == [again] and eng.result(again)["value"] == pid
     finally:
         eng.close(cancel=True)
 

@@ -34,6 +34,7 @@ import glob
 import hashlib
 import json
 import os
+import pickle
 import signal
 import socket
 import sys
@@ -437,15 +438,16 @@ def _serve(conn: Any, threads: int, parent: int) -> None:
     try:
         while True:
             try:
-                call = conn.recv()
+                data = conn.recv_bytes()
             except (EOFError, OSError):
                 return
-            if call is None:
-                return
-            fn, args = call
             try:
+                call = pickle.loads(data)
+                if call is None:
+                    return
+                fn, args = call
                 out: tuple[str, Any] = ("ok", _timed(threads, fn, *args))
-            except Exception as e:  # a bug of the task: re-raised in the driver
+            except Exception as e:  # a bug of the task, or one that does not unpickle here
                 out = ("raised", e)
             try:
                 conn.send(out)
@@ -506,11 +508,14 @@ class _Local:
         """Queued tasks to idle workers, in order."""
         from multiprocessing.reduction import ForkingPickler
 
-        for i, (_, conn) in enumerate(self.workers):
+        for i in range(len(self.workers)):
             if not self.queue:
                 return
             if i in self.busy:
                 continue
+            if not self.workers[i][0].is_alive():  # died idle, not yet seen by a wait
+                self._replace(i)
+            conn = self.workers[i][1]
             t = self.queue.popleft()
             try:
                 data = ForkingPickler.dumps(t.call)
