@@ -227,36 +227,39 @@ def test_engine_ray_without_ray_names_the_extra(logs, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def _stat(pid: int) -> list[str] | None:
+    """The fields of /proc/PID/stat after the command's name (None once it is gone)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
 def _pool_workers(pid: int) -> list[int]:
     """The worker processes a batch's process pool spawned (children of ``pid``)."""
     found = []
     for p in Path("/proc").iterdir():
         if not p.name.isdigit():
             continue
+        f = _stat(int(p.name))
         try:
-            ppid = int((p / "stat").read_text().rsplit(")", 1)[1].split()[1])
             cmd = (p / "cmdline").read_bytes()
-        except (OSError, IndexError, ValueError):
+        except OSError:
             continue
-        if ppid == pid and b"spawn_main" in cmd:
+        if f is not None and int(f[1]) == pid and b"spawn_main" in cmd:
             found.append(int(p.name))
     return found
 
 
 def _cpu_ticks(pid: int) -> int:
     """A process's user + system time, in clock ticks (0 once it is gone)."""
-    try:
-        f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except (OSError, IndexError):
-        return 0
-    return int(f[11]) + int(f[12])
+    f = _stat(pid)
+    return 0 if f is None else int(f[11]) + int(f[12])
 
 
 def _gone(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
-    except OSError:
-        return True
+    f = _stat(pid)
+    return f is None or f[0] == "Z"
 
 
 def test_a_dead_worker_loses_only_its_task_and_is_replaced():

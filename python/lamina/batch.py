@@ -469,8 +469,9 @@ class _Local:
     seen at once, not polled for. Workers die with the driver (Linux)."""
 
     name = "local"
-    #: a pool whose workers die this many times in a row while idle, with no task ending in
-    #: between, stops (the workers cannot start: a broken installation, no memory)
+    #: a pool whose workers die idle more than this many times per worker in a row, with
+    #: no task ending in between, stops (the workers cannot start: a broken installation,
+    #: no memory)
     IDLE_DEATHS = 3
 
     def __init__(self, workers: int, threads: int) -> None:
