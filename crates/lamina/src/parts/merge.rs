@@ -19,26 +19,48 @@ pub(super) fn assign_parts(
 ) -> (Vec<u32>, usize, f64) {
     let (comp, area) = (&s.comp, &s.area);
     let nf = m.triangles.len();
-    let arcs = super::persistence::arcs(s, mu, None);
-    // a face's arc: the one most of its vertices are in (ties: the highest-μ vertex's)
-    let mut face_arc: Vec<u32> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            let l = t.map(|v| arcs.of[v as usize]);
-            if l[1] == l[2] {
-                l[1]
-            } else if l[0] == l[1] || l[0] == l[2] {
-                l[0]
-            } else {
-                let top = (0..3)
-                    .max_by(|&i, &j| mu[t[i] as usize].total_cmp(&mu[t[j] as usize]))
-                    .unwrap_or(0);
-                l[top]
-            }
-        })
-        .collect();
-    let (n, widest) = super::necks::split_at_necks(m, mu, &mut face_arc, arcs.count.max(1));
+    let mut arcs = super::persistence::arcs(s, mu, None);
+    let mut face_arc = faces_of_arcs(m, mu, &arcs.of);
+    let count = arcs.count.max(1);
+    // the stubs' fates, from a trial cut at the necks with every stub kept: a stub between
+    // arcs that each narrow to a neck above it is the middle of a bar between them (a T's
+    // stem below the crossbar) and stays, joined to their pieces below the necks; any other
+    // is a seam, a low patch where the arcs meet (a snowman's waist, an L's corner), and is
+    // shared among its neighbours before the cut for real
+    let mut trial = face_arc.clone();
+    let (tn, tw) = super::necks::split_at_necks(m, mu, &mut trial, count);
+    let around = stub_neighbours(s, &face_arc, &arcs.stubs);
+    let cut = cut_arcs(&face_arc, &trial, count);
+    let (bars, seams): (Vec<u32>, Vec<u32>) = arcs.stubs.iter().partition(|a| {
+        around
+            .get(a)
+            .is_some_and(|l| l.len() >= 2 && l.iter().all(|&b| cut[b as usize]))
+    });
+    let (n, mut widest, bars) = if seams.is_empty() {
+        face_arc = trial;
+        (tn, tw, bars.iter().map(|a| (*a, around[a].clone())).collect::<Vec<_>>())
+    } else {
+        let old = super::persistence::share_stubs(s, &mut arcs, &seams);
+        let new = |a: u32| old.iter().position(|&o| o == a).map(|k| k as u32);
+        let bars: Vec<(u32, Vec<u32>)> = bars
+            .iter()
+            .filter_map(|a| Some((new(*a)?, around[a].iter().map(|&b| new(b)).collect::<Option<Vec<_>>>()?)))
+            .collect();
+        face_arc = faces_of_arcs(m, mu, &arcs.of);
+        let before = face_arc.clone();
+        let (n, w) = super::necks::split_at_necks(m, mu, &mut face_arc, arcs.count.max(1));
+        let cut = cut_arcs(&before, &face_arc, arcs.count.max(1));
+        let bars = bars
+            .into_iter()
+            .filter(|(_, l)| l.iter().all(|&b| cut[b as usize]))
+            .collect();
+        (n, w, bars)
+    };
+    // a bar: the stub and its neighbours' pieces below their necks (the bar's cut
+    // confirmed on the arcs as they are after the sharing)
+    let pairs: Vec<(u32, u32)> = bars.iter().flat_map(|(a, l)| l.iter().map(|&b| (*a, b))).collect();
+    unite(&mut face_arc, &pairs, &mut widest);
+    join_body(s, &mut face_arc, &arcs.saddle_born, &mut widest);
     let border = s.border_lengths(m, &face_arc);
     let p = |i: u32| nalgebra::Vector3::from(m.vertices[i as usize]);
     let widths = super::necks::border_widths(m, mu, s, &face_arc);
@@ -80,6 +102,91 @@ pub(super) fn assign_parts(
         node.part = face_part[f];
     }
     (face_part, label.len(), arcs.threshold)
+}
+
+/// A face's arc: the one most of its vertices are in (ties: the highest-μ vertex's).
+fn faces_of_arcs(m: &TriMesh, mu: &[f64], of: &[u32]) -> Vec<u32> {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let l = t.map(|v| of[v as usize]);
+            if l[1] == l[2] {
+                l[1]
+            } else if l[0] == l[1] || l[0] == l[2] {
+                l[0]
+            } else {
+                let top = (0..3)
+                    .max_by(|&i, &j| mu[t[i] as usize].total_cmp(&mu[t[j] as usize]))
+                    .unwrap_or(0);
+                l[top]
+            }
+        })
+        .collect()
+}
+
+/// Per stub, the arcs it borders.
+fn stub_neighbours(s: &Surface, face_arc: &[u32], stubs: &[u32]) -> FxHashMap<u32, Vec<u32>> {
+    let mut next: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
+    for ((x, y), _) in s.borders(face_arc) {
+        for (a, b) in [(x, y), (y, x)] {
+            if stubs.binary_search(&a).is_ok() {
+                let l = next.entry(a).or_default();
+                if !l.contains(&b) {
+                    l.push(b);
+                }
+            }
+        }
+    }
+    next
+}
+
+/// Per arc (0..count), whether [`super::necks::split_at_necks`] cut it: some of its faces
+/// in `before` are in a new region (count or above) in `after`.
+fn cut_arcs(before: &[u32], after: &[u32], count: usize) -> Vec<bool> {
+    let mut cut = vec![false; count];
+    for (&b, &a) in before.iter().zip(after) {
+        if a as usize >= count && (b as usize) < count {
+            cut[b as usize] = true;
+        }
+    }
+    cut
+}
+
+/// Joins adjacent arcs both born at saddles — pieces of the body between its branches,
+/// none with a maximum of its own (a table top cut by the saddles where its legs join):
+/// their faces take the group's representative, whose widest level set is the widest of
+/// its members'. One union per shared border: at most arcs − 1.
+fn join_body(s: &Surface, face_arc: &mut [u32], saddle_born: &[bool], widest: &mut [f64]) {
+    let body = |a: u32| saddle_born.get(a as usize).copied().unwrap_or(false);
+    let pairs: Vec<(u32, u32)> = s
+        .borders(face_arc)
+        .map(|(k, _)| k)
+        .filter(|&(x, y)| body(x) && body(y))
+        .collect();
+    unite(face_arc, &pairs, widest);
+}
+
+/// Unites the regions of each pair: their faces take the group's representative, whose
+/// widest level set is the widest of its members'.
+fn unite(face_arc: &mut [u32], pairs: &[(u32, u32)], widest: &mut [f64]) {
+    if pairs.is_empty() {
+        return;
+    }
+    let mut uf = UnionFind::new(widest.len());
+    for &(x, y) in pairs {
+        uf.union(x, y);
+    }
+    let root = uf.roots();
+    for a in face_arc.iter_mut() {
+        *a = root[*a as usize];
+    }
+    for r in 0..widest.len() {
+        let q = root[r] as usize;
+        if q != r {
+            widest[q] = widest[q].max(widest[r]);
+            widest[r] = 0.0;
+        }
+    }
 }
 
 /// Area moments of a region of the surface: its area, and the area-weighted sums of its
@@ -137,8 +244,9 @@ const THICK: f64 = 0.5;
 /// Joins adjacent regions that are one primitive cut by the Reeb graph. Two elongated
 /// regions join when one continues the other — the two halves of a bar or a capsule,
 /// whose μ peaks at both ends: axes within 25° of each other and of the line between
-/// them, radii within 1.5×, their union as elongated as either (two elongated regions
-/// at an angle are a branching: never joined). Otherwise they join when the border
+/// them, radii within 1.5×, their union as elongated as either, the border between them
+/// at least [`THICK`] of the narrower one's widest level set (two elongated regions at an
+/// angle are a branching, two balls on a bar meet at a neck: never joined). Otherwise they join when the border
 /// between them is no narrowing: the level set along it ([`super::necks::border_widths`])
 /// at least 0.7 × the widest level set of the narrower region, and at least [`THICK`] of
 /// the wider one's (two halves of a sphere join; a head on its neck, or a thin handle on
@@ -189,7 +297,10 @@ fn join_continuations(
             let (ea, eb) = (la >= ELONGATED * ra, lb >= ELONGATED * rb);
             let join = if ea && eb {
                 let same = ra.max(rb) <= SAME_RADIUS * ra.min(rb).max(1e-12);
-                aligned && same && lu / ru >= (la / ra).min(lb / rb)
+                aligned
+                    && same
+                    && lu / ru >= (la / ra).min(lb / rb)
+                    && between(&mut uf, a, b) >= THICK * wide[a as usize].min(wide[b as usize])
             } else {
                 let (l, wa, wb) = (between(&mut uf, a, b), wide[a as usize], wide[b as usize]);
                 l >= 0.7 * wa.min(wb) && l >= THICK * wa.max(wb)

@@ -39,6 +39,42 @@ fn crossing(m: &TriMesh, mu: &[f64], t: [u32; 3], c: f64) -> f64 {
     }
 }
 
+/// The level sets of μ across the faces `fs`: [`LEVELS`] − 1 values evenly inside their
+/// μ range, and the length of each (smoothed); None when μ is constant on them.
+fn profile(m: &TriMesh, mu: &[f64], fs: &[usize]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (lo, hi) = fs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
+        let t = m.triangles[f];
+        t.iter()
+            .fold((a, b), |(a, b), &v| (a.min(mu[v as usize]), b.max(mu[v as usize])))
+    });
+    if !(hi > lo) {
+        return None;
+    }
+    let levels: Vec<f64> = (1..LEVELS).map(|k| lo + (hi - lo) * k as f64 / LEVELS as f64).collect();
+    let mut len = vec![0.0; levels.len()];
+    for &f in fs {
+        let t = m.triangles[f];
+        let (a, b) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(mu[v as usize]), b.max(mu[v as usize]))
+        });
+        for (k, &c) in levels.iter().enumerate() {
+            if c > a && c < b {
+                len[k] += crossing(m, mu, t, c);
+            }
+        }
+    }
+    // a noisy surface's level sets zigzag: their lengths scatter by ±10 % about the
+    // shape's, and the widest of 30 such is an outlier; a running mean of three levels
+    // takes the noise out, not a narrowing spanning several levels
+    let len = (0..len.len())
+        .map(|k| {
+            let w = &len[k.saturating_sub(1)..(k + 2).min(len.len())];
+            w.iter().sum::<f64>() / w.len() as f64
+        })
+        .collect();
+    Some((levels, len))
+}
+
 /// Cuts every region of `face_region` (0..count) at its neck, if it has one: the faces
 /// above the neck's level (by their mean μ) become a new region. Returns the new count
 /// and, per region, the length of its widest sampled level set.
@@ -56,27 +92,9 @@ pub(super) fn split_at_necks(m: &TriMesh, mu: &[f64], face_region: &mut [u32], c
     let mut n = count;
     for r in 0..count {
         let fs = &faces[r];
-        let (lo, hi) = fs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
-            let t = m.triangles[f];
-            t.iter()
-                .fold((a, b), |(a, b), &v| (a.min(mu[v as usize]), b.max(mu[v as usize])))
-        });
-        if !(hi > lo) {
+        let Some((levels, len)) = profile(m, mu, fs) else {
             continue;
-        }
-        let levels: Vec<f64> = (1..LEVELS).map(|k| lo + (hi - lo) * k as f64 / LEVELS as f64).collect();
-        let mut len = vec![0.0; levels.len()];
-        for &f in fs {
-            let t = m.triangles[f];
-            let (a, b) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(mu[v as usize]), b.max(mu[v as usize]))
-            });
-            for (k, &c) in levels.iter().enumerate() {
-                if c > a && c < b {
-                    len[k] += crossing(m, mu, t, c);
-                }
-            }
-        }
+        };
         let top = len.iter().copied().fold(0.0, f64::max);
         widest[r] = top;
         if len.len() <= 2 * END {
