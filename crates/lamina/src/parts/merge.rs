@@ -153,9 +153,8 @@ fn cut_arcs(before: &[u32], after: &[u32], count: usize) -> Vec<bool> {
 }
 
 /// Joins adjacent arcs both born at saddles — pieces of the body between its branches,
-/// none with a maximum of its own (a table top cut by the saddles where its legs join):
-/// their faces take the group's representative, whose widest level set is the widest of
-/// its members'. One union per shared border: at most arcs − 1.
+/// none with a maximum of its own (a table top cut by the saddles where its legs join),
+/// by [`unite`].
 fn join_body(s: &Surface, face_arc: &mut [u32], saddle_born: &[bool], widest: &mut [f64]) {
     let body = |a: u32| saddle_born.get(a as usize).copied().unwrap_or(false);
     let pairs: Vec<(u32, u32)> = s
@@ -167,7 +166,7 @@ fn join_body(s: &Surface, face_arc: &mut [u32], saddle_born: &[bool], widest: &m
 }
 
 /// Unites the regions of each pair: their faces take the group's representative, whose
-/// widest level set is the widest of its members'.
+/// widest level set is the widest of its members'. One union per pair.
 fn unite(face_arc: &mut [u32], pairs: &[(u32, u32)], widest: &mut [f64]) {
     if pairs.is_empty() {
         return;
@@ -246,11 +245,11 @@ const THICK: f64 = 0.5;
 /// whose μ peaks at both ends: axes within 25° of each other and of the line between
 /// them, radii within 1.5×, their union as elongated as either, the border between them
 /// at least [`THICK`] of the narrower one's widest level set (two elongated regions at an
-/// angle are a branching, two balls on a bar meet at a neck: never joined). Otherwise they join when the border
-/// between them is no narrowing: the level set along it ([`super::necks::border_widths`])
-/// at least 0.7 × the widest level set of the narrower region, and at least [`THICK`] of
-/// the wider one's (two halves of a sphere join; a head on its neck, or a thin handle on
-/// a thick body, does not). Pairs are tried by shared
+/// angle are a branching, two balls on a bar meet at a neck: never joined). Otherwise
+/// they join when the border between them is no narrowing: the level set along it
+/// ([`super::necks::border_widths`]) at least 0.7 × the widest level set of the narrower
+/// region, and at least [`THICK`] of the wider one's (two halves of a sphere join; a head
+/// on its neck, or a thin handle on a thick body, does not). Pairs are tried by shared
 /// border, longest first, until none joins (each join removes a region: at most
 /// regions − 1 joins). Returns each region's representative.
 fn join_continuations(
