@@ -1,8 +1,11 @@
 """The watertight closing alone on bench_mesh's 22 runs (the same clouds and scoring),
-compared row by row with the closing's row in bench/out/mesh.json (the last full
-`bench_mesh.py` run): F@2mm, Chamfer-L1 and components, before and now.
+compared row by row with an earlier run: F@2mm, Chamfer-L1 and components, before and
+now. The rows go to bench/out/closing.json; "before" is `--before FILE` (a closing.json
+kept from a run of the code before a change), else the closing's rows of
+bench/out/mesh.json (the last full `bench_mesh.py` run), else nothing.
 
-    .venv/bin/python bench/bench_closing.py            # ~3 min
+    .venv/bin/python bench/bench_closing.py                       # ~3 min
+    .venv/bin/python bench/bench_closing.py --before old.json
 """
 
 from __future__ import annotations
@@ -20,14 +23,29 @@ sys.path.insert(0, str(HERE.parent / "python"))
 sys.path.insert(0, str(HERE))
 import bench_mesh as B  # noqa: E402
 import lamina  # noqa: E402
+from common import machine  # noqa: E402
 from lamina import filter as F  # noqa: E402
 from lamina.evaluation import evaluate  # noqa: E402
 from lamina.reconstruct import smooth, watertight  # noqa: E402
 
 
+def baseline(argv: list[str]) -> dict:
+    """The rows to compare with, by (object, passes): each {"metrics": {...}}."""
+    if argv[:1] == ["--before"] and len(argv) == 2:
+        rows = json.loads(Path(argv[1]).read_text())["rows"]
+    elif argv:
+        raise SystemExit("usage: bench_closing.py [--before closing.json]")
+    elif (HERE / "out" / "mesh.json").exists():
+        rows = [r for r in json.loads((HERE / "out" / "mesh.json").read_text())["rows"]
+                if r["method"] == "lamina watertight"]
+    else:
+        rows = []
+    return {(r["object"], r["passes"]): r for r in rows}
+
+
 def main() -> None:
-    old = {(r["object"], r["passes"]): r for r in json.loads((HERE / "out" / "mesh.json").read_text())["rows"]
-           if r["method"] == "lamina watertight"}
+    old = baseline(sys.argv[1:])
+    rows = []
     names = B.BUILTIN + [n for n in B.SHARED if (B.MESHES / f"{n}.obj").exists()]
     diffs, one = [], 0
     print("| object | sweeps | F@2mm now (before) | Chamfer-L1 mm now (before) | components now (before) | s |")
@@ -46,14 +64,24 @@ def main() -> None:
                 w = watertight(c, floor=0.0)
                 secs = time.perf_counter() - t0
                 r = evaluate((w.vertices, w.faces), truth, samples=B.SAMPLES, seed=2)
-                o = old[(name, passes)]["metrics"]
-                f2, f2o = r["fscore"][1]["f"], o["fscore"][1]["f"]
-                comps = r["topology"]["components"]
-                diffs.append(f2 - f2o)
+                m = {"fscore": r["fscore"], "chamfer_l1": r["chamfer_l1"],
+                     "topology": {"components": r["topology"]["components"]}}
+                rows.append({"object": name, "passes": passes, "seconds": secs, "metrics": m})
+                f2, comps = r["fscore"][1]["f"], r["topology"]["components"]
                 one += comps == 1
+                o = old.get((name, passes), {}).get("metrics")
+                if o is None:
+                    print(f"| {name} | {passes} | {f2:.3f} | {1000 * r['chamfer_l1']:.1f} | {comps} | {secs:.2f} |",
+                          flush=True)
+                    continue
+                f2o = o["fscore"][1]["f"]
+                diffs.append(f2 - f2o)
                 print(f"| {name} | {passes} | {f2:.3f} ({f2o:.3f}) | {1000 * r['chamfer_l1']:.1f} "
                       f"({1000 * o['chamfer_l1']:.1f}) | {comps} ({o['topology']['components']}) | {secs:.2f} |", flush=True)
-    print(f"\nF@2mm change: worst {min(diffs):+.3f}, mean {np.mean(diffs):+.3f}; one component on {one} of {len(diffs)}")
+    (HERE / "out").mkdir(exist_ok=True)
+    (HERE / "out" / "closing.json").write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1))
+    change = f"F@2mm change: worst {min(diffs):+.3f}, mean {np.mean(diffs):+.3f}; " if diffs else ""
+    print(f"\n{change}one component on {one} of {len(rows)}")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,15 @@ face's true primitive is the nearest outer-surface sample of the construction). 
 object, two scans (other yaw and noise seed): the same significant part count, and the
 matched parts' areas within 10 %. Also the time of `segment_parts` per closing.
 
-    .venv/bin/python bench/bench_parts.py          # ~5 min; bench/out/parts.json
+The four passes look at each object from four sides, 40° from the vertical at the ends
+of each pass (half-length 0.9 m, aim ratio 0.15); the table and the stool, whose legs
+stand under a top, from low sweeps, 58° (half-length 1.5 m, aim ratio 0.05). With
+`--thesis`, the thesis sweep instead (aim ratio 0.5, at most about 15° from the
+vertical: vertical faces seen grazing), the table and the stool at 40° — the setup of
+the runs before 2026-12-22 (bench/out/parts_thesis.json).
+
+    .venv/bin/python bench/bench_parts.py            # ~8 min; bench/out/parts.json
+    .venv/bin/python bench/bench_parts.py --thesis   # bench/out/parts_thesis.json
 """
 
 from __future__ import annotations
@@ -133,6 +141,11 @@ OWN = {"snowman": snowman, "l-bracket": l_bracket, "stool": stool, "spray bottle
        "dumbbell": dumbbell}
 BUILTIN = {"t": 2, "table": 5, "doll": 6, "jug": 2}
 LOW = {"table", "stool"}  # legs under a top: seen from low sweeps
+#: sweep parameters per setup: (everything else, the LOW objects)
+SWEEPS = {
+    "sides": ({"half_length": 0.9, "aim_ratio": 0.15}, {"half_length": 1.5, "aim_ratio": 0.05}),
+    "thesis": ({}, {"half_length": 0.9, "aim_ratio": 0.15}),
+}
 
 
 def write_obj(path: Path, v, f) -> None:
@@ -207,16 +220,16 @@ def components(v, f) -> int:
     return len(np.unique(lab[np.unique(f)]))
 
 
-def scan(scene_path: Path, low: bool, seed: int):
+def scan(scene_path: Path, low: bool, seed: int, setup: str = "sides"):
     scene = lamina.load_scene(str(scene_path))
-    kw = {"half_length": 0.9, "aim_ratio": 0.15} if low else {}
+    kw = SWEEPS[setup][1 if low else 0]
     traj = lamina.sim.sweep(scene, passes=4, spacing=0.002, **kw)
     res = lamina.simulate(scene, traj, seed=seed)
     return scene, watertight(res.cloud, floor=0.0)
 
 
-def run_one(name, scene_path, low, seed):
-    scene, w = scan(scene_path, low, seed)
+def run_one(name, scene_path, low, seed, setup):
+    scene, w = scan(scene_path, low, seed, setup)
     _, tv, tf = scene.objects()[0]
     prims = primitives(tv, tf)
     t0 = time.perf_counter()
@@ -229,7 +242,10 @@ def run_one(name, scene_path, low, seed):
 
 
 def main() -> None:
-    print(f"machine: {machine()}\n", flush=True)
+    if sys.argv[1:] not in ([], ["--thesis"]):
+        raise SystemExit("usage: bench_parts.py [--thesis]")
+    setup = "thesis" if sys.argv[1:] else "sides"
+    print(f"machine: {machine()}; sweeps: {setup}\n", flush=True)
     rows = []
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
@@ -251,12 +267,13 @@ def main() -> None:
         print("| object | seed | faces | components | true parts | parts ≥ 3 % | all parts | matched area | threshold | s |")
         print("|---|---|---|---|---|---|---|---|---|---|", flush=True)
         for name, p, low, seed in cases:
-            r = run_one(name, p, low, seed)
+            r = run_one(name, p, low, seed, setup)
             rows.append(r)
             print(f"| {name} | {seed} | {r['faces']} | {r['components']} | {r['true_parts']} | {r['significant']} | "
                   f"{r['parts']} | {r['matched']:.2f} | {r['threshold']:.2f} | {r['seconds']:.2f} |", flush=True)
     (HERE / "out").mkdir(exist_ok=True)
-    (HERE / "out" / "parts.json").write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1))
+    out = "parts.json" if setup == "sides" else "parts_thesis.json"
+    (HERE / "out" / out).write_text(json.dumps({"machine": machine(), "sweeps": setup, "rows": rows}, indent=1))
     print("\n" + summary(rows))
 
 

@@ -267,6 +267,12 @@ def parts(res: dict) -> dict[str, str]:
             "parts.summary": bench_parts.summary(rows)}
 
 
+def parts_thesis(res: dict) -> dict[str, str]:
+    import bench_parts
+
+    return {"parts_thesis.summary": bench_parts.summary(res["rows"])}
+
+
 def active(res: dict) -> dict[str, str]:
     import bench_active
 
@@ -388,7 +394,7 @@ def batch(res: dict) -> dict[str, str]:
 
 RENDER: dict[str, Callable[[dict], dict[str, str]]] = {
     "kernels": kernels, "foundation": foundation, "pipeline": pipeline, "knn": knn, "mesh": mesh, "calib": calib,
-    "classify": classify, "parts": parts, "pick": pick, "live": live, "rig": rig, "active": active,
+    "classify": classify, "parts": parts, "parts_thesis": parts_thesis, "pick": pick, "live": live, "rig": rig, "active": active,
     "batch": batch, "pcl": pcl,
 }
 

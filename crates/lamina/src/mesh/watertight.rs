@@ -11,20 +11,26 @@
 //! front (sd > τ and sp > τ) v is *carved* (seen empty); behind (sp < −τ) up to
 //! `shadow_depth` along the ray, it is in the reading's *shadow*. Rays interpolated
 //! between neighbouring readings average and shadow, but do not carve; readings on the
-//! floor and the `free` readings (a table's, a neighbour's) only carve.
+//! floor and the `free` readings (a table's, a neighbour's) only carve. The readings'
+//! normals come from the object's readings alone (floor readings would tilt a wall's
+//! tangent planes at its foot).
 //!
 //! The field: the average where some ray averaged and no more rays carved the vertex
 //! than averaged it; else outside if carved, inside if in a shadow, outside otherwise; and
-//! outside on the grid's border and below `floor`. Then three topological clean-ups, each
-//! a rule about what a scanner can see, not a size threshold:
-//! 1. **voids** — outside regions with no path to the border — are filled: no ray can
-//!    reach a sealed void;
+//! outside on the grid's border and below `floor`. Then topological clean-ups, each a
+//! rule about what a scanner can see, not a size threshold:
+//! 1. **voids** — outside regions with no path to the border above the floor — are
+//!    filled: no ray can reach a sealed void, and the table an object stands on is no
+//!    way out of its unseen inside;
 //! 2. **unbacked pieces** — connected pieces of the inside with no vertex deeper than τ/2
-//!    (a shadow, a void, a deep average) and none on the floor — are emptied: a surface
-//!    without a body behind it is noise in front of the real surface;
+//!    (a shadow, a void, a deep average) and none on the floor, or thinner than two
+//!    voxels everywhere and seen by fewer than three readings — are emptied: a surface
+//!    without a body behind it, or one or two readings displaced by their noise, is
+//!    noise in front of the real surface;
 //! 3. **unseen gaps** between pieces are bridged: the closing of the inside by a ball of
 //!    radius `close_gaps / 2`, at unseen vertices (no average, no carving, no shadow),
-//!    kept where a connected run of them joins two pieces (not a piece's own concavities).
+//!    kept where a connected run of them joins two pieces (not a piece's own concavities);
+//!    the voids the bridges seal are filled again.
 //!
 //! The surface is the zero set, by marching tetrahedra on the Freudenthal split of each
 //! cube (six tetrahedra around its main diagonal, the same in every cube).
@@ -171,9 +177,10 @@ pub fn watertight_mesh_with_free(cloud: &Cloud, free: Option<&Cloud>, p: &Watert
     let grid = Grid { lo, dims, h };
     let acc = accumulate(&rays, &grid, p);
     let mut f = field(&acc, &grid, p);
-    fill_voids(&mut f, &grid, p.truncation as f32);
-    drop_unbacked(&mut f, &grid, p);
+    fill_voids(&mut f, &grid, p);
+    drop_unbacked(&mut f, &grid, &rays, p);
     close_unseen(&mut f, &acc, &grid, p);
+    fill_voids(&mut f, &grid, p);
     let m = marching_tetrahedra(&f, dims, lo, h, &|x, y, z| grid.idx(x, y, z));
     Ok(if p.min_component > 0.0 {
         m.without_small_components(p.min_component, true)
@@ -192,26 +199,35 @@ fn readings(cloud: &Cloud, free: Option<&Cloud>, p: &WatertightParams) -> Result
     // floor itself closes the object's bottom
     let on_floor = |q: &[f64; 3]| p.floor.is_some_and(|fl| q[2] < fl + p.truncation / 3.0);
     let good: Vec<usize> = (0..cloud.len()).filter(|&i| finite(cloud, vp, i)).collect();
-    let pts: Vec<[f64; 3]> = good.iter().map(|&i| cloud.points[i]).collect();
+    // normals from the object's readings alone: where a wall meets the floor, floor
+    // readings in the neighbourhood tilt the wall's tangent planes, and the space beside
+    // its foot falls behind them
+    let (floor, object): (Vec<usize>, Vec<usize>) = good.iter().partition(|&&i| on_floor(&cloud.points[i]));
+    let pts: Vec<[f64; 3]> = object.iter().map(|&i| cloud.points[i]).collect();
     let normals = surface_normals(&pts);
     let mut rays = Vec::with_capacity(cloud.len());
     let mut real = vec![usize::MAX; cloud.len()];
-    for (k, &i) in good.iter().enumerate() {
+    for (k, &i) in object.iter().enumerate() {
         let (o, q) = (Vector3::from(vp[i]), Vector3::from(cloud.points[i]));
-        let on = on_floor(&cloud.points[i]);
-        if !on {
-            real[i] = rays.len();
-        }
+        real[i] = rays.len();
         let n = normals[k];
         rays.push(Ray {
             o,
             q,
             // toward the viewpoint
             n: if n.dot(&(o - q)) < 0.0 { -n } else { n },
-            kind: if on { RayKind::Free } else { RayKind::Reading },
+            kind: RayKind::Reading,
         });
     }
-    if !real.iter().any(|&r| r != usize::MAX) {
+    for &i in &floor {
+        rays.push(Ray {
+            o: Vector3::from(vp[i]),
+            q: Vector3::from(cloud.points[i]),
+            n: Vector3::zeros(),
+            kind: RayKind::Free,
+        });
+    }
+    if object.is_empty() {
         return Err(Error::invalid("watertight: no finite reading above the floor"));
     }
     if let Some(fc) = free {
@@ -300,6 +316,18 @@ struct Grid {
 impl Grid {
     fn idx(&self, x: usize, y: usize, z: usize) -> usize {
         (z * self.dims[1] + y) * self.dims[0] + x
+    }
+    /// The cell holding `q` (its lowest corner), if `q` is in the grid.
+    fn cell(&self, q: &Vector3<f64>) -> Option<[usize; 3]> {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let t = ((q[k] - self.lo[k]) / self.h).floor();
+            if !(t >= 0.0 && t < (self.dims[k] - 1) as f64) {
+                return None;
+            }
+            c[k] = t as usize;
+        }
+        Some(c)
     }
     fn pos(&self, x: usize, y: usize, z: usize) -> Vector3<f64> {
         Vector3::new(
@@ -611,47 +639,74 @@ impl Grid {
 }
 
 /// Turns outside every piece of the inside (connected, as the mesh will be) that nothing
-/// backs: no vertex deeper than τ/2 — in a shadow, filled as a void, or averaged that far
-/// behind a surface — and none within a voxel of the floor. A seen surface has its body
-/// behind it; a piece without one is a surface without a body, a few noisy readings in
-/// front of the real surface (at 2.5 mm voxels, one to a few vertices). A thin object
-/// lying on the floor is backed by it.
-fn drop_unbacked(f: &mut [f32], g: &Grid, p: &WatertightParams) {
+/// backs. A piece is backed by a vertex deeper than τ/2 — in a shadow, filled as a void,
+/// or averaged that far behind a surface — or by the floor (a vertex within a voxel of
+/// it: a thin object lying on the floor); and it must be more than noise: either thick
+/// (some vertex with all its neighbours inside or below the floor: two voxels across
+/// somewhere) or seen by at least [`SEEN_BY`] readings (their points in its cells). A
+/// seen surface has its body behind it; a piece without one is a surface without a body,
+/// and a thin piece that at most two readings saw is their noise — a reading displaced
+/// by its range error, with its band and shadow, cut off from the surface by the rays
+/// that passed beside it (one to a dozen vertices at 2.5 mm).
+fn drop_unbacked(f: &mut [f32], g: &Grid, rays: &[Ray], p: &WatertightParams) {
     let inside: Vec<bool> = f.iter().map(|&v| v < 0.0).collect();
     let pieces = g.label(&inside);
     let deep = -0.5 * p.truncation as f32;
     let layer = g.dims[0] * g.dims[1];
-    let on_floor = |j: usize| {
-        p.floor.is_some_and(|fl| {
-            let z = g.lo[2] + (j / layer) as f64 * g.h;
-            z >= fl && z < fl + g.h
-        })
-    };
-    let mut backed = vec![false; pieces.count];
+    let height = |j: usize| g.lo[2] + (j / layer) as f64 * g.h;
+    let on_floor = |j: usize| p.floor.is_some_and(|fl| height(j) >= fl && height(j) < fl + g.h);
+    let below = |j: usize| p.floor.is_some_and(|fl| height(j) < fl);
+    let (mut backed, mut solid) = (vec![false; pieces.count], vec![false; pieces.count]);
     for j in (0..f.len()).filter(|&j| inside[j]) {
-        if f[j] <= deep || on_floor(j) {
-            backed[pieces.of[j] as usize] = true;
+        let k = pieces.of[j] as usize;
+        backed[k] |= f[j] <= deep || on_floor(j);
+        solid[k] |= !g.on_border(j) && g.neighbours(j).all(|n| inside[n] || below(n));
+    }
+    // the readings in each thin piece's cells (counted up to SEEN_BY)
+    let mut seen = vec![0u8; pieces.count];
+    for r in rays.iter().filter(|r| r.kind == RayKind::Reading) {
+        let Some(base) = g.cell(&r.q) else { continue };
+        // the thin pieces among the cell's corners, each once
+        let mut touched = [u32::MAX; 8];
+        for d in 0..8 {
+            let j = g.idx(base[0] + (d & 1), base[1] + (d >> 1 & 1), base[2] + (d >> 2));
+            let k = pieces.of[j];
+            if inside[j] && !solid[k as usize] && !touched.contains(&k) {
+                touched[d] = k;
+                seen[k as usize] = seen[k as usize].saturating_add(1).min(SEEN_BY);
+            }
         }
     }
     let tauf = p.truncation as f32;
-    for j in (0..f.len()).filter(|&j| inside[j] && !backed[pieces.of[j] as usize]) {
+    let keep: Vec<bool> = (0..pieces.count)
+        .map(|k| backed[k] && (solid[k] || seen[k] >= SEEN_BY))
+        .collect();
+    for j in (0..f.len()).filter(|&j| inside[j] && !keep[pieces.of[j] as usize]) {
         f[j] = tauf;
     }
 }
 
-/// Fills the voids: outside regions with no path (through outside vertices, 6-connected)
-/// to the grid's border. No ray can reach a sealed void — it would have to cross the
-/// object — so a void is never seen: it comes from noise, never from the scene. One
+/// A piece of the inside thinner than two voxels everywhere stays only if at least this
+/// many readings lie in its cells (see [`drop_unbacked`]).
+const SEEN_BY: u8 = 3;
+
+/// Fills the voids: outside regions with no path (through outside vertices above the
+/// floor, 6-connected) to the grid's border. No ray can reach a sealed void — it would
+/// have to cross the object, or the floor it stands on — so a void is never seen: it
+/// comes from noise or from what no ray reached, never from the scene. (Below the floor
+/// stays outside: it closes the object's bottom, and is no way out of its inside.) One
 /// breadth-first search from the border, O(vertices).
-fn fill_voids(f: &mut [f32], g: &Grid, tau: f32) {
+fn fill_voids(f: &mut [f32], g: &Grid, p: &WatertightParams) {
     let d = g.dims;
+    let layer = d[0] * d[1];
+    let below = |j: usize| p.floor.is_some_and(|fl| g.lo[2] + (j / layer) as f64 * g.h < fl);
     let mut reached = vec![false; f.len()];
     let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-    for j in (0..f.len()).filter(|&j| g.on_border(j)) {
+    for j in (0..f.len()).filter(|&j| g.on_border(j) && !below(j)) {
         reached[j] = true; // the border is outside (see `field`)
         queue.push_back(j);
     }
-    let stride = [1, d[0], d[0] * d[1]];
+    let stride = [1, d[0], layer];
     while let Some(j) = queue.pop_front() {
         let c = [j % d[0], j / d[0] % d[1], j / stride[2]];
         for k in 0..3 {
@@ -660,15 +715,16 @@ fn fill_voids(f: &mut [f32], g: &Grid, tau: f32) {
                     continue;
                 }
                 let n = if up { j + stride[k] } else { j - stride[k] };
-                if !reached[n] && f[n] > 0.0 {
+                if !reached[n] && f[n] > 0.0 && !below(n) {
                     reached[n] = true;
                     queue.push_back(n);
                 }
             }
         }
     }
-    for (v, r) in f.iter_mut().zip(&reached) {
-        if *v > 0.0 && !r {
+    let tau = p.truncation as f32;
+    for (j, (v, r)) in f.iter_mut().zip(&reached).enumerate() {
+        if *v > 0.0 && !r && !below(j) {
             *v = -tau;
         }
     }
@@ -841,5 +897,106 @@ fn marching_tetrahedra(
     TriMesh {
         vertices: verts,
         triangles: tris,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 12³ grid of 1 m voxels, everything outside, τ = 1.
+    fn grid() -> (Grid, Vec<f32>, WatertightParams) {
+        let g = Grid {
+            lo: [0.0; 3],
+            dims: [12; 3],
+            h: 1.0,
+        };
+        let p = WatertightParams {
+            voxel: 1.0,
+            truncation: 1.0,
+            ..Default::default()
+        };
+        let f = vec![1.0; g.len()];
+        (g, f, p)
+    }
+
+    fn reading(q: [f64; 3]) -> Ray {
+        Ray {
+            o: Vector3::new(q[0], q[1], 30.0),
+            q: Vector3::from(q),
+            n: Vector3::z(),
+            kind: RayKind::Reading,
+        }
+    }
+
+    #[test]
+    fn thin_pieces_seen_by_fewer_than_three_readings_are_emptied() {
+        let (g, mut f, p) = grid();
+        // a thick body: a 4³ block, deep inside
+        for z in 2..6 {
+            for y in 2..6 {
+                for x in 2..6 {
+                    f[g.idx(x, y, z)] = -1.0;
+                }
+            }
+        }
+        // single-vertex specks, each backed (deep) but thin: (9, 2, 2) seen by one
+        // reading, (9, 9, 2) by three, (2, 9, 9) by none; and (9, 9, 9), shallow
+        // (−0.2 τ), seen by three but unbacked
+        for (c, v) in [
+            ([9, 2, 2], -1.0),
+            ([9, 9, 2], -1.0),
+            ([2, 9, 9], -1.0),
+            ([9, 9, 9], -0.2),
+        ] {
+            f[g.idx(c[0], c[1], c[2])] = v;
+        }
+        let mut rays = vec![reading([9.2, 2.2, 2.2])];
+        for k in 0..3 {
+            rays.push(reading([9.1 + 0.1 * k as f64, 9.3, 2.4]));
+            rays.push(reading([9.1 + 0.1 * k as f64, 9.3, 9.4]));
+        }
+        drop_unbacked(&mut f, &g, &rays, &p);
+        let inside = |x, y, z| f[g.idx(x, y, z)] < 0.0;
+        assert!(inside(3, 3, 3) && inside(2, 2, 2), "the thick body stays");
+        assert!(!inside(9, 2, 2), "one reading's speck is emptied");
+        assert!(inside(9, 9, 2), "a speck three readings saw stays");
+        assert!(!inside(2, 9, 9), "a speck no reading saw is emptied");
+        assert!(!inside(9, 9, 9), "an unbacked piece is emptied whatever saw it");
+    }
+
+    #[test]
+    fn the_floor_is_no_way_out_of_a_closed_shell() {
+        // a box's walls and top (inside) from layer 2 up, its middle outside and open
+        // only downward, to the layers below
+        let (g, mut f, mut p) = grid();
+        for z in 2..8 {
+            for y in 3..9 {
+                for x in 3..9 {
+                    let wall = x == 3 || x == 8 || y == 3 || y == 8 || z == 7;
+                    if wall {
+                        f[g.idx(x, y, z)] = -1.0;
+                    }
+                }
+            }
+        }
+        let middle = g.idx(5, 5, 4);
+        // without a floor the middle reaches the border through the layers below
+        let mut open = f.clone();
+        fill_voids(&mut open, &g, &p);
+        assert!(open[middle] > 0.0, "no floor: the middle is not a void");
+        // on a floor at z = 1.5 (layers 0 and 1 below it) the middle is sealed, filled,
+        // and below the floor stays outside
+        p.floor = Some(1.5);
+        fill_voids(&mut f, &g, &p);
+        assert!(
+            f[middle] < 0.0 && f[g.idx(5, 5, 2)] < 0.0,
+            "the sealed middle is filled"
+        );
+        assert!(
+            f[g.idx(5, 5, 1)] > 0.0 && f[g.idx(5, 5, 0)] > 0.0,
+            "below the floor stays outside"
+        );
+        assert!(f[g.idx(1, 1, 4)] > 0.0, "outside the box stays outside");
     }
 }

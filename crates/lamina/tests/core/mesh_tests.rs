@@ -480,3 +480,52 @@ fn convex_pieces_are_thin_shells_that_cover_the_surface() {
     assert!(s.convex_pieces(0, thick, 8000, 7).is_err() && s.convex_pieces(n, -1.0, 8000, 7).is_err());
     assert!(s.convex_pieces(n, f64::NAN, 8000, 7).is_err());
 }
+
+#[test]
+fn a_box_on_the_table_closes_solid_in_one_piece() {
+    // an 8 cm cube on the table (z = 0; the table's readings, segmented away, not in the
+    // cloud), four noisy passes from four sides (40° from the vertical at the ends): its
+    // middle is never seen (the shadows reach 3 cm in) and the table under it is no way
+    // out, so the closing is one solid body of about its volume (the noise thickens it)
+    use lamina::mesh::{watertight_mesh, WatertightParams};
+    use lamina::sim::shapes::cuboid;
+    let scene = Scene {
+        table: None,
+        objects: vec![SceneObject {
+            name: "box".into(),
+            mesh: cuboid([-0.04, 0.86, 0.0], [0.04, 0.94, 0.08]),
+        }],
+    };
+    let traj = thesis_sweep(
+        &scene,
+        &HandEye::default(),
+        &SweepParams {
+            passes: 4,
+            half_length: Some(0.9),
+            aim_ratio: 0.15,
+            ..Default::default()
+        },
+    )
+    .expect("sweep");
+    let cfg = SimConfig {
+        noise: Some(NoiseModel::lms400()),
+        ..Default::default()
+    };
+    let (log, _) = simulate(&scene, &traj, &cfg).expect("sim");
+    let cloud = transform_log(&log.ranges, log.rays, &log.poses, &cfg.scanner, &cfg.hand_eye).expect("tf");
+    let floor = WatertightParams {
+        floor: Some(0.0),
+        ..Default::default()
+    };
+    let m = watertight_mesh(&cloud, &floor).expect("closed");
+    let t = topology(&m);
+    assert!(t.watertight && t.oriented, "{t:?}");
+    assert_eq!(t.components, 1, "{t:?}");
+    let v = signed_volume(&m) * 1e6;
+    assert!((v - 512.0).abs() < 0.15 * 512.0, "{v:.0} cm³ for the cube's 512");
+    // without the floor the unseen middle is open below and stays outside (the shadows
+    // leave a column about 2 × 2 × 5 cm: 450 cm³ measured against 545)
+    let open = watertight_mesh(&cloud, &WatertightParams::default()).expect("closed");
+    let hollow = signed_volume(&open) * 1e6;
+    assert!(hollow < v - 50.0, "{hollow:.0} cm³ without the floor, {v:.0} with");
+}
