@@ -534,10 +534,7 @@ fn close_unseen(f: &mut [f32], a: &Accumulated, g: &Grid, p: &WatertightParams) 
     // the border stands for everything beyond the grid, which nothing dilates into
     let outside: Vec<bool> = dilated.iter().enumerate().map(|(j, &d)| !d || g.on_border(j)).collect();
     let closed = squared_distance(&outside, g.dims);
-    let below = |j: usize| {
-        p.floor
-            .is_some_and(|fl| g.lo[2] + (j / (g.dims[0] * g.dims[1])) as f64 * g.h < fl)
-    };
+    let below = |j: usize| g.below(j, p.floor);
     let added: Vec<bool> = (0..f.len())
         .map(|j| {
             !inside[j]
@@ -584,6 +581,16 @@ struct Labels {
 }
 
 impl Grid {
+    /// The height of vertex `j`.
+    fn height(&self, j: usize) -> f64 {
+        self.lo[2] + (j / (self.dims[0] * self.dims[1])) as f64 * self.h
+    }
+
+    /// Whether vertex `j` is below `floor` (never, without one).
+    fn below(&self, j: usize, floor: Option<f64>) -> bool {
+        floor.is_some_and(|fl| self.height(j) < fl)
+    }
+
     fn on_border(&self, j: usize) -> bool {
         let d = self.dims;
         let (x, y, z) = (j % d[0], j / d[0] % d[1], j / (d[0] * d[1]));
@@ -652,15 +659,15 @@ fn drop_unbacked(f: &mut [f32], g: &Grid, rays: &[Ray], p: &WatertightParams) {
     let inside: Vec<bool> = f.iter().map(|&v| v < 0.0).collect();
     let pieces = g.label(&inside);
     let deep = -0.5 * p.truncation as f32;
-    let layer = g.dims[0] * g.dims[1];
-    let height = |j: usize| g.lo[2] + (j / layer) as f64 * g.h;
-    let on_floor = |j: usize| p.floor.is_some_and(|fl| height(j) >= fl && height(j) < fl + g.h);
-    let below = |j: usize| p.floor.is_some_and(|fl| height(j) < fl);
+    let on_floor = |j: usize| p.floor.is_some_and(|fl| (fl..fl + g.h).contains(&g.height(j)));
+    let below = |j: usize| g.below(j, p.floor);
     let (mut backed, mut solid) = (vec![false; pieces.count], vec![false; pieces.count]);
     for j in (0..f.len()).filter(|&j| inside[j]) {
         let k = pieces.of[j] as usize;
         backed[k] |= f[j] <= deep || on_floor(j);
-        solid[k] |= !g.on_border(j) && g.neighbours(j).all(|n| inside[n] || below(n));
+        if !solid[k] {
+            solid[k] = !g.on_border(j) && g.neighbours(j).all(|n| inside[n] || below(n));
+        }
     }
     // the readings in each thin piece's cells (counted up to SEEN_BY)
     let mut seen = vec![0u8; pieces.count];
@@ -699,7 +706,7 @@ const SEEN_BY: u8 = 3;
 fn fill_voids(f: &mut [f32], g: &Grid, p: &WatertightParams) {
     let d = g.dims;
     let layer = d[0] * d[1];
-    let below = |j: usize| p.floor.is_some_and(|fl| g.lo[2] + (j / layer) as f64 * g.h < fl);
+    let below = |j: usize| g.below(j, p.floor);
     let mut reached = vec![false; f.len()];
     let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
     for j in (0..f.len()).filter(|&j| g.on_border(j) && !below(j)) {
